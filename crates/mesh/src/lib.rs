@@ -1,0 +1,33 @@
+//! # hfdem-mesh — tetrahedral meshes for hfdem
+//!
+//! This crate owns the geometry and topology of the rock: a [`TetMesh`] of vertices and
+//! positively oriented four-node tetrahedra, with region tags (materials) and tagged boundary
+//! triangles (named surfaces for boundary conditions); its [`Topology`] (faces, face → tetrahedra,
+//! boundary faces, vertex → tetrahedra); a Gmsh reader ([`gmsh::read_msh`]) for `.msh` 4.1 ASCII and
+//! binary and 2.2 ASCII with physical groups by name; generators for structured, jittered and graded
+//! boxes ([`generate`]); and a [`quality`] report that names sliver elements.
+//!
+//! It does not own any physics: nodal state, materials and fields live in the physics crates, which
+//! take a `TetMesh` (or plain slices of it) as input. The FDEM split of fracturable regions into
+//! per-tetrahedron nodes and joint elements will live here too (it is pure topology).
+//!
+//! Units: coordinates in metres.
+//!
+//! ```
+//! use hfdem_mesh::{generate::{BoxSpec, box_mesh}, Topology};
+//! let mesh = box_mesh(&BoxSpec { cells: [2, 2, 2], ..BoxSpec::default() }).unwrap();
+//! assert_eq!(mesh.tets.len(), 2 * 2 * 2 * 6);
+//! let topo = Topology::build(&mesh);
+//! // a cube of 2x2x2 hexahedra, 2 triangles per square on the boundary
+//! assert_eq!(topo.boundary_faces().count(), 6 * 4 * 2);
+//! assert!((mesh.total_volume() - 1.0).abs() < 1e-12);
+//! ```
+
+pub mod generate;
+pub mod gmsh;
+pub mod quality;
+mod tetmesh;
+mod topology;
+
+pub use tetmesh::{MeshError, TaggedFace, TetMesh, tet_volume};
+pub use topology::{Face, Topology};
