@@ -1,0 +1,189 @@
+//! Damping and the central-difference integrator (seed eq. 1: M ẍ + C ẋ = F).
+
+use crate::{Constraint, ElasticTets, FaceLoad, NodalState};
+
+/// Damping C = diag(c_i) with c_i = α_i m_i (mass proportional; seed eq. 2, C = μI per node).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Damping {
+    /// No damping: dynamic problems (waves, impact).
+    #[default]
+    None,
+    /// The seed's critical damping μ = 2h√(ρE) (eq. 3), read as the critical damping of the
+    /// one-degree-of-freedom element of mass ρh³ and stiffness Eh, i.e. c = 2h²√(ρE), and spread to
+    /// the nodes by mass: α_e = 2√(E/ρ)/h_e with h_e the edge of the regular tetrahedron of the same
+    /// volume. It damps the element-scale modes critically and strongly overdamps the slow ones.
+    Seed,
+    /// A fraction ξ of critical damping of the body's fundamental mode ω₁: α = 2ξω₁. The caller
+    /// supplies ω₁ (see `hfdem-coupling`, which estimates it from the body size and wave speed).
+    /// ξ ≈ 1 is the fastest dynamic relaxation.
+    Critical { fraction: f64 },
+    /// A given rate α (1/s): c_i = α m_i.
+    Rate(f64),
+}
+
+impl Damping {
+    /// Nodal damping rates α_i = c_i/m_i (1/s) for the tetrahedra `tets` with lumped masses
+    /// `mass`; `omega_fundamental` is used by [`Damping::Critical`].
+    pub fn nodal_rates(&self, tets: &ElasticTets, mass: &[f64], omega_fundamental: f64) -> Vec<f64> {
+        let n = mass.len();
+        match *self {
+            Damping::None => vec![0.0; n],
+            Damping::Rate(a) => vec![a; n],
+            Damping::Critical { fraction } => vec![2.0 * fraction * omega_fundamental; n],
+            Damping::Seed => {
+                let mut c = vec![0.0; n];
+                for e in 0..tets.len() {
+                    let [lam, g] = tets.lame[e];
+                    let young = g * (3.0 * lam + 2.0 * g) / (lam + g);
+                    let rho = tets.density[e];
+                    let v = tets.volume[e];
+                    let h = (6.0 * std::f64::consts::SQRT_2 * v).cbrt();
+                    let share = 0.25 * rho * v * 2.0 * (young / rho).sqrt() / h;
+                    for &i in &tets.nodes[e] {
+                        c[i as usize] += share;
+                    }
+                }
+                c.iter().zip(mass).map(|(c, m)| if *m > 0.0 { c / m } else { 0.0 }).collect()
+            }
+        }
+    }
+}
+
+/// Running energy totals (J), for the time series and the energy-balance check
+/// W_ext = K + U + D (+ joint dissipation in later modules).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyLedger {
+    /// Work of face loads, gravity and reactions at prescribed nodes.
+    pub external_work: f64,
+    /// Energy taken out by damping.
+    pub damping_dissipation: f64,
+}
+
+/// The explicit central-difference integrator with its boundary conditions.
+///
+/// v^{n+½} = [(1 − αΔt/2) v^{n−½} + Δt F/m] / (1 + αΔt/2),  x^{n+1} = x^n + Δt v^{n+½}
+/// (damping force evaluated at the mid-point average, which keeps the scheme second order;
+/// Belytschko, Liu & Moran, §6.2.)
+#[derive(Clone, Debug)]
+pub struct Integrator {
+    /// Time step (s).
+    pub dt: f64,
+    /// Time of the current positions (s).
+    pub time: f64,
+    /// Number of steps taken.
+    pub steps: u64,
+    /// Nodal damping rates α_i (1/s).
+    pub damping: Vec<f64>,
+    pub constraints: Vec<Constraint>,
+    pub face_loads: Vec<FaceLoad>,
+    /// Gravity acceleration (m/s²), applied as m_i g.
+    pub gravity: Option<[f64; 3]>,
+    pub energy: EnergyLedger,
+    /// Reaction force of each constraint in the last step (N), summed over its nodes.
+    pub reactions: Vec<[f64; 3]>,
+    external: Vec<[f64; 3]>,
+    /// Per node, per axis: index of the constraint that prescribes it.
+    prescribed: Vec<[u32; 3]>,
+}
+
+const FREE: u32 = u32::MAX;
+
+impl Integrator {
+    /// An integrator for `nodes` nodes with step `dt`.
+    pub fn new(nodes: usize, dt: f64, damping: Vec<f64>, constraints: Vec<Constraint>, face_loads: Vec<FaceLoad>, gravity: Option<[f64; 3]>) -> Integrator {
+        let mut prescribed = vec![[FREE; 3]; nodes];
+        for (c, con) in constraints.iter().enumerate() {
+            for &i in &con.nodes {
+                for k in 0..3 {
+                    if con.axes[k] {
+                        prescribed[i as usize][k] = c as u32;
+                    }
+                }
+            }
+        }
+        Integrator {
+            dt,
+            time: 0.0,
+            steps: 0,
+            damping,
+            reactions: vec![[0.0; 3]; constraints.len()],
+            constraints,
+            face_loads,
+            gravity,
+            energy: EnergyLedger::default(),
+            external: vec![[0.0; 3]; nodes],
+            prescribed,
+        }
+    }
+
+    /// Adds face loads and gravity at the current time into `state.force` (and keeps them for the
+    /// external-work account).
+    pub fn add_external_forces(&mut self, state: &mut NodalState) {
+        self.external.iter_mut().for_each(|f| *f = [0.0; 3]);
+        for load in &self.face_loads {
+            load.add_forces(&state.position, self.time, &mut self.external);
+        }
+        if let Some(g) = self.gravity {
+            for (f, m) in self.external.iter_mut().zip(&state.mass) {
+                for k in 0..3 {
+                    f[k] += m * g[k];
+                }
+            }
+        }
+        for (f, e) in state.force.iter_mut().zip(&self.external) {
+            for k in 0..3 {
+                f[k] += e[k];
+            }
+        }
+    }
+
+    /// Advances velocities and positions by one step with the forces in `state.force`
+    /// (internal + external + whatever other modules added), enforcing the constraints and
+    /// recording reactions and energy.
+    pub fn advance(&mut self, state: &mut NodalState) {
+        let dt = self.dt;
+        let t_mid = self.time + 0.5 * dt;
+        let prescribed_v: Vec<[f64; 3]> = self
+            .constraints
+            .iter()
+            .map(|c| {
+                let a = c.amplitude.at(t_mid);
+                [c.velocity[0] * a, c.velocity[1] * a, c.velocity[2] * a]
+            })
+            .collect();
+        self.reactions.iter_mut().for_each(|r| *r = [0.0; 3]);
+        let mut ext_power = 0.0;
+        let mut damp_power = 0.0;
+        for i in 0..state.len() {
+            let m = state.mass[i];
+            let alpha = self.damping[i];
+            let f = state.force[i];
+            let v_old = state.velocity[i];
+            let mut v_new = [0.0; 3];
+            for k in 0..3 {
+                let c = self.prescribed[i][k];
+                if c == FREE {
+                    v_new[k] = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m) / (1.0 + 0.5 * alpha * dt);
+                    ext_power += self.external[i][k] * 0.5 * (v_old[k] + v_new[k]);
+                } else {
+                    v_new[k] = prescribed_v[c as usize][k];
+                    // reaction R from m a + α m v = F + R
+                    let r = m * (v_new[k] - v_old[k]) / dt + alpha * m * 0.5 * (v_new[k] + v_old[k]) - f[k];
+                    self.reactions[c as usize][k] += r;
+                    ext_power += (self.external[i][k] + r) * 0.5 * (v_old[k] + v_new[k]);
+                }
+                let vm = 0.5 * (v_old[k] + v_new[k]);
+                damp_power += alpha * m * vm * vm;
+            }
+            state.velocity[i] = v_new;
+            let x = &mut state.position[i];
+            for k in 0..3 {
+                x[k] += dt * v_new[k];
+            }
+        }
+        self.energy.external_work += dt * ext_power;
+        self.energy.damping_dissipation += dt * damp_power;
+        self.time += dt;
+        self.steps += 1;
+    }
+}
