@@ -1,1 +1,93 @@
-fn main(){}
+//! The `hfdem` command line: `run`, `check`, `mesh-info`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "hfdem", version, about = "3D hydraulic fracturing by the coupled hydro-mechanical FDEM")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (the built-in default scene when none is given).
+    Run {
+        /// Scene file (RON). See docs/scene.md.
+        scene: Option<PathBuf>,
+        /// Output folder (overrides the scene's).
+        #[arg(long)]
+        output: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a scene and print the model size, the modules built and the stable step.
+    Check {
+        /// Scene file (RON); the built-in default scene when omitted.
+        scene: Option<PathBuf>,
+    },
+    /// Read a mesh file and print its size, groups and quality.
+    MeshInfo {
+        /// Gmsh .msh file.
+        file: PathBuf,
+    },
+}
+
+fn scene_text(scene: &Option<PathBuf>) -> anyhow::Result<(String, PathBuf)> {
+    match scene {
+        Some(p) => Ok((std::fs::read_to_string(p).with_context(|| format!("cannot read scene file {}", p.display()))?, p.clone())),
+        None => Ok((hfdem::DEFAULT_SCENE.to_string(), PathBuf::from("<built-in default scene>"))),
+    }
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn real_main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { scene, output, quiet } => {
+            let (text, path) = scene_text(&scene)?;
+            let opts = hfdem::run::RunOptions { output_dir: output, quiet };
+            let summary = hfdem::run::run_scene_text(&text, &path, &opts)?;
+            println!("{summary}");
+        }
+        Command::Check { scene } => {
+            let (text, path) = scene_text(&scene)?;
+            let (built, model) = hfdem::run::prepare(&text, &path)?;
+            let q = hfdem::mesh::quality::report(&model.mesh, hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG);
+            println!("scene:       {}", path.display());
+            println!("model:       {} nodes, {} tetrahedra, 0 joints", model.state.len(), model.tets.len());
+            println!("regions:     {}", model.mesh.regions.join(", "));
+            println!("modules:     {}", model.modules().join(", "));
+            println!("stable Δt:   {:.4e} s (tetrahedra, damping included)", model.stable_dt());
+            println!("Δt in use:   {:.4e} s", model.dt());
+            println!("steps:       {}", hfdem::run::planned_steps(&built, model.dt()));
+            println!("min dihedral {:.2}°, max aspect {:.2}, slivers: {}", q.min_dihedral_deg, q.max_aspect, q.slivers.len());
+            println!("ok");
+        }
+        Command::MeshInfo { file } => {
+            let mesh = hfdem::mesh::gmsh::read_msh(Path::new(&file))?;
+            let (lo, hi) = mesh.bounding_box();
+            println!("file:        {}", file.display());
+            println!("vertices:    {}", mesh.vertices.len());
+            println!("bounds:      {lo:?} .. {hi:?} m");
+            println!("regions:     {}", mesh.regions.join(", "));
+            println!("surfaces:    {}", mesh.surfaces.join(", "));
+            println!("{}", hfdem::mesh::quality::report(&mesh, hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG));
+        }
+    }
+    Ok(())
+}

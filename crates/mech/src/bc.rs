@@ -61,7 +61,25 @@ pub struct Constraint {
     pub axes: [bool; 3],
     /// Velocity on the prescribed axes (m/s), scaled by `amplitude`.
     pub velocity: [f64; 3],
+    /// Optional velocity gradient L (1/s): node i gets (velocity + L·X_i)·a(t), X_i its reference
+    /// position. With L a strain rate this imposes an affine (uniform-strain) motion.
+    pub gradient: Option<[[f64; 3]; 3]>,
     pub amplitude: Amplitude,
+}
+
+impl Constraint {
+    /// The prescribed velocity of a node at reference position `x` at time `t`.
+    #[inline]
+    pub fn velocity_at(&self, x: [f64; 3], t: f64) -> [f64; 3] {
+        let a = self.amplitude.at(t);
+        let mut v = self.velocity;
+        if let Some(g) = &self.gradient {
+            for k in 0..3 {
+                v[k] += g[k][0] * x[0] + g[k][1] * x[1] + g[k][2] * x[2];
+            }
+        }
+        [v[0] * a, v[1] * a, v[2] * a]
+    }
 }
 
 /// What a face load applies.

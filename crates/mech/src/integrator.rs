@@ -143,14 +143,6 @@ impl Integrator {
     pub fn advance(&mut self, state: &mut NodalState) {
         let dt = self.dt;
         let t_mid = self.time + 0.5 * dt;
-        let prescribed_v: Vec<[f64; 3]> = self
-            .constraints
-            .iter()
-            .map(|c| {
-                let a = c.amplitude.at(t_mid);
-                [c.velocity[0] * a, c.velocity[1] * a, c.velocity[2] * a]
-            })
-            .collect();
         self.reactions.iter_mut().for_each(|r| *r = [0.0; 3]);
         let mut ext_power = 0.0;
         let mut damp_power = 0.0;
@@ -166,7 +158,7 @@ impl Integrator {
                     v_new[k] = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m) / (1.0 + 0.5 * alpha * dt);
                     ext_power += self.external[i][k] * 0.5 * (v_old[k] + v_new[k]);
                 } else {
-                    v_new[k] = prescribed_v[c as usize][k];
+                    v_new[k] = self.constraints[c as usize].velocity_at(state.reference[i], t_mid)[k];
                     // reaction R from m a + α m v = F + R
                     let r = m * (v_new[k] - v_old[k]) / dt + alpha * m * 0.5 * (v_new[k] + v_old[k]) - f[k];
                     self.reactions[c as usize][k] += r;

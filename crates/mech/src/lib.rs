@@ -60,3 +60,8 @@ pub enum MechError {
     )]
     Unstable { dt: f64, limit: f64, factor: f64 },
 }
+
+/// Number of threads the element kernels use (rayon's global pool).
+pub fn threads() -> usize {
+    rayon::current_num_threads()
+}

@@ -1,0 +1,230 @@
+//! From a parsed [`Scene`] to a mesh and a [`ModelConfig`].
+
+use std::path::Path;
+
+use hfdem_coupling::{MechanicsConfig, ModelConfig};
+use hfdem_mech::{Amplitude, Constraint, Damping, FaceLoad, FaceLoadKind, Material, StrainMeasure};
+use hfdem_mesh::generate::{BoxSpec, Focus, Grading, box_mesh};
+use hfdem_mesh::{TetMesh, Topology};
+
+use crate::{AmplitudeSpec, Boundary, DampingSpec, GradingSpec, MeshSource, OutputSpec, Scene, SceneError, Strain, locate};
+
+/// A scene made ready to run.
+#[derive(Debug)]
+pub struct Built {
+    pub mesh: TetMesh,
+    pub config: ModelConfig,
+    /// End time (s), if given.
+    pub end: Option<f64>,
+    /// Step count, if given.
+    pub steps: Option<u64>,
+    pub output: OutputSpec,
+}
+
+/// The box faces a boundary condition may name on any mesh.
+pub const BOX_FACES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"];
+
+fn invalid(path: &Path, text: &str, needle: &str, message: String) -> SceneError {
+    let (line, col) = locate(text, needle);
+    SceneError::Invalid { path: path.to_path_buf(), line, col, message }
+}
+
+/// Loads or generates the mesh of a scene; a mesh file is relative to the scene file's folder.
+pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, SceneError> {
+    let mesh_err = |source| SceneError::Mesh { path: path.to_path_buf(), source };
+    match &scene.mesh {
+        MeshSource::File { path: file } => {
+            let base = path.parent().unwrap_or(Path::new("."));
+            let full = base.join(file);
+            if !full.exists() {
+                return Err(invalid(path, text, file, format!("mesh file {} does not exist", full.display())));
+            }
+            hfdem_mesh::gmsh::read_msh(&full).map_err(mesh_err)
+        }
+        MeshSource::Box(b) => {
+            let grading = b.grading.as_ref().map(|g| match g {
+                GradingSpec::Plane { axis, at, ratio } => Grading { focus: Focus::Plane { axis: axis.index(), at: *at }, ratio: ratio.0 },
+                GradingSpec::Disc { axis, center, radius, ratio } => Grading {
+                    focus: Focus::Disc { axis: axis.index(), center: *center, radius: radius.0 },
+                    ratio: ratio.0,
+                },
+            });
+            box_mesh(&BoxSpec { min: b.min, max: b.max, cells: b.cells, jitter: b.jitter.0, seed: b.seed, grading }).map_err(mesh_err)
+        }
+    }
+}
+
+/// Outward-oriented boundary triangles of the surface `name`: a named mesh surface, or else a face
+/// of the bounding box.
+fn surface_faces(mesh: &TetMesh, topo: &Topology, name: &str) -> Option<Vec<[u32; 3]>> {
+    if let Some(s) = mesh.surface_index(name) {
+        let faces = mesh
+            .faces
+            .iter()
+            .filter(|f| f.surface == s)
+            .filter_map(|f| {
+                let mut key = f.vertices;
+                key.sort_unstable();
+                let i = topo.faces.binary_search_by(|g| g.vertices.cmp(&key)).ok()?;
+                let g = &topo.faces[i];
+                Some(Topology::oriented_face(mesh, g.tet.0, g.tet.1))
+            })
+            .collect();
+        return Some(faces);
+    }
+    let k = BOX_FACES.iter().position(|f| *f == name)?;
+    let (axis, max_side) = (k / 2, k % 2 == 1);
+    let (lo, hi) = mesh.bounding_box();
+    let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
+    let plane = if max_side { hi[axis] } else { lo[axis] };
+    let tol = 1e-9 * extent;
+    Some(
+        topo.boundary_faces()
+            .filter(|f| f.vertices.iter().all(|&v| (mesh.vertices[v as usize][axis] - plane).abs() <= tol))
+            .map(|f| Topology::oriented_face(mesh, f.tet.0, f.tet.1))
+            .collect(),
+    )
+}
+
+fn parse_axes(axes: &str) -> Option<[bool; 3]> {
+    let mut out = [false; 3];
+    if axes.is_empty() {
+        return None;
+    }
+    for c in axes.chars() {
+        match c {
+            'x' => out[0] = true,
+            'y' => out[1] = true,
+            'z' => out[2] = true,
+            _ => return None,
+        }
+    }
+    Some(out)
+}
+
+fn amplitude(a: &AmplitudeSpec) -> Amplitude {
+    match a {
+        AmplitudeSpec::Constant => Amplitude::Constant,
+        AmplitudeSpec::Ramp { duration } => Amplitude::Ramp { duration: duration.0 },
+        AmplitudeSpec::SmoothRamp { duration } => Amplitude::SmoothRamp { duration: duration.0 },
+        AmplitudeSpec::Hann { duration } => Amplitude::Hann { duration: duration.0 },
+        AmplitudeSpec::Table(t) => Amplitude::Table(t.clone()),
+    }
+}
+
+/// Builds the mesh and the model configuration of `scene`. `text` is the scene's source (for the
+/// line and column of errors) and `path` its file (for errors and relative mesh paths).
+pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError> {
+    if scene.time.end.is_none() && scene.time.steps.is_none() {
+        return Err(invalid(path, text, "time", "time needs `end` (s) or `steps` (or both)".into()));
+    }
+    let mesh = load_mesh(scene, text, path)?;
+    let topo = Topology::build(&mesh);
+    // Materials by region: a named region first, then "*".
+    let regions = &mesh.regions;
+    for m in &scene.materials {
+        if m.region != "*" && !regions.contains(&m.region) {
+            return Err(invalid(
+                path,
+                text,
+                &format!("\"{}\"", m.region),
+                format!("material region {:?} is not in the mesh; regions: {}", m.region, regions.join(", ")),
+            ));
+        }
+    }
+    let mut region_material = Vec::with_capacity(regions.len());
+    for r in regions {
+        let spec = scene.materials.iter().find(|m| &m.region == r).or_else(|| scene.materials.iter().find(|m| m.region == "*"));
+        let Some(spec) = spec else {
+            return Err(invalid(path, text, "materials", format!("region {r:?} has no material: add Material(region: {r:?}, …) or one for \"*\"")));
+        };
+        let mat = Material::new(spec.density.0, spec.young.0, spec.poisson.0)
+            .map_err(|e| invalid(path, text, &format!("\"{}\"", spec.region), format!("material for region {:?}: {e}", spec.region)))?;
+        region_material.push(mat);
+    }
+    let materials: Vec<Material> = mesh.tet_region.iter().map(|&r| region_material[r as usize]).collect();
+    // In-situ stress.
+    let prestress = if scene.in_situ.is_empty() {
+        None
+    } else {
+        let mut region_stress = vec![[0.0; 6]; regions.len()];
+        for s in &scene.in_situ {
+            let targets: Vec<usize> = if s.region == "*" {
+                (0..regions.len()).collect()
+            } else {
+                match regions.iter().position(|r| r == &s.region) {
+                    Some(i) => vec![i],
+                    None => {
+                        return Err(invalid(
+                            path,
+                            text,
+                            &format!("\"{}\"", s.region),
+                            format!("in-situ stress region {:?} is not in the mesh; regions: {}", s.region, regions.join(", ")),
+                        ));
+                    }
+                }
+            };
+            for i in targets {
+                region_stress[i] = s.stress;
+            }
+        }
+        Some(mesh.tet_region.iter().map(|&r| region_stress[r as usize]).collect())
+    };
+    // Boundary conditions.
+    let mut constraints = Vec::new();
+    let mut face_loads = Vec::new();
+    for b in &scene.boundary {
+        let on = b.on();
+        let faces = surface_faces(&mesh, &topo, on).ok_or_else(|| {
+            let mut names: Vec<String> = mesh.surfaces.clone();
+            names.extend(BOX_FACES.iter().map(|s| s.to_string()));
+            names.dedup();
+            invalid(path, text, &format!("\"{on}\""), format!("surface {on:?} is not in the mesh; surfaces: {}", names.join(", ")))
+        })?;
+        if faces.is_empty() {
+            return Err(invalid(path, text, &format!("\"{on}\""), format!("surface {on:?} has no boundary faces")));
+        }
+        let mut nodes: Vec<u32> = faces.iter().flatten().copied().collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let bad_axes = |axes: &str| invalid(path, text, &format!("\"{axes}\""), format!("axes {axes:?} is not allowed: use a combination of x, y, z such as \"xyz\" or \"z\""));
+        match b {
+            Boundary::Fixed { axes, .. } => {
+                let ax = parse_axes(axes).ok_or_else(|| bad_axes(axes))?;
+                constraints.push(Constraint { name: on.to_string(), nodes, axes: ax, velocity: [0.0; 3], gradient: None, amplitude: Amplitude::Constant });
+            }
+            Boundary::Velocity { axes, value, gradient, amplitude: a, .. } => {
+                let ax = parse_axes(axes).ok_or_else(|| bad_axes(axes))?;
+                constraints.push(Constraint { name: on.to_string(), nodes, axes: ax, velocity: *value, gradient: *gradient, amplitude: amplitude(a) });
+            }
+            Boundary::Traction { value, amplitude: a, .. } => {
+                face_loads.push(FaceLoad::new(on, faces, FaceLoadKind::Traction(*value), amplitude(a), &mesh.vertices));
+            }
+            Boundary::Pressure { value, amplitude: a, .. } => {
+                face_loads.push(FaceLoad::new(on, faces, FaceLoadKind::Pressure(*value), amplitude(a), &mesh.vertices));
+            }
+        }
+    }
+    let damping = match scene.damping {
+        DampingSpec::None => Damping::None,
+        DampingSpec::Seed => Damping::Seed,
+        DampingSpec::Critical(f) => Damping::Critical { fraction: f.0 },
+        DampingSpec::Rate(a) => Damping::Rate(a.0),
+    };
+    let config = ModelConfig {
+        mechanics: MechanicsConfig {
+            materials,
+            strain: match scene.strain {
+                Strain::GreenLagrange => StrainMeasure::GreenLagrange,
+                Strain::Small => StrainMeasure::Small,
+            },
+            prestress,
+            damping,
+            constraints,
+            face_loads,
+            gravity: scene.gravity,
+            dt_factor: scene.time.safety.0,
+        },
+    };
+    Ok(Built { mesh, config, end: scene.time.end.map(|e| e.0), steps: scene.time.steps, output: scene.output.clone() })
+}

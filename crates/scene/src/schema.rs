@@ -1,0 +1,301 @@
+//! The scene schema, version 1. Documented field by field in `docs/scene.md`.
+//!
+//! Values with a range are newtypes whose deserialisation checks the range, so that a bad value is
+//! reported at its line and column in the file.
+
+use serde::{Deserialize, Deserializer, de::Error as _};
+
+macro_rules! checked {
+    ($(#[$doc:meta])* $name:ident, |$v:ident| $ok:expr, $what:expr) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct $name(pub f64);
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let $v = f64::deserialize(d)?;
+                if $ok { Ok($name($v)) } else { Err(D::Error::custom(format!("{} {} is not allowed: {}", stringify!($name), $v, $what))) }
+            }
+        }
+    };
+}
+
+checked!(
+    /// A strictly positive finite number.
+    Positive, |v| v > 0.0 && v.is_finite(), "it must be a finite number > 0");
+checked!(
+    /// A non-negative finite number.
+    NonNegative, |v| v >= 0.0 && v.is_finite(), "it must be a finite number ≥ 0");
+checked!(
+    /// Poisson's ratio, −1 < ν < 0.5.
+    PoissonRatio, |v| v > -1.0 && v < 0.5, "Poisson's ratio must lie in (-1, 0.5)");
+checked!(
+    /// The safety factor on the stable time step, 0 < f ≤ 1.
+    StepFactor, |v| v > 0.0 && v <= 1.0, "the time-step factor must lie in (0, 1]; above 1 the explicit scheme is unstable");
+checked!(
+    /// A fraction of critical damping, 0 ≤ ξ ≤ 10.
+    DampingFraction, |v| (0.0..=10.0).contains(&v), "the damping fraction must lie in [0, 10]");
+checked!(
+    /// Mesh jitter as a fraction of the cell size, in [0, 0.4].
+    Jitter, |v| (0.0..=0.4).contains(&v), "jitter must lie in [0, 0.4] of the cell size");
+checked!(
+    /// A grading ratio ≥ 1.
+    Ratio, |v| (1.0..=10.0).contains(&v), "the grading ratio must lie in [1, 10]");
+
+fn one() -> u32 {
+    1
+}
+fn half() -> StepFactor {
+    StepFactor(0.5)
+}
+fn unit_min() -> [f64; 3] {
+    [0.0; 3]
+}
+fn unit_max() -> [f64; 3] {
+    [1.0; 3]
+}
+fn default_cells() -> [usize; 3] {
+    [8, 8, 8]
+}
+fn default_seed() -> u64 {
+    1
+}
+fn yes() -> bool {
+    true
+}
+fn out_dir() -> String {
+    "out".into()
+}
+
+/// A scene: what to simulate and what to write.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Schema version; this hfdem reads 1.
+    #[serde(default = "one")]
+    pub version: u32,
+    #[serde(default)]
+    pub title: String,
+    pub mesh: MeshSource,
+    pub materials: Vec<MaterialSpec>,
+    #[serde(default)]
+    pub strain: Strain,
+    #[serde(default)]
+    pub damping: DampingSpec,
+    #[serde(default)]
+    pub in_situ: Vec<InSitu>,
+    #[serde(default)]
+    pub boundary: Vec<Boundary>,
+    /// Gravity acceleration (m/s²), e.g. (0, 0, -9.81); none by default.
+    #[serde(default)]
+    pub gravity: Option<[f64; 3]>,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// Where the mesh comes from.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub enum MeshSource {
+    /// A Gmsh `.msh` file (4.1 ASCII/binary or 2.2 ASCII), relative to the scene file.
+    File { path: String },
+    /// The built-in box generator.
+    Box(BoxMesh),
+}
+
+/// A box of hexahedra split into six tetrahedra each.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Box")]
+pub struct BoxMesh {
+    #[serde(default = "unit_min")]
+    pub min: [f64; 3],
+    #[serde(default = "unit_max")]
+    pub max: [f64; 3],
+    #[serde(default = "default_cells")]
+    pub cells: [usize; 3],
+    #[serde(default = "zero_jitter")]
+    pub jitter: Jitter,
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    #[serde(default)]
+    pub grading: Option<GradingSpec>,
+}
+
+fn zero_jitter() -> Jitter {
+    Jitter(0.0)
+}
+
+/// Grading of a box towards a plane or a disc.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename = "Grading")]
+pub enum GradingSpec {
+    /// Towards the plane x[axis] = at; axis is "x", "y" or "z".
+    Plane { axis: Axis, at: f64, ratio: Ratio },
+    /// Towards a disc of `radius` about `center` with normal along `axis`.
+    Disc { axis: Axis, center: [f64; 3], radius: Positive, ratio: Ratio },
+}
+
+/// A coordinate axis.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum Axis {
+    #[serde(rename = "x")]
+    X,
+    #[serde(rename = "y")]
+    Y,
+    #[serde(rename = "z")]
+    Z,
+}
+
+impl Axis {
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+}
+
+/// An isotropic elastic material for a region ("*" for every region not named elsewhere).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Material")]
+pub struct MaterialSpec {
+    pub region: String,
+    /// kg/m³
+    pub density: Positive,
+    /// Young's modulus, Pa
+    pub young: Positive,
+    pub poisson: PoissonRatio,
+}
+
+/// Strain measure of the tetrahedra.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum Strain {
+    /// Green–Lagrange with St Venant–Kirchhoff (rotation-correct; default).
+    #[default]
+    GreenLagrange,
+    /// Infinitesimal strain (linear elasticity; for verification).
+    Small,
+}
+
+/// Damping of the nodal equation M ẍ + C ẋ = F.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Default)]
+#[serde(rename = "Damping")]
+pub enum DampingSpec {
+    /// No damping (dynamics). Default.
+    #[default]
+    None,
+    /// The seed paper's critical damping μ = 2h√(ρE) per element (dynamic relaxation).
+    Seed,
+    /// A fraction of critical damping of the fundamental mode (1 is the fastest relaxation).
+    Critical(DampingFraction),
+    /// A mass-proportional rate α (1/s): C = αM.
+    Rate(NonNegative),
+}
+
+/// An initial (in-situ) stress in a region, tension positive (Pa), in Voigt order
+/// (xx, yy, zz, yz, xz, xy). Compression is negative: e.g. (-10e6, -10e6, -20e6, 0, 0, 0).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InSitu {
+    pub region: String,
+    pub stress: [f64; 6],
+}
+
+/// A time amplitude a(t): the applied value is value·a(t).
+#[derive(Clone, Debug, Deserialize, PartialEq, Default)]
+#[serde(rename = "Amplitude")]
+pub enum AmplitudeSpec {
+    #[default]
+    Constant,
+    Ramp { duration: Positive },
+    SmoothRamp { duration: Positive },
+    Hann { duration: Positive },
+    Table(Vec<(f64, f64)>),
+}
+
+/// A boundary condition on a named surface or a box face (`xmin` … `zmax` of the mesh's bounding
+/// box when the mesh has no surface of that name).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub enum Boundary {
+    /// Zero velocity on the listed axes, e.g. axes: "xyz" or "z".
+    Fixed { on: String, axes: String },
+    /// Prescribed velocity (m/s) on the listed axes: (value + gradient·X)·a(t), with X the
+    /// reference position of the node and `gradient` an optional velocity gradient (1/s).
+    Velocity {
+        on: String,
+        axes: String,
+        #[serde(default)]
+        value: [f64; 3],
+        #[serde(default)]
+        gradient: Option<[[f64; 3]; 3]>,
+        #[serde(default)]
+        amplitude: AmplitudeSpec,
+    },
+    /// A traction vector (Pa) per unit reference area.
+    Traction {
+        on: String,
+        value: [f64; 3],
+        #[serde(default)]
+        amplitude: AmplitudeSpec,
+    },
+    /// A normal pressure (Pa, positive pushes into the body), following the deformed surface.
+    Pressure {
+        on: String,
+        value: f64,
+        #[serde(default)]
+        amplitude: AmplitudeSpec,
+    },
+}
+
+impl Boundary {
+    pub fn on(&self) -> &str {
+        match self {
+            Boundary::Fixed { on, .. }
+            | Boundary::Velocity { on, .. }
+            | Boundary::Traction { on, .. }
+            | Boundary::Pressure { on, .. } => on,
+        }
+    }
+}
+
+/// How long to run and how big a step to take.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Time")]
+pub struct TimeSpec {
+    /// End time (s). Give `end` or `steps` (or both: the first reached stops the run).
+    #[serde(default)]
+    pub end: Option<Positive>,
+    /// Number of steps.
+    #[serde(default)]
+    pub steps: Option<u64>,
+    /// Safety factor on the computed stable step, in (0, 1]; default 0.5.
+    #[serde(default = "half")]
+    pub safety: StepFactor,
+}
+
+/// What to write and how often.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Output")]
+pub struct OutputSpec {
+    /// Output folder, relative to the working directory (created if needed).
+    #[serde(default = "out_dir")]
+    pub dir: String,
+    /// Write every `interval` seconds of simulated time…
+    #[serde(default)]
+    pub interval: Option<Positive>,
+    /// …or every `every` steps. With neither, 20 outputs over the run.
+    #[serde(default)]
+    pub every: Option<u64>,
+    /// Write VTU/PVD fields.
+    #[serde(default = "yes")]
+    pub vtu: bool,
+    /// Write the CSV time series.
+    #[serde(default = "yes")]
+    pub series: bool,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec { dir: out_dir(), interval: None, every: None, vtu: true, series: true }
+    }
+}

@@ -1,0 +1,242 @@
+//! The run driver: scene → model → steps → VTU/PVD/CSV output, with a summary at the end.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use hfdem_coupling::{Instability, Model};
+use hfdem_io::{Cells, CsvSeries, DataArray, Grid, IoError, Pvd, ensure_writable_dir, write_vtu};
+use hfdem_scene::{Built, SceneError};
+
+/// Errors of a run: the scene, the model, the output, or an instability.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Io(#[from] IoError),
+    #[error("{0}; outputs written so far are kept in {1}")]
+    Unstable(Instability, PathBuf),
+}
+
+/// Options of a run that are not part of the scene.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Override of the scene's output folder.
+    pub output_dir: Option<PathBuf>,
+    /// Show no progress bar.
+    pub quiet: bool,
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub time: f64,
+    pub dt: f64,
+    pub stable_dt: f64,
+    pub wall_s: f64,
+    pub outputs: usize,
+    pub output_dir: PathBuf,
+    pub tets: usize,
+    pub nodes: usize,
+    pub kinetic_energy: f64,
+    pub strain_energy: f64,
+    pub external_work: f64,
+    pub damping_dissipation: f64,
+}
+
+impl std::fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "finished: {} steps to t = {:.6e} s in {:.2} s wall", self.steps, self.time, self.wall_s)?;
+        writeln!(f, "model:    {} tetrahedra, {} nodes; Δt = {:.4e} s (stable limit {:.4e} s)", self.tets, self.nodes, self.dt, self.stable_dt)?;
+        writeln!(
+            f,
+            "energy:   kinetic {:.4e} J, strain {:.4e} J, damped {:.4e} J, external work {:.4e} J",
+            self.kinetic_energy, self.strain_energy, self.damping_dissipation, self.external_work
+        )?;
+        write!(f, "output:   {} snapshots in {} (open run.pvd in ParaView)", self.outputs, self.output_dir.display())
+    }
+}
+
+/// Parses and builds a scene from text; `path` names it in errors and anchors relative paths.
+pub fn prepare(text: &str, path: &Path) -> Result<(Built, Model), RunError> {
+    let scene = hfdem_scene::parse(text, path)?;
+    let built = hfdem_scene::build(&scene, text, path)?;
+    let model = Model::new(built.mesh.clone(), built.config.clone()).map_err(|source| SceneError::Model { path: path.to_path_buf(), source })?;
+    Ok((built, model))
+}
+
+/// Reads a scene file and runs it.
+pub fn run_scene_file(path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+    run_scene_text(&text, path, opts)
+}
+
+/// Runs scene text (e.g. the built-in default scene).
+pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    let (built, model) = prepare(text, path)?;
+    let dir = opts.output_dir.clone().unwrap_or_else(|| PathBuf::from(&built.output.dir));
+    // Refuse an unwritable folder before any step is taken.
+    ensure_writable_dir(&dir)?;
+    Runner::new(model, &built, dir).run(!opts.quiet)
+}
+
+/// The number of steps a run takes, from the end time and/or the step count.
+pub fn planned_steps(built: &Built, dt: f64) -> u64 {
+    let by_time = built.end.map(|e| (e / dt - 1e-9).ceil().max(1.0) as u64);
+    match (by_time, built.steps) {
+        (Some(a), Some(b)) => a.min(b),
+        (Some(a), None) => a,
+        (None, Some(b)) => b,
+        (None, None) => 0,
+    }
+}
+
+/// Steps a model and writes its outputs.
+pub struct Runner {
+    pub model: Model,
+    dir: PathBuf,
+    total: u64,
+    every: u64,
+    vtu: bool,
+    series_on: bool,
+    pvd: Pvd,
+    series: CsvSeries,
+    outputs: usize,
+}
+
+impl Runner {
+    pub fn new(model: Model, built: &Built, dir: PathBuf) -> Runner {
+        let dt = model.dt();
+        let total = planned_steps(built, dt);
+        let every = match (built.output.every, built.output.interval) {
+            (Some(n), _) => n.max(1),
+            (None, Some(iv)) => ((iv.0 / dt).round() as u64).max(1),
+            (None, None) => (total / 20).max(1),
+        };
+        let mut header: Vec<String> = ["time", "step", "kinetic_energy", "strain_energy", "external_work", "damping_dissipation"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        for c in &model.integrator.constraints {
+            for ax in ["x", "y", "z"] {
+                header.push(format!("reaction_{}_{ax}", c.name));
+            }
+        }
+        Runner {
+            model,
+            dir,
+            total,
+            every,
+            vtu: built.output.vtu,
+            series_on: built.output.series,
+            pvd: Pvd::default(),
+            series: CsvSeries::new(header),
+            outputs: 0,
+        }
+    }
+
+    fn write_output(&mut self) -> Result<(), IoError> {
+        let m = &self.model;
+        if self.series_on {
+            let mut row = vec![
+                m.time(),
+                m.integrator.steps as f64,
+                m.kinetic_energy(),
+                m.strain_energy(),
+                m.integrator.energy.external_work,
+                m.integrator.energy.damping_dissipation,
+            ];
+            for r in &m.integrator.reactions {
+                row.extend_from_slice(r);
+            }
+            self.series.push(row);
+            self.series.write(self.dir.join("series.csv"))?;
+        }
+        if self.vtu {
+            let file = format!("fields_{:05}.vtu", self.outputs);
+            write_vtu(self.dir.join(&file), &fields_grid(m))?;
+            self.pvd.add(m.time(), file, 0);
+            self.pvd.write(self.dir.join("run.pvd"))?;
+        }
+        self.outputs += 1;
+        Ok(())
+    }
+
+    /// Runs all steps, writing output every interval and at the end.
+    pub fn run(mut self, progress: bool) -> Result<RunSummary, RunError> {
+        let start = Instant::now();
+        let bar = if progress && self.total > 0 {
+            let b = indicatif::ProgressBar::new(self.total);
+            if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}") {
+                b.set_style(style);
+            }
+            Some(b)
+        } else {
+            None
+        };
+        self.write_output()?;
+        for s in 1..=self.total {
+            self.model.step();
+            if s % self.every == 0 || s == self.total {
+                if let Err(e) = self.model.check() {
+                    // Keep what was written and add the state that failed, for diagnosis.
+                    let _ = self.write_output();
+                    if let Some(b) = &bar {
+                        b.abandon();
+                    }
+                    return Err(RunError::Unstable(e, self.dir.clone()));
+                }
+                self.write_output()?;
+                if let Some(b) = &bar {
+                    b.set_position(s);
+                }
+            }
+        }
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        let m = &self.model;
+        Ok(RunSummary {
+            steps: m.integrator.steps,
+            time: m.time(),
+            dt: m.dt(),
+            stable_dt: m.stable_dt(),
+            wall_s: start.elapsed().as_secs_f64(),
+            outputs: self.outputs,
+            output_dir: self.dir.clone(),
+            tets: m.tets.len(),
+            nodes: m.state.len(),
+            kinetic_energy: m.kinetic_energy(),
+            strain_energy: m.strain_energy(),
+            external_work: m.integrator.energy.external_work,
+            damping_dissipation: m.integrator.energy.damping_dissipation,
+        })
+    }
+}
+
+/// The tetrahedron fields of a model as a VTU grid: reference points with displacement and
+/// velocity; stress (9 components), von Mises stress and region per cell.
+pub fn fields_grid(m: &Model) -> Grid<'_> {
+    let n = m.state.len();
+    let mut disp = Vec::with_capacity(3 * n);
+    for i in 0..n {
+        disp.extend_from_slice(&m.state.displacement(i));
+    }
+    let vel: Vec<f64> = m.state.velocity.iter().flatten().copied().collect();
+    let stress = m.tets.cauchy_stress(&m.state.position);
+    let mut full = Vec::with_capacity(9 * stress.len());
+    let mut mises = Vec::with_capacity(stress.len());
+    for s in &stress {
+        full.extend_from_slice(&[s[0], s[5], s[4], s[5], s[1], s[3], s[4], s[3], s[2]]);
+        let d = (s[0] - s[1]).powi(2) + (s[1] - s[2]).powi(2) + (s[2] - s[0]).powi(2);
+        mises.push((0.5 * d + 3.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5])).sqrt());
+    }
+    let region: Vec<i32> = m.mesh.tet_region.iter().map(|&r| r as i32).collect();
+    Grid {
+        points: &m.state.reference,
+        cells: Cells::Tetra(&m.tets.nodes),
+        point_data: vec![DataArray::f64("displacement", 3, disp), DataArray::f64("velocity", 3, vel)],
+        cell_data: vec![DataArray::f64("stress", 9, full), DataArray::f64("von_mises", 1, mises), DataArray::i32("region", 1, region)],
+    }
+}
