@@ -1,1 +1,113 @@
+//! # hfdem-analytic — closed-form reference solutions
+//!
+//! This crate owns the exact and closed-form solutions that verify hfdem: elastic stress for a
+//! uniform deformation (linear and St Venant–Kirchhoff), elastic wave speeds and the uniaxial
+//! relations between modulus, Poisson's ratio and the measured stress and strains. Later issues add
+//! seepage (erfc, Thiem, Terzaghi), fracture (Sneddon) and propagation (Savitski & Detournay)
+//! solutions here. Each function cites its source.
+//!
+//! It depends on no other hfdem crate, so tests and `cargo xtask verify` compare against it
+//! independently of the solver.
+//!
+//! ```
+//! let cp = hfdem_analytic::p_wave_speed(2500.0, 20e9, 0.25);
+//! assert!((cp - (24e9f64 / 2500.0).sqrt()).abs() < 1e-9);
+//! ```
 
+/// A 3×3 matrix, row-major.
+pub type Mat3 = [[f64; 3]; 3];
+
+/// Lamé constants (λ, G) of E (Pa) and ν.
+pub fn lame(young: f64, poisson: f64) -> (f64, f64) {
+    let g = young / (2.0 * (1.0 + poisson));
+    let lam = young * poisson / ((1.0 + poisson) * (1.0 - 2.0 * poisson));
+    (lam, g)
+}
+
+/// P-wave speed in an unbounded solid (1D strain): c_p = √((λ+2G)/ρ) (m/s).
+pub fn p_wave_speed(density: f64, young: f64, poisson: f64) -> f64 {
+    let (lam, g) = lame(young, poisson);
+    ((lam + 2.0 * g) / density).sqrt()
+}
+
+/// Linear elastic stress σ = λ tr(ε) I + 2G ε for the displacement gradient ∇u (Voigt xx, yy, zz,
+/// yz, xz, xy).
+pub fn linear_stress(grad_u: &Mat3, young: f64, poisson: f64) -> [f64; 6] {
+    let (lam, g) = lame(young, poisson);
+    let e = |i: usize, j: usize| 0.5 * (grad_u[i][j] + grad_u[j][i]);
+    let tr = e(0, 0) + e(1, 1) + e(2, 2);
+    [
+        lam * tr + 2.0 * g * e(0, 0),
+        lam * tr + 2.0 * g * e(1, 1),
+        lam * tr + 2.0 * g * e(2, 2),
+        2.0 * g * e(1, 2),
+        2.0 * g * e(0, 2),
+        2.0 * g * e(0, 1),
+    ]
+}
+
+/// Cauchy stress of the St Venant–Kirchhoff solid for a uniform deformation gradient F:
+/// σ = J⁻¹ F S Fᵀ, S = λ tr(E) I + 2G E, E = ½(FᵀF − I) (Voigt order).
+pub fn svk_cauchy_stress(f: &Mat3, young: f64, poisson: f64) -> [f64; 6] {
+    let (lam, g) = lame(young, poisson);
+    let mut e = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            e[i][j] = 0.5 * (0..3).map(|k| f[k][i] * f[k][j]).sum::<f64>();
+        }
+        e[i][i] -= 0.5;
+    }
+    let tr = e[0][0] + e[1][1] + e[2][2];
+    let mut s = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            s[i][j] = 2.0 * g * e[i][j] + if i == j { lam * tr } else { 0.0 };
+        }
+    }
+    let j = f[0][0] * (f[1][1] * f[2][2] - f[1][2] * f[2][1]) - f[0][1] * (f[1][0] * f[2][2] - f[1][2] * f[2][0])
+        + f[0][2] * (f[1][0] * f[2][1] - f[1][1] * f[2][0]);
+    let mut sig = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for l in 0..3 {
+            let mut acc = 0.0;
+            for a in 0..3 {
+                for b in 0..3 {
+                    acc += f[i][a] * s[a][b] * f[l][b];
+                }
+            }
+            sig[i][l] = acc / j;
+        }
+    }
+    [sig[0][0], sig[1][1], sig[2][2], sig[1][2], sig[0][2], sig[0][1]]
+}
+
+/// Uniaxial stress test: Young's modulus E = σ_axial/ε_axial and Poisson's ratio
+/// ν = −ε_lateral/ε_axial from measured axial stress and strains (Hooke's law in uniaxial stress).
+pub fn uniaxial_moduli(axial_stress: f64, axial_strain: f64, lateral_strain: f64) -> (f64, f64) {
+    (axial_stress / axial_strain, -lateral_strain / axial_strain)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn svk_reduces_to_linear_for_small_strain() {
+        let h = 1e-7;
+        let gu = [[h, 2.0 * h, 0.0], [0.0, -h, 0.5 * h], [h, 0.0, 3.0 * h]];
+        let f = [[1.0 + gu[0][0], gu[0][1], gu[0][2]], [gu[1][0], 1.0 + gu[1][1], gu[1][2]], [gu[2][0], gu[2][1], 1.0 + gu[2][2]]];
+        let a = linear_stress(&gu, 10e9, 0.3);
+        let b = svk_cauchy_stress(&f, 10e9, 0.3);
+        for k in 0..6 {
+            assert!((a[k] - b[k]).abs() < 1e-5 * 10e9 * h, "{k}: {} vs {}", a[k], b[k]);
+        }
+    }
+
+    #[test]
+    fn uniaxial_stress_recovers_hooke() {
+        let (e, nu) = (30e9, 0.2);
+        let eps = -1e-4;
+        let (em, num) = uniaxial_moduli(e * eps, eps, -nu * eps);
+        assert!((em - e).abs() < 1e-3 && (num - nu).abs() < 1e-15);
+    }
+}
