@@ -47,14 +47,27 @@ pub struct RunSummary {
 
 impl std::fmt::Display for RunSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "finished: {} steps to t = {:.6e} s in {:.2} s wall", self.steps, self.time, self.wall_s)?;
-        writeln!(f, "model:    {} tetrahedra, {} nodes; Δt = {:.4e} s (stable limit {:.4e} s)", self.tets, self.nodes, self.dt, self.stable_dt)?;
+        writeln!(
+            f,
+            "finished: {} steps to t = {:.6e} s in {:.2} s wall",
+            self.steps, self.time, self.wall_s
+        )?;
+        writeln!(
+            f,
+            "model:    {} tetrahedra, {} nodes; Δt = {:.4e} s (stable limit {:.4e} s)",
+            self.tets, self.nodes, self.dt, self.stable_dt
+        )?;
         writeln!(
             f,
             "energy:   kinetic {:.4e} J, strain {:.4e} J, damped {:.4e} J, external work {:.4e} J",
             self.kinetic_energy, self.strain_energy, self.damping_dissipation, self.external_work
         )?;
-        write!(f, "output:   {} snapshots in {} (open run.pvd in ParaView)", self.outputs, self.output_dir.display())
+        write!(
+            f,
+            "output:   {} snapshots in {} (open run.pvd in ParaView)",
+            self.outputs,
+            self.output_dir.display()
+        )
     }
 }
 
@@ -62,20 +75,31 @@ impl std::fmt::Display for RunSummary {
 pub fn prepare(text: &str, path: &Path) -> Result<(Built, Model), RunError> {
     let scene = hfdem_scene::parse(text, path)?;
     let built = hfdem_scene::build(&scene, text, path)?;
-    let model = Model::new(built.mesh.clone(), built.config.clone()).map_err(|source| SceneError::Model { path: path.to_path_buf(), source })?;
+    let model = Model::new(built.mesh.clone(), built.config.clone()).map_err(|source| {
+        SceneError::Model {
+            path: path.to_path_buf(),
+            source,
+        }
+    })?;
     Ok((built, model))
 }
 
 /// Reads a scene file and runs it.
 pub fn run_scene_file(path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     run_scene_text(&text, path, opts)
 }
 
 /// Runs scene text (e.g. the built-in default scene).
 pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let (built, model) = prepare(text, path)?;
-    let dir = opts.output_dir.clone().unwrap_or_else(|| PathBuf::from(&built.output.dir));
+    let dir = opts
+        .output_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&built.output.dir));
     // Refuse an unwritable folder before any step is taken.
     ensure_writable_dir(&dir)?;
     Runner::new(model, &built, dir).run(!opts.quiet)
@@ -114,10 +138,17 @@ impl Runner {
             (None, Some(iv)) => ((iv.0 / dt).round() as u64).max(1),
             (None, None) => (total / 20).max(1),
         };
-        let mut header: Vec<String> = ["time", "step", "kinetic_energy", "strain_energy", "external_work", "damping_dissipation"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let mut header: Vec<String> = [
+            "time",
+            "step",
+            "kinetic_energy",
+            "strain_energy",
+            "external_work",
+            "damping_dissipation",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         for c in &model.integrator.constraints {
             for ax in ["x", "y", "z"] {
                 header.push(format!("reaction_{}_{ax}", c.name));
@@ -168,7 +199,9 @@ impl Runner {
         let start = Instant::now();
         let bar = if progress && self.total > 0 {
             let b = indicatif::ProgressBar::new(self.total);
-            if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}") {
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}",
+            ) {
                 b.set_style(style);
             }
             Some(b)
@@ -236,7 +269,14 @@ pub fn fields_grid(m: &Model) -> Grid<'_> {
     Grid {
         points: &m.state.reference,
         cells: Cells::Tetra(&m.tets.nodes),
-        point_data: vec![DataArray::f64("displacement", 3, disp), DataArray::f64("velocity", 3, vel)],
-        cell_data: vec![DataArray::f64("stress", 9, full), DataArray::f64("von_mises", 1, mises), DataArray::i32("region", 1, region)],
+        point_data: vec![
+            DataArray::f64("displacement", 3, disp),
+            DataArray::f64("velocity", 3, vel),
+        ],
+        cell_data: vec![
+            DataArray::f64("stress", 9, full),
+            DataArray::f64("von_mises", 1, mises),
+            DataArray::i32("region", 1, region),
+        ],
     }
 }

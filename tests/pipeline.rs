@@ -14,7 +14,14 @@ fn temp(name: &str) -> PathBuf {
 
 fn err_of(text: &str, path: &Path) -> String {
     let out = temp("err-out");
-    match run_scene_text(text, path, &RunOptions { output_dir: Some(out), quiet: true }) {
+    match run_scene_text(
+        text,
+        path,
+        &RunOptions {
+            output_dir: Some(out),
+            quiet: true,
+        },
+    ) {
         Ok(_) => panic!("scene was accepted:\n{text}"),
         Err(e) => e.to_string(),
     }
@@ -39,36 +46,78 @@ fn b64_len(s: &str) -> usize {
 #[test]
 fn default_scene_writes_a_pvd_of_whole_vtu_files() {
     let out = temp("default");
-    let summary = run_scene_text(hfdem::DEFAULT_SCENE, Path::new("default.ron"), &RunOptions { output_dir: Some(out.clone()), quiet: true }).unwrap();
+    let summary = run_scene_text(
+        hfdem::DEFAULT_SCENE,
+        Path::new("default.ron"),
+        &RunOptions {
+            output_dir: Some(out.clone()),
+            quiet: true,
+        },
+    )
+    .unwrap();
     assert!(summary.steps > 100);
     let pvd = std::fs::read_to_string(out.join("run.pvd")).unwrap();
-    let files: Vec<&str> = pvd.split("file=\"").skip(1).map(|s| s.split('"').next().unwrap()).collect();
+    let files: Vec<&str> = pvd
+        .split("file=\"")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap())
+        .collect();
     assert_eq!(files.len(), summary.outputs);
     for f in &files {
         let vtu = std::fs::read_to_string(out.join(f)).unwrap();
         assert!(vtu.trim_end().ends_with("</VTKFile>"), "{f} is not whole");
         // the connectivity block holds 4 Int64 per tetrahedron
-        let conn = vtu.split("Name=\"connectivity\" format=\"binary\">").nth(1).unwrap().split("</DataArray>").next().unwrap();
+        let conn = vtu
+            .split("Name=\"connectivity\" format=\"binary\">")
+            .nth(1)
+            .unwrap()
+            .split("</DataArray>")
+            .next()
+            .unwrap();
         assert_eq!(b64_len(conn), summary.tets * 4 * 8);
     }
     // No temporary file is left behind.
-    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e.unwrap().path().to_string_lossy().ends_with(".tmp")));
+    assert!(
+        std::fs::read_dir(&out).unwrap().all(|e| !e
+            .unwrap()
+            .path()
+            .to_string_lossy()
+            .ends_with(".tmp"))
+    );
     // Static equilibrium of the loaded block: the floor reaction balances 10 MPa on 1 m²
     // (to the 1e-4 area change of the follower pressure under lateral expansion ν ε).
     let csv = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let last: Vec<f64> = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
     let rz = last[header.iter().position(|h| *h == "reaction_zmin_z").unwrap()];
     assert!((rz - 10e6).abs() < 3e-4 * 10e6, "floor reaction {rz}");
     // Energy balance W_ext = U + K + D to 1 %.
-    let balance = summary.external_work - summary.strain_energy - summary.kinetic_energy - summary.damping_dissipation;
-    assert!(balance.abs() < 1e-2 * summary.external_work, "energy balance off by {balance} J");
+    let balance = summary.external_work
+        - summary.strain_energy
+        - summary.kinetic_energy
+        - summary.damping_dissipation;
+    assert!(
+        balance.abs() < 1e-2 * summary.external_work,
+        "energy balance off by {balance} J"
+    );
 }
 
 #[test]
 fn missing_mesh_file_is_named() {
-    let e = err_of(&scene("File(path: \"no/such.msh\")", ROCK, ""), Path::new("s.ron"));
-    assert!(e.contains("s.ron:2:") && e.contains("no/such.msh does not exist"), "{e}");
+    let e = err_of(
+        &scene("File(path: \"no/such.msh\")", ROCK, ""),
+        Path::new("s.ron"),
+    );
+    assert!(
+        e.contains("s.ron:2:") && e.contains("no/such.msh does not exist"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -77,23 +126,44 @@ fn truncated_mesh_is_refused_with_file_and_line() {
     let src = hfdem::mesh::gmsh::fixture_dir().join("two_boxes_v22.msh");
     let bytes = std::fs::read(src).unwrap();
     std::fs::write(dir.join("cut.msh"), &bytes[..bytes.len() / 2]).unwrap();
-    let e = err_of(&scene("File(path: \"cut.msh\")", ROCK, ""), &dir.join("s.ron"));
+    let e = err_of(
+        &scene("File(path: \"cut.msh\")", ROCK, ""),
+        &dir.join("s.ron"),
+    );
     // file and line of the cut: "…/cut.msh:LINE: …"
     let after = e.split("cut.msh:").nth(1).unwrap_or("");
     let line: String = after.chars().take_while(|c| c.is_ascii_digit()).collect();
-    assert!(!line.is_empty() && after[line.len()..].starts_with(':'), "{e}");
+    assert!(
+        !line.is_empty() && after[line.len()..].starts_with(':'),
+        "{e}"
+    );
 }
 
 #[test]
 fn physical_group_absent_from_the_mesh_is_refused_with_the_choices() {
     let dir = temp("group");
-    std::fs::copy(hfdem::mesh::gmsh::fixture_dir().join("two_boxes_v41.msh"), dir.join("m.msh")).unwrap();
-    let text = scene("File(path: \"m.msh\")", "Material(region: \"granite\", density: 2700, young: 20e9, poisson: 0.25)", "");
+    std::fs::copy(
+        hfdem::mesh::gmsh::fixture_dir().join("two_boxes_v41.msh"),
+        dir.join("m.msh"),
+    )
+    .unwrap();
+    let text = scene(
+        "File(path: \"m.msh\")",
+        "Material(region: \"granite\", density: 2700, young: 20e9, poisson: 0.25)",
+        "",
+    );
     let e = err_of(&text, &dir.join("s.ron"));
-    assert!(e.contains("s.ron:3:") && e.contains("region \"granite\" is not in the mesh; regions: lower, upper"), "{e}");
+    assert!(
+        e.contains("s.ron:3:")
+            && e.contains("region \"granite\" is not in the mesh; regions: lower, upper"),
+        "{e}"
+    );
     let text = scene("File(path: \"m.msh\")", ROCK, "").replace("on: \"zmin\"", "on: \"roof\"");
     let e = err_of(&text, &dir.join("s.ron"));
-    assert!(e.contains("surface \"roof\" is not in the mesh; surfaces: bottom, top, xmin"), "{e}");
+    assert!(
+        e.contains("surface \"roof\" is not in the mesh; surfaces: bottom, top, xmin"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -101,7 +171,10 @@ fn zero_volume_tetrahedron_is_refused_with_its_number() {
     let dir = temp("flat");
     let msh = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n5\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n5 1 1 0\n$EndNodes\n$Elements\n2\n1 4 2 1 1 1 2 3 4\n2 4 2 1 1 1 2 3 5\n$EndElements\n";
     std::fs::write(dir.join("flat.msh"), msh).unwrap();
-    let e = err_of(&scene("File(path: \"flat.msh\")", ROCK, ""), &dir.join("s.ron"));
+    let e = err_of(
+        &scene("File(path: \"flat.msh\")", ROCK, ""),
+        &dir.join("s.ron"),
+    );
     assert!(e.contains("tetrahedron 1 is degenerate"), "{e}");
 }
 
@@ -115,7 +188,12 @@ fn impossible_material_values_are_refused_at_their_line_and_column() {
         ("density: 0", "Positive 0 is not allowed"),
     ] {
         let key = bad.split(':').next().unwrap();
-        let good = ROCK.split(", ").find(|s| s.starts_with(key)).unwrap().trim_end_matches(')').to_string();
+        let good = ROCK
+            .split(", ")
+            .find(|s| s.starts_with(key))
+            .unwrap()
+            .trim_end_matches(')')
+            .to_string();
         let material = ROCK.replace(&good, bad);
         let text = scene(BOX, &material, "");
         let e = err_of(&text, Path::new("m.ron"));
@@ -126,7 +204,10 @@ fn impossible_material_values_are_refused_at_their_line_and_column() {
 #[test]
 fn step_factor_above_one_is_refused() {
     let e = err_of(&scene(BOX, ROCK, ", safety: 1.5"), Path::new("t.ron"));
-    assert!(e.starts_with("t.ron:5:") && e.contains("above 1 the explicit scheme is unstable"), "{e}");
+    assert!(
+        e.starts_with("t.ron:5:") && e.contains("above 1 the explicit scheme is unstable"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -134,7 +215,10 @@ fn unknown_field_and_syntax_errors_give_line_and_column() {
     let text = scene(BOX, ROCK, "").replace("time: Time(", "time: Time(dt: 1e-6, ");
     let e = err_of(&text, Path::new("u.ron"));
     assert!(e.starts_with("u.ron:5:") && e.contains("dt"), "{e}");
-    let e = err_of("Scene(mesh: Box(cells: (2, 2, 2)), materials: [", Path::new("v.ron"));
+    let e = err_of(
+        "Scene(mesh: Box(cells: (2, 2, 2)), materials: [",
+        Path::new("v.ron"),
+    );
     assert!(e.starts_with("v.ron:1:"), "{e}");
 }
 
@@ -142,9 +226,20 @@ fn unknown_field_and_syntax_errors_give_line_and_column() {
 fn unwritable_output_folder_is_reported_before_the_run() {
     let text = scene(BOX, ROCK, "").replace("steps: 5", "steps: 100000000");
     let start = std::time::Instant::now();
-    let r = run_scene_text(&text, Path::new("w.ron"), &RunOptions { output_dir: Some("/proc/hfdem-no".into()), quiet: true });
+    let r = run_scene_text(
+        &text,
+        Path::new("w.ron"),
+        &RunOptions {
+            output_dir: Some("/proc/hfdem-no".into()),
+            quiet: true,
+        },
+    );
     match r {
-        Err(RunError::Io(e)) => assert!(e.to_string().contains("output folder /proc/hfdem-no cannot be written"), "{e}"),
+        Err(RunError::Io(e)) => assert!(
+            e.to_string()
+                .contains("output folder /proc/hfdem-no cannot be written"),
+            "{e}"
+        ),
         other => panic!("expected an output-folder error, got {other:?}"),
     }
     // 10⁸ steps would take minutes: the refusal came before any step.
@@ -169,7 +264,15 @@ fn intact_block_under_in_situ_stress_stays_still() {
     for _ in 0..2000 {
         model.step();
     }
-    let umax = (0..model.state.len()).map(|i| model.state.displacement(i).iter().fold(0.0f64, |a, b| a.max(b.abs()))).fold(0.0, f64::max);
+    let umax = (0..model.state.len())
+        .map(|i| {
+            model
+                .state
+                .displacement(i)
+                .iter()
+                .fold(0.0f64, |a, b| a.max(b.abs()))
+        })
+        .fold(0.0, f64::max);
     // elastic displacement scale of the in-situ stress would be σ/E·L = 1.5e-3 m
     assert!(umax < 1e-12, "drift {umax} m");
 }

@@ -7,7 +7,11 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "hfdem", version, about = "3D hydraulic fracturing by the coupled hydro-mechanical FDEM")]
+#[command(
+    name = "hfdem",
+    version,
+    about = "3D hydraulic fracturing by the coupled hydro-mechanical FDEM"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -40,8 +44,15 @@ enum Command {
 
 fn scene_text(scene: &Option<PathBuf>) -> anyhow::Result<(String, PathBuf)> {
     match scene {
-        Some(p) => Ok((std::fs::read_to_string(p).with_context(|| format!("cannot read scene file {}", p.display()))?, p.clone())),
-        None => Ok((hfdem::DEFAULT_SCENE.to_string(), PathBuf::from("<built-in default scene>"))),
+        Some(p) => Ok((
+            std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read scene file {}", p.display()))?,
+            p.clone(),
+        )),
+        None => Ok((
+            hfdem::DEFAULT_SCENE.to_string(),
+            PathBuf::from("<built-in default scene>"),
+        )),
     }
 }
 
@@ -58,24 +69,49 @@ fn main() -> ExitCode {
 fn real_main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, output, quiet } => {
+        Command::Run {
+            scene,
+            output,
+            quiet,
+        } => {
             let (text, path) = scene_text(&scene)?;
-            let opts = hfdem::run::RunOptions { output_dir: output, quiet };
+            let opts = hfdem::run::RunOptions {
+                output_dir: output,
+                quiet,
+            };
             let summary = hfdem::run::run_scene_text(&text, &path, &opts)?;
             println!("{summary}");
         }
         Command::Check { scene } => {
             let (text, path) = scene_text(&scene)?;
             let (built, model) = hfdem::run::prepare(&text, &path)?;
-            let q = hfdem::mesh::quality::report(&model.mesh, hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG);
+            let q = hfdem::mesh::quality::report(
+                &model.mesh,
+                hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG,
+            );
             println!("scene:       {}", path.display());
-            println!("model:       {} nodes, {} tetrahedra, 0 joints", model.state.len(), model.tets.len());
+            println!(
+                "model:       {} nodes, {} tetrahedra, 0 joints",
+                model.state.len(),
+                model.tets.len()
+            );
             println!("regions:     {}", model.mesh.regions.join(", "));
             println!("modules:     {}", model.modules().join(", "));
-            println!("stable Δt:   {:.4e} s (tetrahedra, damping included)", model.stable_dt());
+            println!(
+                "stable Δt:   {:.4e} s (tetrahedra, damping included)",
+                model.stable_dt()
+            );
             println!("Δt in use:   {:.4e} s", model.dt());
-            println!("steps:       {}", hfdem::run::planned_steps(&built, model.dt()));
-            println!("min dihedral {:.2}°, max aspect {:.2}, slivers: {}", q.min_dihedral_deg, q.max_aspect, q.slivers.len());
+            println!(
+                "steps:       {}",
+                hfdem::run::planned_steps(&built, model.dt())
+            );
+            println!(
+                "min dihedral {:.2}°, max aspect {:.2}, slivers: {}",
+                q.min_dihedral_deg,
+                q.max_aspect,
+                q.slivers.len()
+            );
             println!("ok");
         }
         Command::MeshInfo { file } => {
@@ -86,7 +122,10 @@ fn real_main() -> anyhow::Result<()> {
             println!("bounds:      {lo:?} .. {hi:?} m");
             println!("regions:     {}", mesh.regions.join(", "));
             println!("surfaces:    {}", mesh.surfaces.join(", "));
-            println!("{}", hfdem::mesh::quality::report(&mesh, hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG));
+            println!(
+                "{}",
+                hfdem::mesh::quality::report(&mesh, hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG)
+            );
         }
     }
     Ok(())

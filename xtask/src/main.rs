@@ -67,7 +67,10 @@ struct Record {
 }
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
 }
 
 fn main() -> Result<()> {
@@ -105,21 +108,41 @@ fn verify(args: &[String]) -> Result<()> {
     let mut report = String::from("# hfdem verification report\n\n");
     let mut found = false;
     for file in &files {
-        let name = file.file_stem().and_then(|s| s.to_str()).unwrap_or("?").to_string();
+        let name = file
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("?")
+            .to_string();
         if only.as_ref().is_some_and(|o| *o != name) {
             continue;
         }
         found = true;
         let text = std::fs::read_to_string(file)?;
-        let options = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
-        let case: Case = options.from_str(&text).map_err(|e| anyhow::anyhow!("{}:{}: {}", file.display(), e.span.start, e.code))?;
-        report.push_str(&format!("## {name}\n\n{}\n\nClosed form: {}\n\n", case.description, case.closed_form));
+        let options = ron::Options::default().with_default_extension(
+            ron::extensions::Extensions::IMPLICIT_SOME
+                | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+        );
+        let case: Case = options
+            .from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}:{}: {}", file.display(), e.span.start, e.code))?;
+        report.push_str(&format!(
+            "## {name}\n\n{}\n\nClosed form: {}\n\n",
+            case.description, case.closed_form
+        ));
         report.push_str("| resolution | elements | steps | wall (s) | threads | metrics | tolerance | pass |\n|---|---|---|---|---|---|---|---|\n");
-        let resolutions: Vec<&Resolution> = if quick { case.resolutions.iter().take(1).collect() } else { case.resolutions.iter().collect() };
+        let resolutions: Vec<&Resolution> = if quick {
+            case.resolutions.iter().take(1).collect()
+        } else {
+            case.resolutions.iter().collect()
+        };
         for res in resolutions {
             let rec = run_case(&name, &case, res, &text, file)?;
-            let fmt = |m: &BTreeMap<String, f64>| m.iter().map(|(k, v)| format!("{k} = {v:.3e}")).collect::<Vec<_>>().join(", ");
+            let fmt = |m: &BTreeMap<String, f64>| {
+                m.iter()
+                    .map(|(k, v)| format!("{k} = {v:.3e}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
             println!(
                 "{:<10} {:<8} {:>7} tets {:>7} steps {:>8.2} s  {}  [{}]",
                 rec.case,
@@ -146,15 +169,30 @@ fn verify(args: &[String]) -> Result<()> {
         report.push('\n');
     }
     if !found {
-        bail!("no verification case named {:?} in {}", only.unwrap_or_default(), dir.display());
+        bail!(
+            "no verification case named {:?} in {}",
+            only.unwrap_or_default(),
+            dir.display()
+        );
     }
     let out = root().join("target").join("verify");
     std::fs::create_dir_all(&out)?;
     let json_path = json.unwrap_or_else(|| out.join("results.json"));
-    hfdem::io::write_atomic(&json_path, serde_json::to_string_pretty(&records)?.as_bytes())?;
+    hfdem::io::write_atomic(
+        &json_path,
+        serde_json::to_string_pretty(&records)?.as_bytes(),
+    )?;
     hfdem::io::write_atomic(out.join("report.md"), report.as_bytes())?;
-    let failed: Vec<String> = records.iter().filter(|r| !r.pass).map(|r| format!("{}/{}", r.case, r.resolution)).collect();
-    println!("results: {}  report: {}", json_path.display(), out.join("report.md").display());
+    let failed: Vec<String> = records
+        .iter()
+        .filter(|r| !r.pass)
+        .map(|r| format!("{}/{}", r.case, r.resolution))
+        .collect();
+    println!(
+        "results: {}  report: {}",
+        json_path.display(),
+        out.join("report.md").display()
+    );
     let passed = records.len() - failed.len();
     println!("verify: {passed} passed, {} failed", failed.len());
     if !failed.is_empty() {
@@ -171,7 +209,8 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
     }
     let start = Instant::now();
     let built = hfdem::scene::build(&scene, text, file)?;
-    let mut model = Model::new(built.mesh.clone(), built.config.clone()).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let mut model = Model::new(built.mesh.clone(), built.config.clone())
+        .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let steps = hfdem::run::planned_steps(&built, model.dt());
     let mat = &scene.materials[0];
     let (young, poisson, density) = (mat.young.0, mat.poisson.0, mat.density.0);
@@ -188,7 +227,9 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
                 .boundary
                 .iter()
                 .find_map(|b| match b {
-                    Boundary::Velocity { gradient: Some(g), .. } => Some(*g),
+                    Boundary::Velocity {
+                        gradient: Some(g), ..
+                    } => Some(*g),
                     _ => None,
                 })
                 .context("patch needs a Velocity boundary with a gradient")?;
@@ -199,14 +240,19 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
                 })
                 .unwrap_or(0);
             let x = model.state.reference[far];
-            let gx: Vec<f64> = (0..3).map(|k| (0..3).map(|j| g[k][j] * x[j]).sum()).collect();
+            let gx: Vec<f64> = (0..3)
+                .map(|k| (0..3).map(|j| g[k][j] * x[j]).sum())
+                .collect();
             let u = model.state.displacement(far);
-            let s = (0..3).map(|k| u[k] * gx[k]).sum::<f64>() / gx.iter().map(|v| v * v).sum::<f64>();
+            let s =
+                (0..3).map(|k| u[k] * gx[k]).sum::<f64>() / gx.iter().map(|v| v * v).sum::<f64>();
             let grad: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| s * g[i][j]));
             let exact = match scene.strain {
                 Strain::Small => hfdem::analytic::linear_stress(&grad, young, poisson),
                 Strain::GreenLagrange => {
-                    let f: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| grad[i][j] + if i == j { 1.0 } else { 0.0 }));
+                    let f: [[f64; 3]; 3] = std::array::from_fn(|i| {
+                        std::array::from_fn(|j| grad[i][j] + if i == j { 1.0 } else { 0.0 })
+                    });
                     hfdem::analytic::svk_cauchy_stress(&f, young, poisson)
                 }
             };
@@ -220,17 +266,27 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
             metrics.insert("stress_max_rel".into(), err / scale);
         }
         Check::Wave { station } => {
-            let at: Vec<usize> = (0..model.state.len()).filter(|&i| (model.state.reference[i][0] - station).abs() < 1e-9).collect();
+            let at: Vec<usize> = (0..model.state.len())
+                .filter(|&i| (model.state.reference[i][0] - station).abs() < 1e-9)
+                .collect();
             if at.is_empty() {
-                bail!("{name}/{}: no nodes on the station plane x = {station}", res.name);
+                bail!(
+                    "{name}/{}: no nodes on the station plane x = {station}",
+                    res.name
+                );
             }
             let duration = scene
                 .boundary
                 .iter()
                 .find_map(|b| match b {
-                    Boundary::Pressure { amplitude: AmplitudeSpec::Hann { duration }, .. } | Boundary::Traction { amplitude: AmplitudeSpec::Hann { duration }, .. } => {
-                        Some(duration.0)
+                    Boundary::Pressure {
+                        amplitude: AmplitudeSpec::Hann { duration },
+                        ..
                     }
+                    | Boundary::Traction {
+                        amplitude: AmplitudeSpec::Hann { duration },
+                        ..
+                    } => Some(duration.0),
                     _ => None,
                 })
                 .context("wave needs a Pressure or Traction with a Hann pulse")?;
@@ -238,13 +294,15 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
             for _ in 0..steps {
                 model.step();
                 let t_half = model.time() - 0.5 * model.dt();
-                let v: f64 = at.iter().map(|&i| model.state.velocity[i][0]).sum::<f64>() / at.len() as f64;
+                let v: f64 =
+                    at.iter().map(|&i| model.state.velocity[i][0]).sum::<f64>() / at.len() as f64;
                 sum_tv += t_half * v;
                 sum_v += v;
             }
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let (lo, _) = model.mesh.bounding_box();
-            let expected = (station - lo[0]) / hfdem::analytic::p_wave_speed(density, young, poisson);
+            let expected =
+                (station - lo[0]) / hfdem::analytic::p_wave_speed(density, young, poisson);
             // Centroid of the velocity pulse at the station, less the centroid of the Hann input (T/2).
             let arrival = sum_tv / sum_v - 0.5 * duration;
             metrics.insert("arrival_rel".into(), (arrival - expected).abs() / expected);
@@ -254,24 +312,43 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
                 model.step();
             }
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-            let c = model.integrator.constraints.iter().position(|c| &c.name == top).context("uniaxial: no constraint on the top surface")?;
+            let c = model
+                .integrator
+                .constraints
+                .iter()
+                .position(|c| &c.name == top)
+                .context("uniaxial: no constraint on the top surface")?;
             let (lo, hi) = model.mesh.bounding_box();
             let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
             let sigma = model.integrator.reactions[c][2] / area;
             let top_nodes = &model.integrator.constraints[c].nodes;
-            let uz = top_nodes.iter().map(|&i| model.state.displacement(i as usize)[2]).sum::<f64>() / top_nodes.len() as f64;
-            let lat: Vec<usize> = (0..model.state.len()).filter(|&i| (model.state.reference[i][0] - hi[0]).abs() < 1e-9 * (hi[0] - lo[0])).collect();
+            let uz = top_nodes
+                .iter()
+                .map(|&i| model.state.displacement(i as usize)[2])
+                .sum::<f64>()
+                / top_nodes.len() as f64;
+            let lat: Vec<usize> = (0..model.state.len())
+                .filter(|&i| (model.state.reference[i][0] - hi[0]).abs() < 1e-9 * (hi[0] - lo[0]))
+                .collect();
             if lat.is_empty() || lateral != "xmax" {
                 bail!("uniaxial: lateral must be \"xmax\"");
             }
-            let ux = lat.iter().map(|&i| model.state.displacement(i)[0]).sum::<f64>() / lat.len() as f64;
-            let (e, nu) = hfdem::analytic::uniaxial_moduli(sigma, uz / (hi[2] - lo[2]), ux / (hi[0] - lo[0]));
+            let ux = lat
+                .iter()
+                .map(|&i| model.state.displacement(i)[0])
+                .sum::<f64>()
+                / lat.len() as f64;
+            let (e, nu) =
+                hfdem::analytic::uniaxial_moduli(sigma, uz / (hi[2] - lo[2]), ux / (hi[0] - lo[0]));
             metrics.insert("modulus_rel".into(), (e - young).abs() / young);
             metrics.insert("poisson_rel".into(), (nu - poisson).abs() / poisson);
         }
     }
     let wall_s = start.elapsed().as_secs_f64();
-    let tolerance = res.tolerance.clone().unwrap_or_else(|| case.tolerance.clone());
+    let tolerance = res
+        .tolerance
+        .clone()
+        .unwrap_or_else(|| case.tolerance.clone());
     let mut pass = true;
     for (k, tol) in &tolerance {
         match metrics.get(k) {

@@ -64,7 +64,8 @@ pub fn svk_cauchy_stress(f: &Mat3, young: f64, poisson: f64) -> [f64; 6] {
             s[i][j] = 2.0 * g * e[i][j] + if i == j { lam * tr } else { 0.0 };
         }
     }
-    let j = f[0][0] * (f[1][1] * f[2][2] - f[1][2] * f[2][1]) - f[0][1] * (f[1][0] * f[2][2] - f[1][2] * f[2][0])
+    let j = f[0][0] * (f[1][1] * f[2][2] - f[1][2] * f[2][1])
+        - f[0][1] * (f[1][0] * f[2][2] - f[1][2] * f[2][0])
         + f[0][2] * (f[1][0] * f[2][1] - f[1][1] * f[2][0]);
     let mut sig = [[0.0; 3]; 3];
     for i in 0..3 {
@@ -78,7 +79,9 @@ pub fn svk_cauchy_stress(f: &Mat3, young: f64, poisson: f64) -> [f64; 6] {
             sig[i][l] = acc / j;
         }
     }
-    [sig[0][0], sig[1][1], sig[2][2], sig[1][2], sig[0][2], sig[0][1]]
+    [
+        sig[0][0], sig[1][1], sig[2][2], sig[1][2], sig[0][2], sig[0][1],
+    ]
 }
 
 /// Uniaxial stress test: Young's modulus E = σ_axial/ε_axial and Poisson's ratio
@@ -95,11 +98,20 @@ mod tests {
     fn svk_reduces_to_linear_for_small_strain() {
         let h = 1e-7;
         let gu = [[h, 2.0 * h, 0.0], [0.0, -h, 0.5 * h], [h, 0.0, 3.0 * h]];
-        let f = [[1.0 + gu[0][0], gu[0][1], gu[0][2]], [gu[1][0], 1.0 + gu[1][1], gu[1][2]], [gu[2][0], gu[2][1], 1.0 + gu[2][2]]];
+        let f = [
+            [1.0 + gu[0][0], gu[0][1], gu[0][2]],
+            [gu[1][0], 1.0 + gu[1][1], gu[1][2]],
+            [gu[2][0], gu[2][1], 1.0 + gu[2][2]],
+        ];
         let a = linear_stress(&gu, 10e9, 0.3);
         let b = svk_cauchy_stress(&f, 10e9, 0.3);
         for k in 0..6 {
-            assert!((a[k] - b[k]).abs() < 1e-5 * 10e9 * h, "{k}: {} vs {}", a[k], b[k]);
+            assert!(
+                (a[k] - b[k]).abs() < 1e-5 * 10e9 * h,
+                "{k}: {} vs {}",
+                a[k],
+                b[k]
+            );
         }
     }
 

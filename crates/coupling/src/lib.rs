@@ -29,7 +29,10 @@
 //! assert!(model.dt() > 0.0 && model.dt() <= model.stable_dt());
 //! ```
 
-use hfdem_mech::{Constraint, Damping, ElasticTets, FaceLoad, Integrator, Material, MechError, NodalState, StrainMeasure};
+use hfdem_mech::{
+    Constraint, Damping, ElasticTets, FaceLoad, Integrator, Material, MechError, NodalState,
+    StrainMeasure,
+};
 use hfdem_mesh::TetMesh;
 
 /// Errors raised while assembling a model.
@@ -101,7 +104,11 @@ pub struct Instability {
 
 impl std::fmt::Display for Instability {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "run unstable at t = {:.6e} s (step {}): {}", self.time, self.step, self.what)
+        write!(
+            f,
+            "run unstable at t = {:.6e} s (step {}): {}",
+            self.time, self.step, self.what
+        )
     }
 }
 
@@ -112,18 +119,35 @@ impl Model {
         if !(m.dt_factor > 0.0 && m.dt_factor <= 1.0) {
             return Err(CouplingError::StepFactor(m.dt_factor));
         }
-        let tets = ElasticTets::new(&mesh.vertices, &mesh.tets, &m.materials, m.strain, m.prestress)?;
+        let tets = ElasticTets::new(
+            &mesh.vertices,
+            &mesh.tets,
+            &m.materials,
+            m.strain,
+            m.prestress,
+        )?;
         let state = NodalState::new(mesh.vertices.clone(), &tets);
         // Fundamental-mode estimate for fraction-of-critical damping: ω₁ ≈ π c_s / L with L the
         // largest extent of the body (a half wavelength of the slowest shear wave across it).
         let (lo, hi) = mesh.bounding_box();
         let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-        let cs = m.materials.iter().map(|x| x.s_wave_speed()).fold(f64::INFINITY, f64::min);
+        let cs = m
+            .materials
+            .iter()
+            .map(|x| x.s_wave_speed())
+            .fold(f64::INFINITY, f64::min);
         let omega_fundamental = std::f64::consts::PI * cs / extent;
         let damping = m.damping.nodal_rates(&tets, &state.mass, omega_fundamental);
         let alpha_max = damping.iter().cloned().fold(0.0, f64::max);
         let stable_dt = tets.stable_time_step(alpha_max);
-        let integrator = Integrator::new(state.len(), m.dt_factor * stable_dt, damping, m.constraints, m.face_loads, m.gravity);
+        let integrator = Integrator::new(
+            state.len(),
+            m.dt_factor * stable_dt,
+            damping,
+            m.constraints,
+            m.face_loads,
+            m.gravity,
+        );
         Ok(Model {
             mesh,
             tets,
@@ -163,7 +187,8 @@ impl Model {
     /// One explicit step.
     pub fn step(&mut self) {
         self.state.clear_forces();
-        self.tets.add_forces(&self.state.position, &mut self.state.force);
+        self.tets
+            .add_forces(&self.state.position, &mut self.state.force);
         self.integrator.add_external_forces(&mut self.state);
         self.integrator.advance(&mut self.state);
     }
@@ -176,7 +201,13 @@ impl Model {
             step: self.integrator.steps,
             what,
         };
-        for (i, (x, v)) in self.state.position.iter().zip(&self.state.velocity).enumerate() {
+        for (i, (x, v)) in self
+            .state
+            .position
+            .iter()
+            .zip(&self.state.velocity)
+            .enumerate()
+        {
             if !x.iter().chain(v.iter()).all(|c| c.is_finite()) {
                 return Err(bad(format!(
                     "node {i} has a non-finite position or velocity (likely cause: time step above the stable limit or a load that is too sudden; lower the step factor or add damping)"
@@ -184,7 +215,7 @@ impl Model {
             }
         }
         let (e, j) = self.tets.min_jacobian(&self.state.position);
-        if !(j > 0.0) {
+        if j.is_nan() || j <= 0.0 {
             return Err(bad(format!(
                 "tetrahedron {e} inverted (volume ratio {j:.3e}; likely cause: excessive load or a step too large)"
             )));

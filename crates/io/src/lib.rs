@@ -41,7 +41,11 @@ pub enum IoError {
         source: std::io::Error,
     },
     #[error("data array {name:?} has {got} values, expected {want}")]
-    Shape { name: String, got: usize, want: usize },
+    Shape {
+        name: String,
+        got: usize,
+        want: usize,
+    },
 }
 
 /// Writes `bytes` to `path` whole: into `path.tmp`, then renamed over `path`.
@@ -50,7 +54,10 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError>
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    let err = |source| IoError::Write { path: path.to_path_buf(), source };
+    let err = |source| IoError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
     std::fs::write(&tmp, bytes).map_err(err)?;
     std::fs::rename(&tmp, path).map_err(err)
 }
@@ -59,7 +66,10 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError>
 /// refuse an unwritable folder before it starts.
 pub fn ensure_writable_dir(dir: impl AsRef<Path>) -> Result<(), IoError> {
     let dir = dir.as_ref();
-    let err = |source| IoError::Folder { path: dir.to_path_buf(), source };
+    let err = |source| IoError::Folder {
+        path: dir.to_path_buf(),
+        source,
+    };
     std::fs::create_dir_all(dir).map_err(err)?;
     let probe = dir.join(".hfdem-write-probe");
     std::fs::write(&probe, b"probe").map_err(err)?;
@@ -83,10 +93,18 @@ pub struct DataArray {
 
 impl DataArray {
     pub fn f64(name: &str, components: usize, values: Vec<f64>) -> DataArray {
-        DataArray { name: name.into(), components, values: Values::F64(values) }
+        DataArray {
+            name: name.into(),
+            components,
+            values: Values::F64(values),
+        }
     }
     pub fn i32(name: &str, components: usize, values: Vec<i32>) -> DataArray {
-        DataArray { name: name.into(), components, values: Values::I32(values) }
+        DataArray {
+            name: name.into(),
+            components,
+            values: Values::I32(values),
+        }
     }
     fn len(&self) -> usize {
         match &self.values {
@@ -118,7 +136,11 @@ const B64: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz012
 pub fn base64(bytes: &[u8]) -> String {
     let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
     for chunk in bytes.chunks(3) {
-        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
         let n = ((b[0] as u32) << 16) | ((b[1] as u32) << 8) | b[2] as u32;
         for i in 0..4 {
             if i <= chunk.len() {
@@ -150,7 +172,9 @@ fn i64_bytes(v: impl Iterator<Item = i64>) -> Vec<u8> {
 }
 
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('"', "&quot;")
 }
 
 fn data_array(out: &mut String, a: &DataArray) {
@@ -170,19 +194,36 @@ fn data_array(out: &mut String, a: &DataArray) {
 pub fn vtu_string(grid: &Grid) -> Result<String, IoError> {
     let np = grid.points.len();
     let (nc, per, vtk_type, conn): (usize, usize, u8, Vec<i64>) = match grid.cells {
-        Cells::Tetra(c) => (c.len(), 4, 10, c.iter().flatten().map(|&i| i as i64).collect()),
-        Cells::Triangle(c) => (c.len(), 3, 5, c.iter().flatten().map(|&i| i as i64).collect()),
+        Cells::Tetra(c) => (
+            c.len(),
+            4,
+            10,
+            c.iter().flatten().map(|&i| i as i64).collect(),
+        ),
+        Cells::Triangle(c) => (
+            c.len(),
+            3,
+            5,
+            c.iter().flatten().map(|&i| i as i64).collect(),
+        ),
     };
     for (arrays, count) in [(&grid.point_data, np), (&grid.cell_data, nc)] {
         for a in arrays {
             if a.len() != count * a.components {
-                return Err(IoError::Shape { name: a.name.clone(), got: a.len(), want: count * a.components });
+                return Err(IoError::Shape {
+                    name: a.name.clone(),
+                    got: a.len(),
+                    want: count * a.components,
+                });
             }
         }
     }
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n");
-    let _ = writeln!(s, "    <Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\">");
+    let _ = writeln!(
+        s,
+        "    <Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\">"
+    );
     s.push_str("      <PointData>\n");
     for a in &grid.point_data {
         data_array(&mut s, a);
@@ -195,14 +236,22 @@ pub fn vtu_string(grid: &Grid) -> Result<String, IoError> {
     let pts: Vec<f64> = grid.points.iter().flatten().copied().collect();
     data_array(&mut s, &DataArray::f64("Points", 3, pts));
     s.push_str("      </Points>\n      <Cells>\n");
-    let _ = writeln!(s, "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"binary\">\n{}\n        </DataArray>", binary_block(&i64_bytes(conn.into_iter())));
+    let _ = writeln!(
+        s,
+        "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"binary\">\n{}\n        </DataArray>",
+        binary_block(&i64_bytes(conn.into_iter()))
+    );
     let _ = writeln!(
         s,
         "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"binary\">\n{}\n        </DataArray>",
         binary_block(&i64_bytes((1..=nc).map(|i| (i * per) as i64)))
     );
     let types = vec![vtk_type; nc];
-    let _ = writeln!(s, "        <DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n{}\n        </DataArray>", binary_block(&types));
+    let _ = writeln!(
+        s,
+        "        <DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n{}\n        </DataArray>",
+        binary_block(&types)
+    );
     s.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
     Ok(s)
 }
@@ -226,9 +275,15 @@ impl Pvd {
 
     /// Writes the collection (whole).
     pub fn write(&self, path: impl AsRef<Path>) -> Result<(), IoError> {
-        let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
+        let mut s = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+        );
         for (t, f, p) in &self.entries {
-            let _ = writeln!(s, "    <DataSet timestep=\"{t:e}\" group=\"\" part=\"{p}\" file=\"{}\"/>", xml_escape(f));
+            let _ = writeln!(
+                s,
+                "    <DataSet timestep=\"{t:e}\" group=\"\" part=\"{p}\" file=\"{}\"/>",
+                xml_escape(f)
+            );
         }
         s.push_str("  </Collection>\n</VTKFile>\n");
         write_atomic(path, s.as_bytes())
@@ -244,7 +299,10 @@ pub struct CsvSeries {
 
 impl CsvSeries {
     pub fn new(header: Vec<String>) -> CsvSeries {
-        CsvSeries { header, rows: Vec::new() }
+        CsvSeries {
+            header,
+            rows: Vec::new(),
+        }
     }
 
     /// Appends a row (its length must match the header).
@@ -287,14 +345,28 @@ mod tests {
     #[test]
     fn shape_mismatch_is_refused() {
         let p = [[0.0; 3]; 4];
-        let g = Grid { points: &p, cells: Cells::Tetra(&[[0, 1, 2, 3]]), point_data: vec![DataArray::f64("u", 3, vec![0.0; 5])], cell_data: vec![] };
-        assert!(vtu_string(&g).unwrap_err().to_string().contains("\"u\" has 5 values, expected 12"));
+        let g = Grid {
+            points: &p,
+            cells: Cells::Tetra(&[[0, 1, 2, 3]]),
+            point_data: vec![DataArray::f64("u", 3, vec![0.0; 5])],
+            cell_data: vec![],
+        };
+        assert!(
+            vtu_string(&g)
+                .unwrap_err()
+                .to_string()
+                .contains("\"u\" has 5 values, expected 12")
+        );
     }
 
     #[test]
     fn unwritable_folder_is_reported() {
         let e = ensure_writable_dir("/proc/hfdem-cannot-exist").unwrap_err();
-        assert!(e.to_string().starts_with("output folder /proc/hfdem-cannot-exist cannot be written"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("output folder /proc/hfdem-cannot-exist cannot be written"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -304,7 +376,10 @@ mod tests {
         let mut s = CsvSeries::new(vec!["t".into(), "e".into()]);
         s.push(vec![0.0, 1.5]);
         s.write(dir.join("a.csv")).unwrap();
-        assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), "t,e\n0.0000000000e0,1.5000000000e0\n");
+        assert_eq!(
+            std::fs::read_to_string(dir.join("a.csv")).unwrap(),
+            "t,e\n0.0000000000e0,1.5000000000e0\n"
+        );
         assert!(!dir.join("a.csv.tmp").exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }

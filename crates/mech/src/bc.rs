@@ -24,13 +24,27 @@ impl Amplitude {
         match self {
             Amplitude::Constant => 1.0,
             Amplitude::Ramp { duration } => {
-                if *duration <= 0.0 { 1.0 } else { (t / duration).clamp(0.0, 1.0) }
+                if *duration <= 0.0 {
+                    1.0
+                } else {
+                    (t / duration).clamp(0.0, 1.0)
+                }
             }
             Amplitude::SmoothRamp { duration } => {
-                if t >= *duration { 1.0 } else if t <= 0.0 { 0.0 } else { 0.5 * (1.0 - (PI * t / duration).cos()) }
+                if t >= *duration {
+                    1.0
+                } else if t <= 0.0 {
+                    0.0
+                } else {
+                    0.5 * (1.0 - (PI * t / duration).cos())
+                }
             }
             Amplitude::Hann { duration } => {
-                if t <= 0.0 || t >= *duration { 0.0 } else { 0.5 * (1.0 - (2.0 * PI * t / duration).cos()) }
+                if t <= 0.0 || t >= *duration {
+                    0.0
+                } else {
+                    0.5 * (1.0 - (2.0 * PI * t / duration).cos())
+                }
             }
             Amplitude::Table(pts) => {
                 if pts.is_empty() {
@@ -42,7 +56,11 @@ impl Amplitude {
                 for w in pts.windows(2) {
                     let ((t0, a0), (t1, a1)) = (w[0], w[1]);
                     if t <= t1 {
-                        return if t1 > t0 { a0 + (a1 - a0) * (t - t0) / (t1 - t0) } else { a1 };
+                        return if t1 > t0 {
+                            a0 + (a1 - a0) * (t - t0) / (t1 - t0)
+                        } else {
+                            a1
+                        };
                     }
                 }
                 pts[pts.len() - 1].1
@@ -116,15 +134,31 @@ fn tri_normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
 
 impl FaceLoad {
     /// A face load on `faces` (outward oriented in the reference configuration `reference`).
-    pub fn new(name: impl Into<String>, faces: Vec<[u32; 3]>, kind: FaceLoadKind, amplitude: Amplitude, reference: &[[f64; 3]]) -> FaceLoad {
+    pub fn new(
+        name: impl Into<String>,
+        faces: Vec<[u32; 3]>,
+        kind: FaceLoadKind,
+        amplitude: Amplitude,
+        reference: &[[f64; 3]],
+    ) -> FaceLoad {
         let reference_area = faces
             .iter()
             .map(|f| {
-                let n = tri_normal(reference[f[0] as usize], reference[f[1] as usize], reference[f[2] as usize]);
+                let n = tri_normal(
+                    reference[f[0] as usize],
+                    reference[f[1] as usize],
+                    reference[f[2] as usize],
+                );
                 (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
             })
             .collect();
-        FaceLoad { name: name.into(), faces, kind, amplitude, reference_area }
+        FaceLoad {
+            name: name.into(),
+            faces,
+            kind,
+            amplitude,
+            reference_area,
+        }
     }
 
     /// Adds the nodal forces at time `t` and positions `x` into `force`.
@@ -169,21 +203,44 @@ mod tests {
     #[test]
     fn pressure_on_a_closed_surface_has_zero_resultant_and_traction_sums_to_area() {
         // unit tetrahedron, outward faces
-        let x = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let x = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
         let faces = vec![[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
-        let p = FaceLoad::new("all", faces.clone(), FaceLoadKind::Pressure(1e6), Amplitude::Constant, &x);
+        let p = FaceLoad::new(
+            "all",
+            faces.clone(),
+            FaceLoadKind::Pressure(1e6),
+            Amplitude::Constant,
+            &x,
+        );
         let mut f = vec![[0.0; 3]; 4];
         p.add_forces(&x, 0.0, &mut f);
         for k in 0..3 {
             assert!(f.iter().map(|v| v[k]).sum::<f64>().abs() < 1e-9);
         }
         // the face z = 0 ([0, 2, 1]) has outward normal −z: pressure pushes +z
-        let bottom = FaceLoad::new("b", vec![[0, 2, 1]], FaceLoadKind::Pressure(2.0), Amplitude::Constant, &x);
+        let bottom = FaceLoad::new(
+            "b",
+            vec![[0, 2, 1]],
+            FaceLoadKind::Pressure(2.0),
+            Amplitude::Constant,
+            &x,
+        );
         let mut f = vec![[0.0; 3]; 4];
         bottom.add_forces(&x, 0.0, &mut f);
         let fz: f64 = f.iter().map(|v| v[2]).sum();
         assert!((fz - 2.0 * 0.5).abs() < 1e-15);
-        let t = FaceLoad::new("b", vec![[0, 2, 1]], FaceLoadKind::Traction([0.0, 3.0, 0.0]), Amplitude::Constant, &x);
+        let t = FaceLoad::new(
+            "b",
+            vec![[0, 2, 1]],
+            FaceLoadKind::Traction([0.0, 3.0, 0.0]),
+            Amplitude::Constant,
+            &x,
+        );
         let mut f = vec![[0.0; 3]; 4];
         t.add_forces(&x, 0.0, &mut f);
         assert!((f.iter().map(|v| v[1]).sum::<f64>() - 1.5).abs() < 1e-15);

@@ -124,12 +124,20 @@ impl ElasticTets {
         prestress: Option<Vec<Sym6>>,
     ) -> Result<ElasticTets, MechError> {
         if materials.len() != tets.len() {
-            return Err(MechError::Length { what: "materials", got: materials.len(), want: tets.len() });
+            return Err(MechError::Length {
+                what: "materials",
+                got: materials.len(),
+                want: tets.len(),
+            });
         }
         if let Some(p) = &prestress
             && p.len() != tets.len()
         {
-            return Err(MechError::Length { what: "prestress", got: p.len(), want: tets.len() });
+            return Err(MechError::Length {
+                what: "prestress",
+                got: p.len(),
+                want: tets.len(),
+            });
         }
         let mut dm_inv = Vec::with_capacity(tets.len());
         let mut volume = Vec::with_capacity(tets.len());
@@ -224,7 +232,8 @@ impl ElasticTets {
                 let mut ee = [[0.0; 3]; 3];
                 for i in 0..3 {
                     for j in 0..3 {
-                        ee[i][j] = 0.5 * (f[0][i] * f[0][j] + f[1][i] * f[1][j] + f[2][i] * f[2][j]);
+                        ee[i][j] =
+                            0.5 * (f[0][i] * f[0][j] + f[1][i] * f[1][j] + f[2][i] * f[2][j]);
                     }
                     ee[i][i] -= 0.5;
                 }
@@ -339,7 +348,8 @@ impl ElasticTets {
                         let mut s = [[0.0; 3]; 3];
                         for i in 0..3 {
                             for k in 0..3 {
-                                s[i][k] = (p[i][0] * f[k][0] + p[i][1] * f[k][1] + p[i][2] * f[k][2]) / j;
+                                s[i][k] =
+                                    (p[i][0] * f[k][0] + p[i][1] * f[k][1] + p[i][2] * f[k][2]) / j;
                             }
                         }
                         s
@@ -360,7 +370,8 @@ impl ElasticTets {
             .sum()
     }
 
-    /// Jacobian det F of every element: ≤ 0 means an inverted element.
+    /// The element with the smallest Jacobian det F (the first NaN one, if any): ≤ 0 means an
+    /// inverted element.
     pub fn min_jacobian(&self, x: &[[f64; 3]]) -> (usize, f64) {
         let mut worst = (0, f64::INFINITY);
         for e in 0..self.len() {
@@ -369,7 +380,10 @@ impl ElasticTets {
                 - d[0][1] * (d[1][0] * d[2][2] - d[1][2] * d[2][0])
                 + d[0][2] * (d[1][0] * d[2][1] - d[1][1] * d[2][0]);
             let j = det / (6.0 * self.volume[e]);
-            if !(j >= worst.1) {
+            if j.is_nan() {
+                return (e, j);
+            }
+            if j < worst.1 {
                 worst = (e, j);
             }
         }
@@ -446,9 +460,21 @@ mod tests {
     use hfdem_mesh::generate::{BoxSpec, box_mesh};
 
     fn block(strain: StrainMeasure) -> (hfdem_mesh::TetMesh, ElasticTets) {
-        let mesh = box_mesh(&BoxSpec { cells: [3, 3, 3], jitter: 0.3, ..BoxSpec::default() }).unwrap();
+        let mesh = box_mesh(&BoxSpec {
+            cells: [3, 3, 3],
+            jitter: 0.3,
+            ..BoxSpec::default()
+        })
+        .unwrap();
         let m = Material::new(2500.0, 10e9, 0.3).unwrap();
-        let t = ElasticTets::new(&mesh.vertices, &mesh.tets, &vec![m; mesh.tets.len()], strain, None).unwrap();
+        let t = ElasticTets::new(
+            &mesh.vertices,
+            &mesh.tets,
+            &vec![m; mesh.tets.len()],
+            strain,
+            None,
+        )
+        .unwrap();
         (mesh, t)
     }
 
@@ -486,7 +512,11 @@ mod tests {
     fn uniform_strain_gives_exact_stress_and_balanced_interior_forces() {
         let (mesh, mut t) = block(StrainMeasure::Small);
         let eps = 1e-4;
-        let x: Vec<[f64; 3]> = mesh.vertices.iter().map(|p| [p[0] * (1.0 + eps), p[1], p[2]]).collect();
+        let x: Vec<[f64; 3]> = mesh
+            .vertices
+            .iter()
+            .map(|p| [p[0] * (1.0 + eps), p[1], p[2]])
+            .collect();
         let s = t.cauchy_stress(&x);
         let m = Material::new(2500.0, 10e9, 0.3).unwrap();
         for si in &s {
@@ -505,7 +535,10 @@ mod tests {
         let scale = m.p_modulus() * eps * 0.1;
         for (i, fi) in f.iter().enumerate() {
             if !on_boundary[i] {
-                assert!(fi.iter().all(|c| c.abs() < 1e-9 * scale), "node {i}: {fi:?}");
+                assert!(
+                    fi.iter().all(|c| c.abs() < 1e-9 * scale),
+                    "node {i}: {fi:?}"
+                );
             }
         }
     }
@@ -513,7 +546,11 @@ mod tests {
     #[test]
     fn forces_are_the_gradient_of_the_strain_energy() {
         let (mesh, mut t) = block(StrainMeasure::GreenLagrange);
-        let mut x: Vec<[f64; 3]> = mesh.vertices.iter().map(|p| [p[0] * 1.01, p[1] - 0.02 * p[0], p[2] * 0.99]).collect();
+        let mut x: Vec<[f64; 3]> = mesh
+            .vertices
+            .iter()
+            .map(|p| [p[0] * 1.01, p[1] - 0.02 * p[0], p[2] * 0.99])
+            .collect();
         let mut f = vec![[0.0; 3]; x.len()];
         t.add_forces(&x, &mut f);
         let h = 1e-7;
@@ -524,7 +561,11 @@ mod tests {
             let em = t.strain_energy(&x);
             x[i][k] += h;
             let g = -(ep - em) / (2.0 * h);
-            assert!((g - f[i][k]).abs() < 1e-5 * f[i][k].abs().max(1e5), "{i},{k}: {g} vs {}", f[i][k]);
+            assert!(
+                (g - f[i][k]).abs() < 1e-5 * f[i][k].abs().max(1e5),
+                "{i},{k}: {g} vs {}",
+                f[i][k]
+            );
         }
     }
 
@@ -532,16 +573,22 @@ mod tests {
     fn element_frequency_of_a_single_tet_matches_the_full_eigenproblem_bound() {
         // For a single element, ω_max is exactly the global one: check against the
         // stability of the undamped central-difference scheme run at 0.99 and 1.05 of the limit.
-        let x = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let x = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
         let m = Material::new(1000.0, 1e6, 0.25).unwrap();
-        let mut t = ElasticTets::new(&x, &[[0, 1, 2, 3]], &[m], StrainMeasure::Small, None).unwrap();
+        let mut t =
+            ElasticTets::new(&x, &[[0, 1, 2, 3]], &[m], StrainMeasure::Small, None).unwrap();
         let dt = t.stable_time_step(0.0);
         let mass = t.lumped_mass();
         let mut run = |factor: f64| {
             let mut p = x.clone();
             p[3][2] += 1e-3;
             p[1][0] += 0.7e-3;
-            let mut v = vec![[0.0; 3]; 4];
+            let mut v = [[0.0; 3]; 4];
             let mut growth: f64 = 0.0;
             for _ in 0..20000 {
                 let mut f = vec![[0.0; 3]; 4];
@@ -552,7 +599,13 @@ mod tests {
                         p[i][k] += factor * dt * v[i][k];
                     }
                 }
-                let dev = (0..4).map(|i| (0..3).map(|k| (p[i][k] - x[i][k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+                let dev = (0..4)
+                    .map(|i| {
+                        (0..3)
+                            .map(|k| (p[i][k] - x[i][k]).abs())
+                            .fold(0.0, f64::max)
+                    })
+                    .fold(0.0, f64::max);
                 growth = growth.max(dev);
             }
             growth

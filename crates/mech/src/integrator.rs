@@ -24,7 +24,12 @@ pub enum Damping {
 impl Damping {
     /// Nodal damping rates α_i = c_i/m_i (1/s) for the tetrahedra `tets` with lumped masses
     /// `mass`; `omega_fundamental` is used by [`Damping::Critical`].
-    pub fn nodal_rates(&self, tets: &ElasticTets, mass: &[f64], omega_fundamental: f64) -> Vec<f64> {
+    pub fn nodal_rates(
+        &self,
+        tets: &ElasticTets,
+        mass: &[f64],
+        omega_fundamental: f64,
+    ) -> Vec<f64> {
         let n = mass.len();
         match *self {
             Damping::None => vec![0.0; n],
@@ -43,7 +48,10 @@ impl Damping {
                         c[i as usize] += share;
                     }
                 }
-                c.iter().zip(mass).map(|(c, m)| if *m > 0.0 { c / m } else { 0.0 }).collect()
+                c.iter()
+                    .zip(mass)
+                    .map(|(c, m)| if *m > 0.0 { c / m } else { 0.0 })
+                    .collect()
             }
         }
     }
@@ -90,7 +98,14 @@ const FREE: u32 = u32::MAX;
 
 impl Integrator {
     /// An integrator for `nodes` nodes with step `dt`.
-    pub fn new(nodes: usize, dt: f64, damping: Vec<f64>, constraints: Vec<Constraint>, face_loads: Vec<FaceLoad>, gravity: Option<[f64; 3]>) -> Integrator {
+    pub fn new(
+        nodes: usize,
+        dt: f64,
+        damping: Vec<f64>,
+        constraints: Vec<Constraint>,
+        face_loads: Vec<FaceLoad>,
+        gravity: Option<[f64; 3]>,
+    ) -> Integrator {
         let mut prescribed = vec![[FREE; 3]; nodes];
         for (c, con) in constraints.iter().enumerate() {
             for &i in &con.nodes {
@@ -155,12 +170,16 @@ impl Integrator {
             for k in 0..3 {
                 let c = self.prescribed[i][k];
                 if c == FREE {
-                    v_new[k] = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m) / (1.0 + 0.5 * alpha * dt);
+                    v_new[k] = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m)
+                        / (1.0 + 0.5 * alpha * dt);
                     ext_power += self.external[i][k] * 0.5 * (v_old[k] + v_new[k]);
                 } else {
-                    v_new[k] = self.constraints[c as usize].velocity_at(state.reference[i], t_mid)[k];
+                    v_new[k] =
+                        self.constraints[c as usize].velocity_at(state.reference[i], t_mid)[k];
                     // reaction R from m a + α m v = F + R
-                    let r = m * (v_new[k] - v_old[k]) / dt + alpha * m * 0.5 * (v_new[k] + v_old[k]) - f[k];
+                    let r = m * (v_new[k] - v_old[k]) / dt
+                        + alpha * m * 0.5 * (v_new[k] + v_old[k])
+                        - f[k];
                     self.reactions[c as usize][k] += r;
                     ext_power += (self.external[i][k] + r) * 0.5 * (v_old[k] + v_new[k]);
                 }

@@ -19,7 +19,7 @@
 //! use hfdem_mech::{ElasticTets, Material, NodalState, StrainMeasure};
 //! let mesh = box_mesh(&BoxSpec::default()).unwrap();
 //! let rock = Material::new(2700.0, 20e9, 0.25).unwrap();
-//! let tets = ElasticTets::new(&mesh.vertices, &mesh.tets, &vec![rock; mesh.tets.len()],
+//! let mut tets = ElasticTets::new(&mesh.vertices, &mesh.tets, &vec![rock; mesh.tets.len()],
 //!                             StrainMeasure::GreenLagrange, None).unwrap();
 //! let mut state = NodalState::new(mesh.vertices.clone(), &tets);
 //! // stretch the block by 0.1 % in x: internal forces pull it back, and they sum to zero

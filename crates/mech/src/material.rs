@@ -14,17 +14,25 @@ impl Material {
     /// Checks ρ > 0, E > 0 and −1 < ν < 0.5 (the range where the strain energy is positive).
     pub fn new(density: f64, young: f64, poisson: f64) -> Result<Material, MechError> {
         if !(density > 0.0 && density.is_finite()) {
-            return Err(MechError::Material(format!("density must be > 0 kg/m³, got {density}")));
+            return Err(MechError::Material(format!(
+                "density must be > 0 kg/m³, got {density}"
+            )));
         }
         if !(young > 0.0 && young.is_finite()) {
-            return Err(MechError::Material(format!("Young's modulus must be > 0 Pa, got {young}")));
+            return Err(MechError::Material(format!(
+                "Young's modulus must be > 0 Pa, got {young}"
+            )));
         }
         if !(poisson > -1.0 && poisson < 0.5) {
             return Err(MechError::Material(format!(
                 "Poisson's ratio must be within (-1, 0.5), got {poisson}"
             )));
         }
-        Ok(Material { density, young, poisson })
+        Ok(Material {
+            density,
+            young,
+            poisson,
+        })
     }
 
     /// Lamé's first parameter λ = Eν/((1+ν)(1−2ν)) (Pa).
@@ -59,10 +67,30 @@ mod tests {
 
     #[test]
     fn bad_values_are_refused_with_the_allowed_range() {
-        assert!(Material::new(0.0, 1e9, 0.2).unwrap_err().to_string().contains("density must be > 0"));
-        assert!(Material::new(1.0, -1e9, 0.2).unwrap_err().to_string().contains("Young's modulus must be > 0"));
-        assert!(Material::new(1.0, 1e9, 0.5).unwrap_err().to_string().contains("(-1, 0.5)"));
-        assert!(Material::new(1.0, 1e9, -1.0).unwrap_err().to_string().contains("(-1, 0.5)"));
+        assert!(
+            Material::new(0.0, 1e9, 0.2)
+                .unwrap_err()
+                .to_string()
+                .contains("density must be > 0")
+        );
+        assert!(
+            Material::new(1.0, -1e9, 0.2)
+                .unwrap_err()
+                .to_string()
+                .contains("Young's modulus must be > 0")
+        );
+        assert!(
+            Material::new(1.0, 1e9, 0.5)
+                .unwrap_err()
+                .to_string()
+                .contains("(-1, 0.5)")
+        );
+        assert!(
+            Material::new(1.0, 1e9, -1.0)
+                .unwrap_err()
+                .to_string()
+                .contains("(-1, 0.5)")
+        );
     }
 
     #[test]

@@ -72,7 +72,11 @@ impl SplitMix {
 
 /// Node coordinates along one axis: uniform, or graded towards `[f0, f1]` (a point when equal).
 fn axis_nodes(lo: f64, hi: f64, n: usize, focus: Option<(f64, f64)>, ratio: f64) -> Vec<f64> {
-    let uniform = || (0..=n).map(|i| lo + (hi - lo) * i as f64 / n as f64).collect();
+    let uniform = || {
+        (0..=n)
+            .map(|i| lo + (hi - lo) * i as f64 / n as f64)
+            .collect()
+    };
     let Some((f0, f1)) = focus else {
         return uniform();
     };
@@ -137,7 +141,7 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
         )));
     }
     for k in 0..3 {
-        if !(spec.max[k] > spec.min[k]) {
+        if spec.max[k].partial_cmp(&spec.min[k]) != Some(std::cmp::Ordering::Greater) {
             return Err(MeshError::Generator(format!(
                 "box max must exceed min along each axis, got min {:?}, max {:?}",
                 spec.min, spec.max
@@ -189,8 +193,16 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
     let mut rng = SplitMix(spec.seed);
     let mut vertices = Vec::with_capacity((nx + 1) * (ny + 1) * (nz + 1));
     let local = |a: &Vec<f64>, i: usize| {
-        let l = if i > 0 { a[i] - a[i - 1] } else { f64::INFINITY };
-        let r = if i + 1 < a.len() { a[i + 1] - a[i] } else { f64::INFINITY };
+        let l = if i > 0 {
+            a[i] - a[i - 1]
+        } else {
+            f64::INFINITY
+        };
+        let r = if i + 1 < a.len() {
+            a[i + 1] - a[i]
+        } else {
+            f64::INFINITY
+        };
         l.min(r)
     };
     for k in 0..=nz {
@@ -251,7 +263,11 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
     // Tag boundary triangles by the box face their three vertices lie on (grid indices, exact).
     let ijk = |v: u32| {
         let v = v as usize;
-        [v % (nx + 1), (v / (nx + 1)) % (ny + 1), v / ((nx + 1) * (ny + 1))]
+        [
+            v % (nx + 1),
+            (v / (nx + 1)) % (ny + 1),
+            v / ((nx + 1) * (ny + 1)),
+        ]
     };
     let topo = Topology::build(&mesh);
     let n = [nx, ny, nz];
@@ -302,7 +318,10 @@ mod tests {
 
     #[test]
     fn jitter_is_deterministic_and_seed_dependent() {
-        let s = BoxSpec { jitter: 0.3, ..BoxSpec::default() };
+        let s = BoxSpec {
+            jitter: 0.3,
+            ..BoxSpec::default()
+        };
         let a = box_mesh(&s).unwrap();
         let b = box_mesh(&s).unwrap();
         let c = box_mesh(&BoxSpec { seed: 2, ..s }).unwrap();
@@ -314,7 +333,10 @@ mod tests {
     fn graded_box_is_finest_at_the_plane() {
         let s = BoxSpec {
             cells: [2, 2, 20],
-            grading: Some(Grading { focus: Focus::Plane { axis: 2, at: 0.5 }, ratio: 1.2 }),
+            grading: Some(Grading {
+                focus: Focus::Plane { axis: 2, at: 0.5 },
+                ratio: 1.2,
+            }),
             ..BoxSpec::default()
         };
         let m = box_mesh(&s).unwrap();
@@ -327,16 +349,28 @@ mod tests {
         let hmax = h.iter().cloned().fold(0.0, f64::max);
         assert!(hmax / hmin > 3.0, "{h:?}");
         // the finest cells touch z = 0.5
-        let near = h.iter().zip(z.iter()).find(|(_, zz)| (**zz - 0.5).abs() < 1e-9).unwrap();
+        let near = h
+            .iter()
+            .zip(z.iter())
+            .find(|(_, zz)| (**zz - 0.5).abs() < 1e-9)
+            .unwrap();
         assert!((near.0 - hmin).abs() < 1e-9 * hmax + 1e-12 || (near.0 / hmin) < 1.01);
         assert!((m.total_volume() - 1.0).abs() < 1e-12);
     }
 
     #[test]
     fn bad_generator_input_is_refused() {
-        let e = box_mesh(&BoxSpec { cells: [0, 1, 1], ..BoxSpec::default() }).unwrap_err();
+        let e = box_mesh(&BoxSpec {
+            cells: [0, 1, 1],
+            ..BoxSpec::default()
+        })
+        .unwrap_err();
         assert!(e.to_string().contains("at least 1"));
-        let e = box_mesh(&BoxSpec { jitter: 0.9, ..BoxSpec::default() }).unwrap_err();
+        let e = box_mesh(&BoxSpec {
+            jitter: 0.9,
+            ..BoxSpec::default()
+        })
+        .unwrap_err();
         assert!(e.to_string().contains("jitter"));
     }
 }

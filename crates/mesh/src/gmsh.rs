@@ -34,10 +34,16 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<TetMesh, MeshError> {
         message,
     };
     let fmt_at = find(bytes, b"$MeshFormat").ok_or_else(|| {
-        perr(1, "no $MeshFormat section: this is not a Gmsh .msh file".into())
+        perr(
+            1,
+            "no $MeshFormat section: this is not a Gmsh .msh file".into(),
+        )
     })?;
     let header_line = line_after(bytes, fmt_at).ok_or_else(|| {
-        perr(line_of(bytes, fmt_at), "$MeshFormat has no version line".into())
+        perr(
+            line_of(bytes, fmt_at),
+            "$MeshFormat has no version line".into(),
+        )
     })?;
     let mut words = header_line.split_whitespace();
     let version = words.next().unwrap_or("").to_string();
@@ -85,7 +91,11 @@ fn line_of(bytes: &[u8], offset: usize) -> usize {
 
 fn line_after(bytes: &[u8], at: usize) -> Option<&str> {
     let start = at + bytes[at..].iter().position(|&b| b == b'\n')? + 1;
-    let end = start + bytes[start..].iter().position(|&b| b == b'\n').unwrap_or(bytes.len() - start);
+    let end = start
+        + bytes[start..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .unwrap_or(bytes.len() - start);
     std::str::from_utf8(&bytes[start..end]).ok().map(str::trim)
 }
 
@@ -121,8 +131,16 @@ fn physical_names(bytes: &[u8], path: &Path) -> Result<HashMap<(i64, i64), Strin
         };
         let mut it = l.splitn(3, char::is_whitespace);
         let dim: i64 = it.next().and_then(|s| s.parse().ok()).ok_or_else(bad)?;
-        let tag: i64 = it.next().and_then(|s| s.trim().parse().ok()).ok_or_else(bad)?;
-        let name = it.next().ok_or_else(bad)?.trim().trim_matches('"').to_string();
+        let tag: i64 = it
+            .next()
+            .and_then(|s| s.trim().parse().ok())
+            .ok_or_else(bad)?;
+        let name = it
+            .next()
+            .ok_or_else(bad)?
+            .trim()
+            .trim_matches('"')
+            .to_string();
         names.insert((dim, tag), name);
     }
     Ok(names)
@@ -135,16 +153,17 @@ fn parse_v41(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
             .first()
             .map(|(rest, _)| bytes.len() - rest.len())
             .unwrap_or(0);
-        let what: Vec<String> = e
-            .filter_msh_errors()
-            .map(|(_, k)| k.to_string())
-            .collect();
+        let what: Vec<String> = e.filter_msh_errors().map(|(_, k)| k.to_string()).collect();
         MeshError::Parse {
             path: path.to_path_buf(),
             line: line_of(bytes, offset),
             message: format!(
                 "malformed or truncated MSH 4.1 data (byte {offset}): {}",
-                if what.is_empty() { "unexpected content".to_string() } else { what.join("; ") }
+                if what.is_empty() {
+                    "unexpected content".to_string()
+                } else {
+                    what.join("; ")
+                }
             ),
         }
     })?;
@@ -152,10 +171,16 @@ fn parse_v41(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
     let mut surface_phys: HashMap<i64, i64> = HashMap::new();
     if let Some(ent) = &msh.data.entities {
         for v in &ent.volumes {
-            volume_phys.insert(v.tag as i64, v.physical_tags.first().copied().unwrap_or(0) as i64);
+            volume_phys.insert(
+                v.tag as i64,
+                v.physical_tags.first().copied().unwrap_or(0) as i64,
+            );
         }
         for s in &ent.surfaces {
-            surface_phys.insert(s.tag as i64, s.physical_tags.first().copied().unwrap_or(0) as i64);
+            surface_phys.insert(
+                s.tag as i64,
+                s.physical_tags.first().copied().unwrap_or(0) as i64,
+            );
         }
     }
     let mut raw = RawMesh {
@@ -195,7 +220,11 @@ fn parse_v41(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
                 let phys = volume_phys.get(&etag).copied().unwrap_or(0);
                 for e in &block.elements {
                     if e.nodes.len() == 4 {
-                        raw.tets.push((phys, [e.nodes[0], e.nodes[1], e.nodes[2], e.nodes[3]], e.element_tag));
+                        raw.tets.push((
+                            phys,
+                            [e.nodes[0], e.nodes[1], e.nodes[2], e.nodes[3]],
+                            e.element_tag,
+                        ));
                     }
                 }
             } else if ty == TRI3 && block.entity_dim == 2 {
@@ -228,11 +257,15 @@ fn parse_v22(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
         tris: Vec::new(),
     };
     let at = section("$Nodes").ok_or_else(|| perr(lines.len(), "no $Nodes section".into()))?;
-    let count_line = lines.get(at + 1).ok_or_else(|| perr(at + 1, "truncated after $Nodes".into()))?;
-    let n: usize = count_line
-        .trim()
-        .parse()
-        .map_err(|_| perr(at + 1, format!("expected the number of nodes, found {count_line:?}")))?;
+    let count_line = lines
+        .get(at + 1)
+        .ok_or_else(|| perr(at + 1, "truncated after $Nodes".into()))?;
+    let n: usize = count_line.trim().parse().map_err(|_| {
+        perr(
+            at + 1,
+            format!("expected the number of nodes, found {count_line:?}"),
+        )
+    })?;
     for i in at + 2..at + 2 + n {
         let l = lines
             .get(i)
@@ -246,17 +279,23 @@ fn parse_v22(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
                 ))
             })
             .flatten();
-        raw.nodes.push(parsed.ok_or_else(|| perr(i, format!("expected `id x y z`, found {l:?}")))?);
+        raw.nodes
+            .push(parsed.ok_or_else(|| perr(i, format!("expected `id x y z`, found {l:?}")))?);
     }
     if lines.get(at + 2 + n).map(|l| l.trim()) != Some("$EndNodes") {
         return Err(perr(at + 2 + n, "expected $EndNodes".into()));
     }
-    let at = section("$Elements").ok_or_else(|| perr(lines.len(), "no $Elements section".into()))?;
-    let count_line = lines.get(at + 1).ok_or_else(|| perr(at + 1, "truncated after $Elements".into()))?;
-    let n: usize = count_line
-        .trim()
-        .parse()
-        .map_err(|_| perr(at + 1, format!("expected the number of elements, found {count_line:?}")))?;
+    let at =
+        section("$Elements").ok_or_else(|| perr(lines.len(), "no $Elements section".into()))?;
+    let count_line = lines
+        .get(at + 1)
+        .ok_or_else(|| perr(at + 1, "truncated after $Elements".into()))?;
+    let n: usize = count_line.trim().parse().map_err(|_| {
+        perr(
+            at + 1,
+            format!("expected the number of elements, found {count_line:?}"),
+        )
+    })?;
     for i in at + 2..at + 2 + n {
         let l = lines
             .get(i)
@@ -275,7 +314,10 @@ fn parse_v22(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
             _ => continue,
         };
         if nodes.len() != want || nodes.iter().any(|&x| x <= 0) {
-            return Err(perr(i, format!("element {id} of type {ty} needs {want} positive node tags: {l:?}")));
+            return Err(perr(
+                i,
+                format!("element {id} of type {ty} needs {want} positive node tags: {l:?}"),
+            ));
         }
         let t = |k: usize| nodes[k] as u64;
         if ty == TET4 {
@@ -287,7 +329,11 @@ fn parse_v22(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
     Ok(raw)
 }
 
-fn assemble(raw: RawMesh, names: &HashMap<(i64, i64), String>, path: &Path) -> Result<TetMesh, MeshError> {
+fn assemble(
+    raw: RawMesh,
+    names: &HashMap<(i64, i64), String>,
+    path: &Path,
+) -> Result<TetMesh, MeshError> {
     if raw.tets.is_empty() {
         return Err(MeshError::NoTetrahedra {
             hint: format!(
@@ -296,7 +342,12 @@ fn assemble(raw: RawMesh, names: &HashMap<(i64, i64), String>, path: &Path) -> R
             ),
         });
     }
-    let tag_index: HashMap<u64, usize> = raw.nodes.iter().enumerate().map(|(i, (t, _))| (*t, i)).collect();
+    let tag_index: HashMap<u64, usize> = raw
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, (t, _))| (*t, i))
+        .collect();
     // Keep only the vertices that tetrahedra use, in order of first use.
     let mut new_index = vec![u32::MAX; raw.nodes.len()];
     let mut vertices = Vec::new();
@@ -356,7 +407,10 @@ fn assemble(raw: RawMesh, names: &HashMap<(i64, i64), String>, path: &Path) -> R
             );
             (surfaces.len() - 1) as u32
         });
-        faces.push(TaggedFace { vertices: f, surface: s });
+        faces.push(TaggedFace {
+            vertices: f,
+            surface: s,
+        });
     }
     let mut mesh = TetMesh {
         vertices,
@@ -372,5 +426,7 @@ fn assemble(raw: RawMesh, names: &HashMap<(i64, i64), String>, path: &Path) -> R
 
 /// Path of the fixture directory (for tests of downstream crates).
 pub fn fixture_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests").join("fixtures")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("fixtures")
 }

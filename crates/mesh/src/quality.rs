@@ -27,7 +27,11 @@ pub fn tet_quality(x: [[f64; 3]; 4]) -> TetQuality {
         let n = cross(sub(x[lf[1]], x[lf[0]]), sub(x[lf[2]], x[lf[0]]));
         let a = norm(n);
         areas[l] = 0.5 * a;
-        normals[l] = if a > 0.0 { [n[0] / a, n[1] / a, n[2] / a] } else { n };
+        normals[l] = if a > 0.0 {
+            [n[0] / a, n[1] / a, n[2] / a]
+        } else {
+            n
+        };
     }
     let mut min_dihedral = f64::INFINITY;
     for i in 0..4 {
@@ -104,7 +108,11 @@ pub fn report(mesh: &TetMesh, sliver_threshold_deg: f64) -> QualityReport {
 impl std::fmt::Display for QualityReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "tetrahedra:          {}", self.tets)?;
-        writeln!(f, "volume:              {:.4e} .. {:.4e} m³", self.volume_min, self.volume_max)?;
+        writeln!(
+            f,
+            "volume:              {:.4e} .. {:.4e} m³",
+            self.volume_min, self.volume_max
+        )?;
         writeln!(f, "min dihedral angle:  {:.2}°", self.min_dihedral_deg)?;
         writeln!(f, "max aspect (R/3r):   {:.3}", self.max_aspect)?;
         writeln!(f, "min altitude:        {:.4e} m", self.min_altitude)?;
@@ -115,7 +123,10 @@ impl std::fmt::Display for QualityReport {
             self.slivers.len()
         )?;
         for (t, d, a) in self.slivers.iter().take(10) {
-            write!(f, "\n  tetrahedron {t}: min dihedral {d:.3}°, aspect {a:.1}")?;
+            write!(
+                f,
+                "\n  tetrahedron {t}: min dihedral {d:.3}°, aspect {a:.1}"
+            )?;
         }
         if self.slivers.len() > 10 {
             write!(f, "\n  … and {} more", self.slivers.len() - 10)?;
@@ -132,7 +143,11 @@ mod tests {
     fn regular_tetrahedron_has_textbook_quality() {
         let s = 1.0 / 2f64.sqrt();
         let x = [[1., 0., -s], [-1., 0., -s], [0., 1., s], [0., -1., s]];
-        let x = if crate::tet_volume(x[0], x[1], x[2], x[3]) < 0.0 { [x[0], x[2], x[1], x[3]] } else { x };
+        let x = if crate::tet_volume(x[0], x[1], x[2], x[3]) < 0.0 {
+            [x[0], x[2], x[1], x[3]]
+        } else {
+            x
+        };
         let q = tet_quality(x);
         assert!((q.min_dihedral_deg - (1.0f64 / 3.0).acos().to_degrees()).abs() < 1e-9);
         assert!((q.aspect - 1.0).abs() < 1e-12);
@@ -143,11 +158,15 @@ mod tests {
         let mut m = crate::generate::box_mesh(&crate::generate::BoxSpec::default()).unwrap();
         // a nearly flat tetrahedron appended to the mesh
         let base = m.vertices.len() as u32;
-        m.vertices.extend([[5., 0., 0.], [6., 0., 0.], [5., 1., 0.], [5.5, 0.5, 0.01]]);
+        m.vertices
+            .extend([[5., 0., 0.], [6., 0., 0.], [5., 1., 0.], [5.5, 0.5, 0.01]]);
         m.tets.push([base, base + 1, base + 2, base + 3]);
         let r = report(&m, SLIVER_DIHEDRAL_DEG);
         assert_eq!(r.slivers.len(), 1);
         assert_eq!(r.slivers[0].0, m.tets.len() - 1);
-        assert!(r.to_string().contains(&format!("tetrahedron {}", m.tets.len() - 1)));
+        assert!(
+            r.to_string()
+                .contains(&format!("tetrahedron {}", m.tets.len() - 1))
+        );
     }
 }

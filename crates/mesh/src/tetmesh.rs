@@ -17,7 +17,9 @@ pub enum MeshError {
         line: usize,
         message: String,
     },
-    #[error("{path}: unsupported Gmsh format version {version} (supported: 4.1 ASCII and binary, 2.2 ASCII)")]
+    #[error(
+        "{path}: unsupported Gmsh format version {version} (supported: 4.1 ASCII and binary, 2.2 ASCII)"
+    )]
     UnsupportedVersion { path: PathBuf, version: String },
     #[error("the mesh has no tetrahedra (Gmsh element type 4){hint}")]
     NoTetrahedra { hint: String },
@@ -36,7 +38,9 @@ pub enum MeshError {
         mean: f64,
         vertices: [u32; 4],
     },
-    #[error("tetrahedron {element} is inverted (volume {volume:.3e} m³) and orientation fixing was not allowed")]
+    #[error(
+        "tetrahedron {element} is inverted (volume {volume:.3e} m³) and orientation fixing was not allowed"
+    )]
     Inverted { element: usize, volume: f64 },
     #[error("vertex {vertex} has a non-finite coordinate {coords:?}")]
     NonFinite { vertex: usize, coords: [f64; 3] },
@@ -143,12 +147,18 @@ impl TetMesh {
 
     /// Index of the region called `name`.
     pub fn region_index(&self, name: &str) -> Option<u32> {
-        self.regions.iter().position(|r| r == name).map(|i| i as u32)
+        self.regions
+            .iter()
+            .position(|r| r == name)
+            .map(|i| i as u32)
     }
 
     /// Index of the surface called `name`.
     pub fn surface_index(&self, name: &str) -> Option<u32> {
-        self.surfaces.iter().position(|r| r == name).map(|i| i as u32)
+        self.surfaces
+            .iter()
+            .position(|r| r == name)
+            .map(|i| i as u32)
     }
 
     /// Sorted, de-duplicated vertices of the triangles tagged with surface `surface`.
@@ -200,7 +210,9 @@ impl TetMesh {
         let mean = vols.iter().map(|v| v.abs()).sum::<f64>() / vols.len() as f64;
         let mut fixed = 0;
         for (e, &vol) in vols.iter().enumerate() {
-            if !(vol.abs() > DEGENERATE_RELATIVE_VOLUME * mean) {
+            if vol.abs().partial_cmp(&(DEGENERATE_RELATIVE_VOLUME * mean))
+                != Some(std::cmp::Ordering::Greater)
+            {
                 return Err(MeshError::Degenerate {
                     element: e,
                     volume: vol,
@@ -252,7 +264,10 @@ mod tests {
         let mut m = unit_tet();
         m.tets[0] = [0, 2, 1, 3];
         let err = m.clone().validate(false).unwrap_err();
-        assert!(err.to_string().contains("tetrahedron 0 is inverted"), "{err}");
+        assert!(
+            err.to_string().contains("tetrahedron 0 is inverted"),
+            "{err}"
+        );
         assert_eq!(m.validate(true).unwrap(), 1);
         assert!(m.volume(0) > 0.0);
     }
@@ -263,7 +278,10 @@ mod tests {
         m.vertices.push([0.5, 0.5, 0.0]);
         m.tets.push([0, 1, 2, 4]); // flat: all four in z = 0
         let err = m.validate(true).unwrap_err();
-        assert!(err.to_string().contains("tetrahedron 1 is degenerate"), "{err}");
+        assert!(
+            err.to_string().contains("tetrahedron 1 is degenerate"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -152,7 +152,9 @@ mod tests {
             }
         }
         // vertex -> tets covers every (tet, local) once
-        let total: usize = (0..mesh.vertices.len()).map(|v| topo.tets_of_vertex(v).len()).sum();
+        let total: usize = (0..mesh.vertices.len())
+            .map(|v| topo.tets_of_vertex(v).len())
+            .sum();
         assert_eq!(total, 4 * mesh.tets.len());
     }
 }

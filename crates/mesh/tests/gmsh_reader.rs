@@ -1,11 +1,15 @@
 //! The Gmsh reader on committed fixtures (made by `fixtures/make_fixtures.py`).
 
 use hfdem_mesh::gmsh::{fixture_dir, parse_msh, read_msh};
-use hfdem_mesh::{Topology, TetMesh};
+use hfdem_mesh::{TetMesh, Topology};
 
 fn check_two_boxes(m: &TetMesh) {
     // Two unit cubes: volume exactly 2 (the mesh conforms to the planar faces).
-    assert!((m.total_volume() - 2.0).abs() < 1e-12, "volume {}", m.total_volume());
+    assert!(
+        (m.total_volume() - 2.0).abs() < 1e-12,
+        "volume {}",
+        m.total_volume()
+    );
     let lower = m.region_index("lower").expect("region lower");
     let upper = m.region_index("upper").expect("region upper");
     for (t, &r) in m.tet_region.iter().enumerate() {
@@ -22,7 +26,11 @@ fn check_two_boxes(m: &TetMesh) {
                 let [a, b, c] = f.vertices.map(|v| m.vertices[v as usize]);
                 let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
                 let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-                let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+                let n = [
+                    u[1] * w[2] - u[2] * w[1],
+                    u[2] * w[0] - u[0] * w[2],
+                    u[0] * w[1] - u[1] * w[0],
+                ];
                 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
             })
             .sum()
@@ -35,7 +43,10 @@ fn check_two_boxes(m: &TetMesh) {
     // every tetrahedron is positive and the topology is closed
     assert!((0..m.tets.len()).all(|t| m.volume(t) > 0.0));
     let topo = Topology::build(m);
-    assert_eq!(4 * m.tets.len(), 2 * topo.internal_faces().count() + topo.boundary_faces().count());
+    assert_eq!(
+        4 * m.tets.len(),
+        2 * topo.internal_faces().count() + topo.boundary_faces().count()
+    );
 }
 
 #[test]
@@ -63,7 +74,10 @@ fn all_formats_give_the_same_mesh() {
     assert_eq!(a.tets, b.tets);
     // ASCII prints 16 significant digits, binary is exact.
     for (x, y) in a.vertices.iter().zip(&b.vertices) {
-        assert!((0..3).all(|k| (x[k] - y[k]).abs() < 1e-14), "{x:?} vs {y:?}");
+        assert!(
+            (0..3).all(|k| (x[k] - y[k]).abs() < 1e-14),
+            "{x:?} vs {y:?}"
+        );
     }
     assert_eq!(a.vertices.len(), c.vertices.len());
     // 2.2 may number elements differently: compare the sorted element volumes.
@@ -79,16 +93,27 @@ fn all_formats_give_the_same_mesh() {
 
 #[test]
 fn missing_file_names_the_path() {
-    let e = read_msh("/nonexistent/dir/block.msh").unwrap_err().to_string();
-    assert!(e.contains("cannot read mesh file /nonexistent/dir/block.msh"), "{e}");
+    let e = read_msh("/nonexistent/dir/block.msh")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("cannot read mesh file /nonexistent/dir/block.msh"),
+        "{e}"
+    );
 }
 
 #[test]
 fn truncated_files_are_refused_with_a_line() {
-    for name in ["two_boxes_v41.msh", "two_boxes_v41_bin.msh", "two_boxes_v22.msh"] {
+    for name in [
+        "two_boxes_v41.msh",
+        "two_boxes_v41_bin.msh",
+        "two_boxes_v22.msh",
+    ] {
         let bytes = std::fs::read(fixture_dir().join(name)).unwrap();
         let cut = &bytes[..bytes.len() * 2 / 3];
-        let e = parse_msh(cut, std::path::Path::new(name)).unwrap_err().to_string();
+        let e = parse_msh(cut, std::path::Path::new(name))
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with(&format!("{name}:")), "{name}: {e}");
     }
 }
@@ -97,7 +122,9 @@ fn truncated_files_are_refused_with_a_line() {
 fn malformed_node_line_is_reported_at_its_line() {
     let text = std::fs::read_to_string(fixture_dir().join("two_boxes_v22.msh")).unwrap();
     let bad = text.replacen("\n5 1 0 0\n", "\n5 1 zero 0\n", 1);
-    let e = parse_msh(bad.as_bytes(), std::path::Path::new("bad.msh")).unwrap_err().to_string();
+    let e = parse_msh(bad.as_bytes(), std::path::Path::new("bad.msh"))
+        .unwrap_err()
+        .to_string();
     // line 17 of the file: 11 header lines, $Nodes, count, nodes 1..4
     assert!(e.starts_with("bad.msh:17:"), "{e}");
     assert!(e.contains("expected `id x y z`"), "{e}");
@@ -105,10 +132,15 @@ fn malformed_node_line_is_reported_at_its_line() {
 
 #[test]
 fn not_a_msh_file_is_refused() {
-    let e = parse_msh(b"hello", std::path::Path::new("x.msh")).unwrap_err().to_string();
-    assert!(e.contains("not a Gmsh .msh file"), "{e}");
-    let e = parse_msh(b"$MeshFormat\n3.0 0 8\n$EndMeshFormat\n", std::path::Path::new("x.msh"))
+    let e = parse_msh(b"hello", std::path::Path::new("x.msh"))
         .unwrap_err()
         .to_string();
+    assert!(e.contains("not a Gmsh .msh file"), "{e}");
+    let e = parse_msh(
+        b"$MeshFormat\n3.0 0 8\n$EndMeshFormat\n",
+        std::path::Path::new("x.msh"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("unsupported Gmsh format version 3.0"), "{e}");
 }

@@ -7,7 +7,10 @@ use hfdem_mech::{Amplitude, Constraint, Damping, FaceLoad, FaceLoadKind, Materia
 use hfdem_mesh::generate::{BoxSpec, Focus, Grading, box_mesh};
 use hfdem_mesh::{TetMesh, Topology};
 
-use crate::{AmplitudeSpec, Boundary, DampingSpec, GradingSpec, MeshSource, OutputSpec, Scene, SceneError, Strain, locate};
+use crate::{
+    AmplitudeSpec, Boundary, DampingSpec, GradingSpec, MeshSource, OutputSpec, Scene, SceneError,
+    Strain, locate,
+};
 
 /// A scene made ready to run.
 #[derive(Debug)]
@@ -26,30 +29,66 @@ pub const BOX_FACES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"
 
 fn invalid(path: &Path, text: &str, needle: &str, message: String) -> SceneError {
     let (line, col) = locate(text, needle);
-    SceneError::Invalid { path: path.to_path_buf(), line, col, message }
+    SceneError::Invalid {
+        path: path.to_path_buf(),
+        line,
+        col,
+        message,
+    }
 }
 
 /// Loads or generates the mesh of a scene; a mesh file is relative to the scene file's folder.
 pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, SceneError> {
-    let mesh_err = |source| SceneError::Mesh { path: path.to_path_buf(), source };
+    let mesh_err = |source| SceneError::Mesh {
+        path: path.to_path_buf(),
+        source,
+    };
     match &scene.mesh {
         MeshSource::File { path: file } => {
             let base = path.parent().unwrap_or(Path::new("."));
             let full = base.join(file);
             if !full.exists() {
-                return Err(invalid(path, text, file, format!("mesh file {} does not exist", full.display())));
+                return Err(invalid(
+                    path,
+                    text,
+                    file,
+                    format!("mesh file {} does not exist", full.display()),
+                ));
             }
             hfdem_mesh::gmsh::read_msh(&full).map_err(mesh_err)
         }
         MeshSource::Box(b) => {
             let grading = b.grading.as_ref().map(|g| match g {
-                GradingSpec::Plane { axis, at, ratio } => Grading { focus: Focus::Plane { axis: axis.index(), at: *at }, ratio: ratio.0 },
-                GradingSpec::Disc { axis, center, radius, ratio } => Grading {
-                    focus: Focus::Disc { axis: axis.index(), center: *center, radius: radius.0 },
+                GradingSpec::Plane { axis, at, ratio } => Grading {
+                    focus: Focus::Plane {
+                        axis: axis.index(),
+                        at: *at,
+                    },
+                    ratio: ratio.0,
+                },
+                GradingSpec::Disc {
+                    axis,
+                    center,
+                    radius,
+                    ratio,
+                } => Grading {
+                    focus: Focus::Disc {
+                        axis: axis.index(),
+                        center: *center,
+                        radius: radius.0,
+                    },
                     ratio: ratio.0,
                 },
             });
-            box_mesh(&BoxSpec { min: b.min, max: b.max, cells: b.cells, jitter: b.jitter.0, seed: b.seed, grading }).map_err(mesh_err)
+            box_mesh(&BoxSpec {
+                min: b.min,
+                max: b.max,
+                cells: b.cells,
+                jitter: b.jitter.0,
+                seed: b.seed,
+                grading,
+            })
+            .map_err(mesh_err)
         }
     }
 }
@@ -80,7 +119,11 @@ fn surface_faces(mesh: &TetMesh, topo: &Topology, name: &str) -> Option<Vec<[u32
     let tol = 1e-9 * extent;
     Some(
         topo.boundary_faces()
-            .filter(|f| f.vertices.iter().all(|&v| (mesh.vertices[v as usize][axis] - plane).abs() <= tol))
+            .filter(|f| {
+                f.vertices
+                    .iter()
+                    .all(|&v| (mesh.vertices[v as usize][axis] - plane).abs() <= tol)
+            })
             .map(|f| Topology::oriented_face(mesh, f.tet.0, f.tet.1))
             .collect(),
     )
@@ -105,9 +148,15 @@ fn parse_axes(axes: &str) -> Option<[bool; 3]> {
 fn amplitude(a: &AmplitudeSpec) -> Amplitude {
     match a {
         AmplitudeSpec::Constant => Amplitude::Constant,
-        AmplitudeSpec::Ramp { duration } => Amplitude::Ramp { duration: duration.0 },
-        AmplitudeSpec::SmoothRamp { duration } => Amplitude::SmoothRamp { duration: duration.0 },
-        AmplitudeSpec::Hann { duration } => Amplitude::Hann { duration: duration.0 },
+        AmplitudeSpec::Ramp { duration } => Amplitude::Ramp {
+            duration: duration.0,
+        },
+        AmplitudeSpec::SmoothRamp { duration } => Amplitude::SmoothRamp {
+            duration: duration.0,
+        },
+        AmplitudeSpec::Hann { duration } => Amplitude::Hann {
+            duration: duration.0,
+        },
         AmplitudeSpec::Table(t) => Amplitude::Table(t.clone()),
     }
 }
@@ -116,7 +165,12 @@ fn amplitude(a: &AmplitudeSpec) -> Amplitude {
 /// line and column of errors) and `path` its file (for errors and relative mesh paths).
 pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError> {
     if scene.time.end.is_none() && scene.time.steps.is_none() {
-        return Err(invalid(path, text, "time", "time needs `end` (s) or `steps` (or both)".into()));
+        return Err(invalid(
+            path,
+            text,
+            "time",
+            "time needs `end` (s) or `steps` (or both)".into(),
+        ));
     }
     let mesh = load_mesh(scene, text, path)?;
     let topo = Topology::build(&mesh);
@@ -128,21 +182,46 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                 path,
                 text,
                 &format!("\"{}\"", m.region),
-                format!("material region {:?} is not in the mesh; regions: {}", m.region, regions.join(", ")),
+                format!(
+                    "material region {:?} is not in the mesh; regions: {}",
+                    m.region,
+                    regions.join(", ")
+                ),
             ));
         }
     }
     let mut region_material = Vec::with_capacity(regions.len());
     for r in regions {
-        let spec = scene.materials.iter().find(|m| &m.region == r).or_else(|| scene.materials.iter().find(|m| m.region == "*"));
+        let spec = scene
+            .materials
+            .iter()
+            .find(|m| &m.region == r)
+            .or_else(|| scene.materials.iter().find(|m| m.region == "*"));
         let Some(spec) = spec else {
-            return Err(invalid(path, text, "materials", format!("region {r:?} has no material: add Material(region: {r:?}, …) or one for \"*\"")));
+            return Err(invalid(
+                path,
+                text,
+                "materials",
+                format!(
+                    "region {r:?} has no material: add Material(region: {r:?}, …) or one for \"*\""
+                ),
+            ));
         };
-        let mat = Material::new(spec.density.0, spec.young.0, spec.poisson.0)
-            .map_err(|e| invalid(path, text, &format!("\"{}\"", spec.region), format!("material for region {:?}: {e}", spec.region)))?;
+        let mat = Material::new(spec.density.0, spec.young.0, spec.poisson.0).map_err(|e| {
+            invalid(
+                path,
+                text,
+                &format!("\"{}\"", spec.region),
+                format!("material for region {:?}: {e}", spec.region),
+            )
+        })?;
         region_material.push(mat);
     }
-    let materials: Vec<Material> = mesh.tet_region.iter().map(|&r| region_material[r as usize]).collect();
+    let materials: Vec<Material> = mesh
+        .tet_region
+        .iter()
+        .map(|&r| region_material[r as usize])
+        .collect();
     // In-situ stress.
     let prestress = if scene.in_situ.is_empty() {
         None
@@ -159,7 +238,11 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                             path,
                             text,
                             &format!("\"{}\"", s.region),
-                            format!("in-situ stress region {:?} is not in the mesh; regions: {}", s.region, regions.join(", ")),
+                            format!(
+                                "in-situ stress region {:?} is not in the mesh; regions: {}",
+                                s.region,
+                                regions.join(", ")
+                            ),
                         ));
                     }
                 }
@@ -168,7 +251,12 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                 region_stress[i] = s.stress;
             }
         }
-        Some(mesh.tet_region.iter().map(|&r| region_stress[r as usize]).collect())
+        Some(
+            mesh.tet_region
+                .iter()
+                .map(|&r| region_stress[r as usize])
+                .collect(),
+        )
     };
     // Boundary conditions.
     let mut constraints = Vec::new();
@@ -179,29 +267,91 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             let mut names: Vec<String> = mesh.surfaces.clone();
             names.extend(BOX_FACES.iter().map(|s| s.to_string()));
             names.dedup();
-            invalid(path, text, &format!("\"{on}\""), format!("surface {on:?} is not in the mesh; surfaces: {}", names.join(", ")))
+            invalid(
+                path,
+                text,
+                &format!("\"{on}\""),
+                format!(
+                    "surface {on:?} is not in the mesh; surfaces: {}",
+                    names.join(", ")
+                ),
+            )
         })?;
         if faces.is_empty() {
-            return Err(invalid(path, text, &format!("\"{on}\""), format!("surface {on:?} has no boundary faces")));
+            return Err(invalid(
+                path,
+                text,
+                &format!("\"{on}\""),
+                format!("surface {on:?} has no boundary faces"),
+            ));
         }
         let mut nodes: Vec<u32> = faces.iter().flatten().copied().collect();
         nodes.sort_unstable();
         nodes.dedup();
-        let bad_axes = |axes: &str| invalid(path, text, &format!("\"{axes}\""), format!("axes {axes:?} is not allowed: use a combination of x, y, z such as \"xyz\" or \"z\""));
+        let bad_axes = |axes: &str| {
+            invalid(
+                path,
+                text,
+                &format!("\"{axes}\""),
+                format!(
+                    "axes {axes:?} is not allowed: use a combination of x, y, z such as \"xyz\" or \"z\""
+                ),
+            )
+        };
         match b {
             Boundary::Fixed { axes, .. } => {
                 let ax = parse_axes(axes).ok_or_else(|| bad_axes(axes))?;
-                constraints.push(Constraint { name: on.to_string(), nodes, axes: ax, velocity: [0.0; 3], gradient: None, amplitude: Amplitude::Constant });
+                constraints.push(Constraint {
+                    name: on.to_string(),
+                    nodes,
+                    axes: ax,
+                    velocity: [0.0; 3],
+                    gradient: None,
+                    amplitude: Amplitude::Constant,
+                });
             }
-            Boundary::Velocity { axes, value, gradient, amplitude: a, .. } => {
+            Boundary::Velocity {
+                axes,
+                value,
+                gradient,
+                amplitude: a,
+                ..
+            } => {
                 let ax = parse_axes(axes).ok_or_else(|| bad_axes(axes))?;
-                constraints.push(Constraint { name: on.to_string(), nodes, axes: ax, velocity: *value, gradient: *gradient, amplitude: amplitude(a) });
+                constraints.push(Constraint {
+                    name: on.to_string(),
+                    nodes,
+                    axes: ax,
+                    velocity: *value,
+                    gradient: *gradient,
+                    amplitude: amplitude(a),
+                });
             }
-            Boundary::Traction { value, amplitude: a, .. } => {
-                face_loads.push(FaceLoad::new(on, faces, FaceLoadKind::Traction(*value), amplitude(a), &mesh.vertices));
+            Boundary::Traction {
+                value,
+                amplitude: a,
+                ..
+            } => {
+                face_loads.push(FaceLoad::new(
+                    on,
+                    faces,
+                    FaceLoadKind::Traction(*value),
+                    amplitude(a),
+                    &mesh.vertices,
+                ));
             }
-            Boundary::Pressure { value, amplitude: a, .. } => {
-                face_loads.push(FaceLoad::new(on, faces, FaceLoadKind::Pressure(*value), amplitude(a), &mesh.vertices));
+            Boundary::Pressure {
+                value,
+                amplitude: a,
+                ..
+            } => {
+                face_loads.push(FaceLoad::new(
+                    on,
+                    faces,
+                    FaceLoadKind::Pressure(*value),
+                    amplitude(a),
+                    &mesh.vertices,
+                ));
             }
         }
     }
@@ -226,5 +376,11 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             dt_factor: scene.time.safety.0,
         },
     };
-    Ok(Built { mesh, config, end: scene.time.end.map(|e| e.0), steps: scene.time.steps, output: scene.output.clone() })
+    Ok(Built {
+        mesh,
+        config,
+        end: scene.time.end.map(|e| e.0),
+        steps: scene.time.steps,
+        output: scene.output.clone(),
+    })
 }

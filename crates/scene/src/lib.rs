@@ -68,8 +68,10 @@ pub enum SceneError {
 /// Parses scene text; `path` names the file in error messages.
 pub fn parse(text: &str, path: impl Into<PathBuf>) -> Result<Scene, SceneError> {
     let path = path.into();
-    let options = ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
+    let options = ron::Options::default().with_default_extension(
+        ron::extensions::Extensions::IMPLICIT_SOME
+            | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+    );
     let scene: Scene = options.from_str(text).map_err(|e| SceneError::Syntax {
         path: path.clone(),
         line: e.span.start.line,
@@ -82,7 +84,10 @@ pub fn parse(text: &str, path: impl Into<PathBuf>) -> Result<Scene, SceneError> 
             path,
             line,
             col,
-            message: format!("scene version {} is not supported (this hfdem reads version 1)", scene.version),
+            message: format!(
+                "scene version {} is not supported (this hfdem reads version 1)",
+                scene.version
+            ),
         });
     }
     Ok(scene)
@@ -91,7 +96,10 @@ pub fn parse(text: &str, path: impl Into<PathBuf>) -> Result<Scene, SceneError> 
 /// Reads and parses a scene file.
 pub fn read(path: impl AsRef<std::path::Path>) -> Result<Scene, SceneError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse(&text, path)
 }
 

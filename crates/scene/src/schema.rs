@@ -131,7 +131,12 @@ pub enum GradingSpec {
     /// Towards the plane x[axis] = at; axis is "x", "y" or "z".
     Plane { axis: Axis, at: f64, ratio: Ratio },
     /// Towards a disc of `radius` about `center` with normal along `axis`.
-    Disc { axis: Axis, center: [f64; 3], radius: Positive, ratio: Ratio },
+    Disc {
+        axis: Axis,
+        center: [f64; 3],
+        radius: Positive,
+        ratio: Ratio,
+    },
 }
 
 /// A coordinate axis.
@@ -207,9 +212,15 @@ pub struct InSitu {
 pub enum AmplitudeSpec {
     #[default]
     Constant,
-    Ramp { duration: Positive },
-    SmoothRamp { duration: Positive },
-    Hann { duration: Positive },
+    Ramp {
+        duration: Positive,
+    },
+    SmoothRamp {
+        duration: Positive,
+    },
+    Hann {
+        duration: Positive,
+    },
     Table(Vec<(f64, f64)>),
 }
 
@@ -296,6 +307,12 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { dir: out_dir(), interval: None, every: None, vtu: true, series: true }
+        OutputSpec {
+            dir: out_dir(),
+            interval: None,
+            every: None,
+            vtu: true,
+            series: true,
+        }
     }
 }
