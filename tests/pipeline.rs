@@ -276,3 +276,44 @@ fn intact_block_under_in_situ_stress_stays_still() {
     // elastic displacement scale of the in-situ stress would be σ/E·L = 1.5e-3 m
     assert!(umax < 1e-12, "drift {umax} m");
 }
+
+#[test]
+fn self_weight_reaction_equals_the_weight_with_seed_damping() {
+    // A column under gravity on a fixed floor, relaxed by the seed's critical damping (eq. 3):
+    // the floor carries ρ g V.
+    let text = "Scene(
+        mesh: Box(max: (1, 1, 2), cells: (2, 2, 4), jitter: 0.2),
+        materials: [Material(region: \"*\", density: 2500, young: 1e9, poisson: 0.2)],
+        damping: Seed,
+        gravity: (0, 0, -9.81),
+        boundary: [Fixed(on: \"zmin\", axes: \"xyz\")],
+        time: Time(end: 0.35, safety: 0.9),
+    )";
+    let (_, mut model) = hfdem::run::prepare(text, Path::new("g.ron")).unwrap();
+    // The seed damping overdamps the fundamental mode (ξ ≈ 2.5 here): it decays slowly (≈ 36/s measured),
+    // measured: 2.5e-3 off at 0.05 s, 1.9e-6 at 0.25 s.
+    while model.time() < 0.35 {
+        model.step();
+    }
+    model.check().unwrap();
+    let weight = 2500.0 * 9.81 * 2.0;
+    let rz = model.integrator.reactions[0][2];
+    assert!(
+        (rz - weight).abs() < 1e-6 * weight,
+        "reaction {rz} vs weight {weight}"
+    );
+    // the top settles by ρ g H²/(2M) in 1D strain, M the P-wave modulus: here with lateral freedom,
+    // it lies between the uniaxial-stress and the 1D-strain values
+    let uz = (0..model.state.len())
+        .filter(|&i| model.state.reference[i][2] > 2.0 - 1e-9)
+        .map(|i| model.state.displacement(i)[2])
+        .sum::<f64>()
+        / 9.0;
+    let (e, nu) = (1e9, 0.2);
+    let m = e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let (lo, hi) = (
+        2500.0 * 9.81 * 4.0 / (2.0 * m),
+        2500.0 * 9.81 * 4.0 / (2.0 * e),
+    );
+    assert!(-uz > 0.95 * lo && -uz < 1.05 * hi, "settlement {uz}");
+}
