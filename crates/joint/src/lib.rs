@@ -1,11 +1,384 @@
-//! # hfdem-joint — the joint constitutive and fracture model (not yet built)
+//! # hfdem-joint — the joint constitutive and fracture model
 //!
-//! This crate will own the zero-thickness 6-node joint elements that FDEM inserts between
-//! tetrahedra (DESIGN §3.2): the kinematics of a joint (normal opening and slip at its Gauss
-//! points), Munjiza's softening law with separate mode I and mode II fracture energies and
-//! Mohr–Coulomb shear strength, irreversible damage, the break rule and the break events, and the
-//! small-sliding contact of broken joints (penalty in compression, Coulomb friction).
+//! This crate owns the cohesive law of the zero-thickness joints that FDEM puts between tetrahedra
+//! (DESIGN §3.2): [`JointLaw`] (Munjiza's softening curve z(D) with separate mode I and mode II
+//! fracture energies, Mohr–Coulomb shear strength, penalty p), the irreversible damage of a Gauss
+//! point ([`PointState`]), the residual contact of a broken point (penalty in compression, Coulomb
+//! friction with a residual angle, a tangential penalty with slip), and the 6-node joint element
+//! force kernel ([`joint_forces`]) with its Gauss and break rules.
 //!
-//! It will not own the FDEM split of the mesh (that is topology, in `hfdem-mesh`), general contact
-//! between fragments (`hfdem-contact`) or fluid pressure on crack faces (`hfdem-fracflow`).
-//! Nothing is implemented yet: see the project's joint issue.
+//! It does not own the FDEM split of the mesh (topology, in `hfdem-mesh`), the nodal state
+//! (`hfdem-mech`), general contact between fragments (`hfdem-contact`) or the fluid pressure on crack
+//! faces (`hfdem-fracflow`). Sequencing with the solid is `hfdem-coupling`'s. Work in progress: the
+//! law and the element kernel are here and unit-verified; coupling, events and the verification cases
+//! of the joint issue are not yet wired.
+//!
+//! **Gauss rule**: nodal (Newton–Cotes) integration, one point per node pair with weight A/3. It
+//! decouples the three points, which avoids the spurious traction oscillations of Gauss–Legendre
+//! points in stiff cohesive interfaces (Schellekens & de Borst, 1993).
+//! **Break rule**: a joint is broken when all three of its points have reached D = 1; a partly
+//! damaged joint carries the softened traction at each point.
+//! **Energy**: o_c = G_I/(f_t ∫₀¹z dD) and s_c = G_II/(f_s ∫₀¹z dD), so the softening branch of a
+//! pure opening (slip) dissipates exactly G_I (G_II) per unit area. The pre-peak work (⅔ f_t o_p) is
+//! not counted: with D = 0 it is recovered on unloading (a nonlinear elastic branch).
+//!
+//! ```
+//! use hfdem_joint::{JointLaw, PointState};
+//! let law = JointLaw::new(20e9 * 10.0, 5e6, 10e6, 30f64.to_radians(), 50.0, 250.0, 25f64.to_radians()).unwrap();
+//! let h = 0.05;
+//! let mut st = PointState::default();
+//! // peak opening: traction = f_t
+//! let t = law.traction(law.peak_opening(h), [0.0; 3], h, &mut st);
+//! assert!((t.normal - 5e6).abs() < 1.0);
+//! ```
+
+/// Errors in joint parameters.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum JointError {
+    #[error("invalid joint law: {0}")]
+    Law(String),
+}
+
+/// Munjiza's softening constants a, b, c (Munjiza, *The Combined Finite-Discrete Element Method*,
+/// 2004, §7.2, fitted to concrete experiments).
+pub const Z_A: f64 = 0.63;
+pub const Z_B: f64 = 1.8;
+pub const Z_C: f64 = 6.0;
+
+/// The softening factor z(D) = [1 − ((a+b−1)/(a+b))·exp(D(a+cb)/((a+b)(1−a−b)))]·[a(1−D) + b(1−D)^c],
+/// 0 ≤ D ≤ 1; z(0) = 1, z(1) = 0.
+pub fn softening(d: f64) -> f64 {
+    let d = d.clamp(0.0, 1.0);
+    let (a, b, c) = (Z_A, Z_B, Z_C);
+    let e = (d * (a + c * b) / ((a + b) * (1.0 - a - b))).exp();
+    (1.0 - (a + b - 1.0) / (a + b) * e) * (a * (1.0 - d) + b * (1.0 - d).powf(c))
+}
+
+/// ∫₀¹ z(D) dD by composite Simpson's rule (2000 panels; ≈ 0.3863).
+pub fn softening_integral() -> f64 {
+    let n = 2000;
+    let h = 1.0 / n as f64;
+    let mut s = softening(0.0) + softening(1.0);
+    for i in 1..n {
+        s += if i % 2 == 1 { 4.0 } else { 2.0 } * softening(i as f64 * h);
+    }
+    s * h / 3.0
+}
+
+/// The joint's material: strengths, fracture energies, penalty and residual friction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLaw {
+    /// Penalty p (Pa), typically 10–100 E.
+    pub penalty: f64,
+    /// Tensile strength f_t (Pa).
+    pub tensile_strength: f64,
+    /// Cohesion c (Pa).
+    pub cohesion: f64,
+    /// Internal friction angle φ (rad) of the intact joint.
+    pub friction: f64,
+    /// Mode I fracture energy G_I (J/m²).
+    pub g_i: f64,
+    /// Mode II fracture energy G_II (J/m²).
+    pub g_ii: f64,
+    /// Residual friction angle φ_r (rad) of a broken joint.
+    pub residual_friction: f64,
+    /// ∫₀¹ z dD.
+    z_integral: f64,
+}
+
+/// The state of one integration point: damage and the anchor of the residual friction spring.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PointState {
+    /// Damage 0 ≤ D ≤ 1, never decreasing.
+    pub damage: f64,
+    /// Slip at which the tangential spring of a broken point is unstressed (m).
+    pub anchor: [f64; 3],
+    /// Share of the damage from opening, d_o²/(d_o²+d_s²) at the last increase (for the mode).
+    pub mode_i_share: f64,
+}
+
+impl PointState {
+    pub fn is_broken(&self) -> bool {
+        self.damage >= 1.0
+    }
+}
+
+/// Traction at a point: normal (Pa, tension positive) and shear vector (Pa, in the joint plane).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Traction {
+    pub normal: f64,
+    pub shear: [f64; 3],
+}
+
+fn norm(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+impl JointLaw {
+    /// Checks p, f_t, c, G_I, G_II > 0 and 0 ≤ φ, φ_r < 90°.
+    pub fn new(penalty: f64, tensile_strength: f64, cohesion: f64, friction: f64, g_i: f64, g_ii: f64, residual_friction: f64) -> Result<JointLaw, JointError> {
+        for (name, v) in [("penalty", penalty), ("tensile strength", tensile_strength), ("cohesion", cohesion), ("G_I", g_i), ("G_II", g_ii)] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(JointError::Law(format!("{name} must be > 0, got {v}")));
+            }
+        }
+        for (name, v) in [("friction angle", friction), ("residual friction angle", residual_friction)] {
+            if !(0.0..std::f64::consts::FRAC_PI_2).contains(&v) {
+                return Err(JointError::Law(format!("{name} must lie in [0, 90°), got {:.3}°", v.to_degrees())));
+            }
+        }
+        Ok(JointLaw { penalty, tensile_strength, cohesion, friction, g_i, g_ii, residual_friction, z_integral: softening_integral() })
+    }
+
+    /// Peak opening o_p = 2h f_t/p (m) for a joint of characteristic size h.
+    pub fn peak_opening(&self, h: f64) -> f64 {
+        2.0 * h * self.tensile_strength / self.penalty
+    }
+
+    /// Softening opening o_c = G_I/(f_t ∫z) (m).
+    pub fn softening_opening(&self) -> f64 {
+        self.g_i / (self.tensile_strength * self.z_integral)
+    }
+
+    /// Shear strength f_s = c − σ tan φ for normal stress σ (tension positive; no gain in tension).
+    pub fn shear_strength(&self, normal_stress: f64) -> f64 {
+        self.cohesion - normal_stress.min(0.0) * self.friction.tan()
+    }
+
+    /// Elastic energy per area stored at the peak of pure opening, ⅔ f_t o_p (J/m²). When it
+    /// exceeds G_I the law snaps back: the fix is a larger penalty or a smaller element.
+    pub fn peak_energy(&self, h: f64) -> f64 {
+        2.0 / 3.0 * self.tensile_strength * self.peak_opening(h)
+    }
+
+    /// Traction for opening `o` and slip vector `slip` at a point of a joint of size `h`, updating
+    /// its damage (irreversibly) and, once broken, its friction anchor.
+    pub fn traction(&self, o: f64, slip: [f64; 3], h: f64, st: &mut PointState) -> Traction {
+        let k = self.penalty / h; // 2 f_t / o_p: the normal stiffness near o = 0
+        if st.is_broken() {
+            let sigma = (k * o).min(0.0);
+            let mut tau = [0.0; 3];
+            for i in 0..3 {
+                tau[i] = k * (slip[i] - st.anchor[i]);
+            }
+            let limit = -sigma * self.residual_friction.tan();
+            let t = norm(tau);
+            if t > limit {
+                let scale = if t > 0.0 { limit / t } else { 0.0 };
+                for i in 0..3 {
+                    tau[i] *= scale;
+                    st.anchor[i] = slip[i] - tau[i] / k;
+                }
+            }
+            return Traction { normal: sigma, shear: tau };
+        }
+        let ft = self.tensile_strength;
+        let op = self.peak_opening(h);
+        let oc = self.softening_opening();
+        // Normal stress before damage to obtain the shear strength.
+        let sigma0 = if o < 0.0 { k * o } else { ft };
+        let fs = self.shear_strength(sigma0);
+        let sp = 2.0 * h * fs / self.penalty;
+        let sc = self.g_ii / (fs * self.z_integral);
+        let s = norm(slip);
+        let d_o = ((o - op) / oc).max(0.0);
+        let d_s = ((s - sp) / sc).max(0.0);
+        let d = (d_o * d_o + d_s * d_s).sqrt().min(1.0);
+        if d > st.damage {
+            st.damage = d;
+            st.mode_i_share = if d_o + d_s > 0.0 { d_o * d_o / (d_o * d_o + d_s * d_s) } else { 0.0 };
+            if st.is_broken() {
+                st.anchor = slip;
+                return Traction { normal: (k * o).min(0.0), shear: [0.0; 3] };
+            }
+        }
+        let z = softening(st.damage);
+        let sigma = if o < 0.0 {
+            k * o
+        } else if o <= op {
+            let x = o / op;
+            (2.0 * x - x * x) * z * ft
+        } else {
+            z * ft
+        };
+        let tau_mag = if s <= sp {
+            let y = s / sp;
+            (2.0 * y - y * y) * z * fs
+        } else {
+            z * fs
+        };
+        let shear = if s > 0.0 { [tau_mag * slip[0] / s, tau_mag * slip[1] / s, tau_mag * slip[2] / s] } else { [0.0; 3] };
+        Traction { normal: sigma, shear }
+    }
+}
+
+/// A 6-node joint: face A (nodes `a`, on the first tetrahedron) and face B (nodes `b`), with
+/// `a[i]` and `b[i]` on the same geometric vertex; A is ordered so that its right-hand normal points
+/// from A into B.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Joint {
+    pub a: [u32; 3],
+    pub b: [u32; 3],
+    /// Characteristic size h: the shortest edge of the reference triangle (m).
+    pub h: f64,
+}
+
+/// Forces of one joint at positions `x` into `force`, updating its three point states; nodal
+/// (Newton–Cotes) integration, weight A/3 per node pair, on the current mid-surface. Returns the
+/// number of broken points.
+pub fn joint_forces(law: &JointLaw, joint: &Joint, x: &[[f64; 3]], states: &mut [PointState; 3], force: &mut [[f64; 3]]) -> usize {
+    let p = |i: u32| x[i as usize];
+    let mid: [[f64; 3]; 3] = std::array::from_fn(|i| {
+        let (a, b) = (p(joint.a[i]), p(joint.b[i]));
+        [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])]
+    });
+    let u = [mid[1][0] - mid[0][0], mid[1][1] - mid[0][1], mid[1][2] - mid[0][2]];
+    let v = [mid[2][0] - mid[0][0], mid[2][1] - mid[0][1], mid[2][2] - mid[0][2]];
+    let c = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let twice_area = norm(c);
+    if twice_area == 0.0 {
+        return states.iter().filter(|s| s.is_broken()).count();
+    }
+    let n = [c[0] / twice_area, c[1] / twice_area, c[2] / twice_area];
+    let w = twice_area / 6.0; // A/3
+    let mut broken = 0;
+    for i in 0..3 {
+        let (a, b) = (p(joint.a[i]), p(joint.b[i]));
+        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let o = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+        let s = [d[0] - o * n[0], d[1] - o * n[1], d[2] - o * n[2]];
+        let t = law.traction(o, s, joint.h, &mut states[i]);
+        for k in 0..3 {
+            let f = w * (t.normal * n[k] + t.shear[k]);
+            force[joint.a[i] as usize][k] += f;
+            force[joint.b[i] as usize][k] -= f;
+        }
+        if states[i].is_broken() {
+            broken += 1;
+        }
+    }
+    broken
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn law() -> JointLaw {
+        JointLaw::new(20e9 * 50.0, 5e6, 8e6, 30f64.to_radians(), 60.0, 300.0, 20f64.to_radians()).unwrap()
+    }
+
+    #[test]
+    fn softening_integral_is_munjizas_value() {
+        assert!((softening(0.0) - 1.0).abs() < 1e-12);
+        assert!(softening(1.0).abs() < 1e-12);
+        assert!((softening_integral() - 0.3863).abs() < 1e-4, "{}", softening_integral());
+    }
+
+    /// Work per unit area of a monotonic path (o(λ), s(λ)), λ from 0 to 1, by the trapezoid rule.
+    fn path_work(law: &JointLaw, h: f64, o_end: f64, s_end: f64, from_peak: bool) -> (f64, f64, PointState) {
+        let mut st = PointState::default();
+        let n = 200_000;
+        let (mut w, mut prev, mut tmax) = (0.0, (0.0f64, 0.0f64, 0.0f64, 0.0f64), 0.0f64);
+        for i in 0..=n {
+            let l = i as f64 / n as f64;
+            let (o, s) = (l * o_end, l * s_end);
+            let t = law.traction(o, [s, 0.0, 0.0], h, &mut st);
+            let (sn, ss) = (t.normal, t.shear[0]);
+            tmax = tmax.max(sn.max(ss));
+            let count = !from_peak || st.damage > 0.0;
+            if i > 0 && count {
+                w += 0.5 * (sn + prev.0) * (o - prev.2) + 0.5 * (ss + prev.1) * (s - prev.3);
+            }
+            prev = (sn, ss, o, s);
+        }
+        (w, tmax, st)
+    }
+
+    #[test]
+    fn pure_opening_dissipates_g_i_and_peaks_at_f_t() {
+        let law = law();
+        let h = 0.05;
+        let end = law.peak_opening(h) + 1.01 * law.softening_opening();
+        let (w, tmax, st) = path_work(&law, h, end, 0.0, true);
+        assert!(st.is_broken());
+        assert!((w - law.g_i).abs() < 1e-3 * law.g_i, "softening work {w} vs G_I {}", law.g_i);
+        assert!((tmax - law.tensile_strength).abs() < 1e-6 * law.tensile_strength);
+        // the mode of the break is pure I
+        assert!((st.mode_i_share - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pure_slip_dissipates_g_ii_and_peaks_at_cohesion() {
+        let law = law();
+        let h = 0.05;
+        let sc = law.g_ii / (law.cohesion * softening_integral());
+        let end = 2.0 * h * law.cohesion / law.penalty + 1.01 * sc;
+        let (w, tmax, st) = path_work(&law, h, 0.0, end, true);
+        assert!(st.is_broken());
+        assert!((w - law.g_ii).abs() < 1e-3 * law.g_ii, "{w}");
+        assert!((tmax - law.cohesion).abs() < 1e-6 * law.cohesion);
+        assert!(st.mode_i_share.abs() < 1e-12);
+    }
+
+    #[test]
+    fn damage_never_decreases_and_unloading_follows_the_damaged_curve() {
+        let law = law();
+        let h = 0.05;
+        let mut st = PointState::default();
+        let o1 = law.peak_opening(h) + 0.3 * law.softening_opening();
+        law.traction(o1, [0.0; 3], h, &mut st);
+        let d1 = st.damage;
+        assert!(d1 > 0.0 && d1 < 1.0);
+        let back = law.traction(0.5 * law.peak_opening(h), [0.0; 3], h, &mut st);
+        assert_eq!(st.damage, d1);
+        let fresh = law.traction(0.5 * law.peak_opening(h), [0.0; 3], h, &mut PointState::default());
+        assert!((back.normal / fresh.normal - softening(d1)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn broken_point_carries_no_tension_and_slides_at_the_residual_friction() {
+        let law = law();
+        let h = 0.05;
+        let mut st = PointState { damage: 1.0, ..Default::default() };
+        let t = law.traction(1e-4, [0.0; 3], h, &mut st);
+        assert_eq!(t.normal, 0.0);
+        // closed by 1e-6 m and sheared far: τ = σ tan φ_r
+        let t = law.traction(-1e-6, [1e-3, 0.0, 0.0], h, &mut st);
+        let sigma = law.penalty / h * -1e-6;
+        assert!((t.normal - sigma).abs() < 1e-6 * sigma.abs());
+        assert!((t.shear[0] + sigma * law.residual_friction.tan()).abs() < 1e-9 * sigma.abs());
+    }
+
+    #[test]
+    fn compression_raises_the_shear_strength_by_mohr_coulomb() {
+        let law = law();
+        assert_eq!(law.shear_strength(1e6), law.cohesion);
+        assert!((law.shear_strength(-10e6) - (law.cohesion + 10e6 * 30f64.to_radians().tan())).abs() < 1e-6);
+    }
+
+    #[test]
+    fn joint_forces_balance_and_resist_opening() {
+        let law = law();
+        let x = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1e-7], [1.0, 0.0, 1e-7], [0.0, 1.0, 1e-7]];
+        let j = Joint { a: [0, 1, 2], b: [3, 4, 5], h: 1.0 };
+        let mut st = [PointState::default(); 3];
+        let mut f = vec![[0.0; 3]; 6];
+        joint_forces(&law, &j, &x, &mut st, &mut f);
+        for k in 0..3 {
+            assert!(f.iter().map(|v| v[k]).sum::<f64>().abs() < 1e-6);
+        }
+        // opening 1e-7 m < o_p = 1e-4 m: σ ≈ p/h·o·(1 − x/2); face A pulled up, B down
+        assert!(f[0][2] > 0.0 && f[3][2] < 0.0);
+        let total: f64 = f[3..].iter().map(|v| -v[2]).sum();
+        let x_ = 1e-7 / law.peak_opening(1.0);
+        let expect = (2.0 * x_ - x_ * x_) * law.tensile_strength * 0.5;
+        assert!((total - expect).abs() < 1e-9 * expect);
+    }
+
+    #[test]
+    fn bad_law_values_are_refused() {
+        assert!(JointLaw::new(0.0, 1.0, 1.0, 0.1, 1.0, 1.0, 0.1).unwrap_err().to_string().contains("penalty must be > 0"));
+        assert!(JointLaw::new(1.0, 1.0, 1.0, 2.0, 1.0, 1.0, 0.1).unwrap_err().to_string().contains("friction angle"));
+    }
+}
