@@ -116,18 +116,47 @@ fn norm(v: [f64; 3]) -> f64 {
 
 impl JointLaw {
     /// Checks p, f_t, c, G_I, G_II > 0 and 0 ≤ φ, φ_r < 90°.
-    pub fn new(penalty: f64, tensile_strength: f64, cohesion: f64, friction: f64, g_i: f64, g_ii: f64, residual_friction: f64) -> Result<JointLaw, JointError> {
-        for (name, v) in [("penalty", penalty), ("tensile strength", tensile_strength), ("cohesion", cohesion), ("G_I", g_i), ("G_II", g_ii)] {
+    pub fn new(
+        penalty: f64,
+        tensile_strength: f64,
+        cohesion: f64,
+        friction: f64,
+        g_i: f64,
+        g_ii: f64,
+        residual_friction: f64,
+    ) -> Result<JointLaw, JointError> {
+        for (name, v) in [
+            ("penalty", penalty),
+            ("tensile strength", tensile_strength),
+            ("cohesion", cohesion),
+            ("G_I", g_i),
+            ("G_II", g_ii),
+        ] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(JointError::Law(format!("{name} must be > 0, got {v}")));
             }
         }
-        for (name, v) in [("friction angle", friction), ("residual friction angle", residual_friction)] {
+        for (name, v) in [
+            ("friction angle", friction),
+            ("residual friction angle", residual_friction),
+        ] {
             if !(0.0..std::f64::consts::FRAC_PI_2).contains(&v) {
-                return Err(JointError::Law(format!("{name} must lie in [0, 90°), got {:.3}°", v.to_degrees())));
+                return Err(JointError::Law(format!(
+                    "{name} must lie in [0, 90°), got {:.3}°",
+                    v.to_degrees()
+                )));
             }
         }
-        Ok(JointLaw { penalty, tensile_strength, cohesion, friction, g_i, g_ii, residual_friction, z_integral: softening_integral() })
+        Ok(JointLaw {
+            penalty,
+            tensile_strength,
+            cohesion,
+            friction,
+            g_i,
+            g_ii,
+            residual_friction,
+            z_integral: softening_integral(),
+        })
     }
 
     /// Peak opening o_p = 2h f_t/p (m) for a joint of characteristic size h.
@@ -170,7 +199,10 @@ impl JointLaw {
                     st.anchor[i] = slip[i] - tau[i] / k;
                 }
             }
-            return Traction { normal: sigma, shear: tau };
+            return Traction {
+                normal: sigma,
+                shear: tau,
+            };
         }
         let ft = self.tensile_strength;
         let op = self.peak_opening(h);
@@ -186,10 +218,17 @@ impl JointLaw {
         let d = (d_o * d_o + d_s * d_s).sqrt().min(1.0);
         if d > st.damage {
             st.damage = d;
-            st.mode_i_share = if d_o + d_s > 0.0 { d_o * d_o / (d_o * d_o + d_s * d_s) } else { 0.0 };
+            st.mode_i_share = if d_o + d_s > 0.0 {
+                d_o * d_o / (d_o * d_o + d_s * d_s)
+            } else {
+                0.0
+            };
             if st.is_broken() {
                 st.anchor = slip;
-                return Traction { normal: (k * o).min(0.0), shear: [0.0; 3] };
+                return Traction {
+                    normal: (k * o).min(0.0),
+                    shear: [0.0; 3],
+                };
             }
         }
         let z = softening(st.damage);
@@ -207,8 +246,19 @@ impl JointLaw {
         } else {
             z * fs
         };
-        let shear = if s > 0.0 { [tau_mag * slip[0] / s, tau_mag * slip[1] / s, tau_mag * slip[2] / s] } else { [0.0; 3] };
-        Traction { normal: sigma, shear }
+        let shear = if s > 0.0 {
+            [
+                tau_mag * slip[0] / s,
+                tau_mag * slip[1] / s,
+                tau_mag * slip[2] / s,
+            ]
+        } else {
+            [0.0; 3]
+        };
+        Traction {
+            normal: sigma,
+            shear,
+        }
     }
 }
 
@@ -226,15 +276,37 @@ pub struct Joint {
 /// Forces of one joint at positions `x` into `force`, updating its three point states; nodal
 /// (Newton–Cotes) integration, weight A/3 per node pair, on the current mid-surface. Returns the
 /// number of broken points.
-pub fn joint_forces(law: &JointLaw, joint: &Joint, x: &[[f64; 3]], states: &mut [PointState; 3], force: &mut [[f64; 3]]) -> usize {
+pub fn joint_forces(
+    law: &JointLaw,
+    joint: &Joint,
+    x: &[[f64; 3]],
+    states: &mut [PointState; 3],
+    force: &mut [[f64; 3]],
+) -> usize {
     let p = |i: u32| x[i as usize];
     let mid: [[f64; 3]; 3] = std::array::from_fn(|i| {
         let (a, b) = (p(joint.a[i]), p(joint.b[i]));
-        [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])]
+        [
+            0.5 * (a[0] + b[0]),
+            0.5 * (a[1] + b[1]),
+            0.5 * (a[2] + b[2]),
+        ]
     });
-    let u = [mid[1][0] - mid[0][0], mid[1][1] - mid[0][1], mid[1][2] - mid[0][2]];
-    let v = [mid[2][0] - mid[0][0], mid[2][1] - mid[0][1], mid[2][2] - mid[0][2]];
-    let c = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let u = [
+        mid[1][0] - mid[0][0],
+        mid[1][1] - mid[0][1],
+        mid[1][2] - mid[0][2],
+    ];
+    let v = [
+        mid[2][0] - mid[0][0],
+        mid[2][1] - mid[0][1],
+        mid[2][2] - mid[0][2],
+    ];
+    let c = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
     let twice_area = norm(c);
     if twice_area == 0.0 {
         return states.iter().filter(|s| s.is_broken()).count();
@@ -265,18 +337,37 @@ mod tests {
     use super::*;
 
     fn law() -> JointLaw {
-        JointLaw::new(20e9 * 50.0, 5e6, 8e6, 30f64.to_radians(), 60.0, 300.0, 20f64.to_radians()).unwrap()
+        JointLaw::new(
+            20e9 * 50.0,
+            5e6,
+            8e6,
+            30f64.to_radians(),
+            60.0,
+            300.0,
+            20f64.to_radians(),
+        )
+        .unwrap()
     }
 
     #[test]
     fn softening_integral_is_munjizas_value() {
         assert!((softening(0.0) - 1.0).abs() < 1e-12);
         assert!(softening(1.0).abs() < 1e-12);
-        assert!((softening_integral() - 0.3863).abs() < 1e-4, "{}", softening_integral());
+        assert!(
+            (softening_integral() - 0.3863).abs() < 1e-4,
+            "{}",
+            softening_integral()
+        );
     }
 
     /// Work per unit area of a monotonic path (o(λ), s(λ)), λ from 0 to 1, by the trapezoid rule.
-    fn path_work(law: &JointLaw, h: f64, o_end: f64, s_end: f64, from_peak: bool) -> (f64, f64, PointState) {
+    fn path_work(
+        law: &JointLaw,
+        h: f64,
+        o_end: f64,
+        s_end: f64,
+        from_peak: bool,
+    ) -> (f64, f64, PointState) {
         let mut st = PointState::default();
         let n = 200_000;
         let (mut w, mut prev, mut tmax) = (0.0, (0.0f64, 0.0f64, 0.0f64, 0.0f64), 0.0f64);
@@ -302,7 +393,11 @@ mod tests {
         let end = law.peak_opening(h) + 1.01 * law.softening_opening();
         let (w, tmax, st) = path_work(&law, h, end, 0.0, true);
         assert!(st.is_broken());
-        assert!((w - law.g_i).abs() < 1e-3 * law.g_i, "softening work {w} vs G_I {}", law.g_i);
+        assert!(
+            (w - law.g_i).abs() < 1e-3 * law.g_i,
+            "softening work {w} vs G_I {}",
+            law.g_i
+        );
         assert!((tmax - law.tensile_strength).abs() < 1e-6 * law.tensile_strength);
         // the mode of the break is pure I
         assert!((st.mode_i_share - 1.0).abs() < 1e-12);
@@ -332,7 +427,12 @@ mod tests {
         assert!(d1 > 0.0 && d1 < 1.0);
         let back = law.traction(0.5 * law.peak_opening(h), [0.0; 3], h, &mut st);
         assert_eq!(st.damage, d1);
-        let fresh = law.traction(0.5 * law.peak_opening(h), [0.0; 3], h, &mut PointState::default());
+        let fresh = law.traction(
+            0.5 * law.peak_opening(h),
+            [0.0; 3],
+            h,
+            &mut PointState::default(),
+        );
         assert!((back.normal / fresh.normal - softening(d1)).abs() < 1e-12);
     }
 
@@ -340,7 +440,10 @@ mod tests {
     fn broken_point_carries_no_tension_and_slides_at_the_residual_friction() {
         let law = law();
         let h = 0.05;
-        let mut st = PointState { damage: 1.0, ..Default::default() };
+        let mut st = PointState {
+            damage: 1.0,
+            ..Default::default()
+        };
         let t = law.traction(1e-4, [0.0; 3], h, &mut st);
         assert_eq!(t.normal, 0.0);
         // closed by 1e-6 m and sheared far: τ = σ tan φ_r
@@ -354,14 +457,28 @@ mod tests {
     fn compression_raises_the_shear_strength_by_mohr_coulomb() {
         let law = law();
         assert_eq!(law.shear_strength(1e6), law.cohesion);
-        assert!((law.shear_strength(-10e6) - (law.cohesion + 10e6 * 30f64.to_radians().tan())).abs() < 1e-6);
+        assert!(
+            (law.shear_strength(-10e6) - (law.cohesion + 10e6 * 30f64.to_radians().tan())).abs()
+                < 1e-6
+        );
     }
 
     #[test]
     fn joint_forces_balance_and_resist_opening() {
         let law = law();
-        let x = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1e-7], [1.0, 0.0, 1e-7], [0.0, 1.0, 1e-7]];
-        let j = Joint { a: [0, 1, 2], b: [3, 4, 5], h: 1.0 };
+        let x = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1e-7],
+            [1.0, 0.0, 1e-7],
+            [0.0, 1.0, 1e-7],
+        ];
+        let j = Joint {
+            a: [0, 1, 2],
+            b: [3, 4, 5],
+            h: 1.0,
+        };
         let mut st = [PointState::default(); 3];
         let mut f = vec![[0.0; 3]; 6];
         joint_forces(&law, &j, &x, &mut st, &mut f);
@@ -378,7 +495,17 @@ mod tests {
 
     #[test]
     fn bad_law_values_are_refused() {
-        assert!(JointLaw::new(0.0, 1.0, 1.0, 0.1, 1.0, 1.0, 0.1).unwrap_err().to_string().contains("penalty must be > 0"));
-        assert!(JointLaw::new(1.0, 1.0, 1.0, 2.0, 1.0, 1.0, 0.1).unwrap_err().to_string().contains("friction angle"));
+        assert!(
+            JointLaw::new(0.0, 1.0, 1.0, 0.1, 1.0, 1.0, 0.1)
+                .unwrap_err()
+                .to_string()
+                .contains("penalty must be > 0")
+        );
+        assert!(
+            JointLaw::new(1.0, 1.0, 1.0, 2.0, 1.0, 1.0, 0.1)
+                .unwrap_err()
+                .to_string()
+                .contains("friction angle")
+        );
     }
 }

@@ -23,6 +23,7 @@
 //! assert!((mesh.total_volume() - 1.0).abs() < 1e-12);
 //! ```
 
+pub mod fdem;
 pub mod generate;
 pub mod gmsh;
 pub mod quality;
