@@ -134,6 +134,9 @@ impl Integrator {
     /// Adds face loads and gravity at the current time into `state.force` (and keeps them for the
     /// external-work account).
     pub fn add_external_forces(&mut self, state: &mut NodalState) {
+        if self.face_loads.is_empty() && self.gravity.is_none() {
+            return; // `external` stays zero: nothing to add or account for
+        }
         self.external.iter_mut().for_each(|f| *f = [0.0; 3]);
         for load in &self.face_loads {
             load.add_forces(&state.position, self.time, &mut self.external);
