@@ -40,7 +40,7 @@ fn model() -> Model {
             amplitude: Amplitude::Constant,
         },
     ];
-    Model::new(mesh, ModelConfig { mechanics: mech }).expect("model")
+    Model::new(mesh, ModelConfig { mechanics: mech, joints: None }).expect("model")
 }
 
 fn bench(c: &mut Criterion) {

@@ -39,6 +39,10 @@ pub struct RunSummary {
     pub output_dir: PathBuf,
     pub tets: usize,
     pub nodes: usize,
+    pub joints: usize,
+    pub broken_joints: usize,
+    pub break_events: usize,
+    pub joint_work: f64,
     pub kinetic_energy: f64,
     pub strain_energy: f64,
     pub external_work: f64,
@@ -59,9 +63,12 @@ impl std::fmt::Display for RunSummary {
         )?;
         writeln!(
             f,
-            "energy:   kinetic {:.4e} J, strain {:.4e} J, damped {:.4e} J, external work {:.4e} J",
-            self.kinetic_energy, self.strain_energy, self.damping_dissipation, self.external_work
+            "energy:   kinetic {:.4e} J, strain {:.4e} J, damped {:.4e} J, joints {:.4e} J, external work {:.4e} J",
+            self.kinetic_energy, self.strain_energy, self.damping_dissipation, self.joint_work, self.external_work
         )?;
+        if self.joints > 0 {
+            writeln!(f, "joints:   {} ({} broken, {} break events; see events.csv)", self.joints, self.broken_joints, self.break_events)?;
+        }
         write!(
             f,
             "output:   {} snapshots in {} (open run.pvd in ParaView)",
@@ -96,6 +103,9 @@ pub fn run_scene_file(path: &Path, opts: &RunOptions) -> Result<RunSummary, RunE
 /// Runs scene text (e.g. the built-in default scene).
 pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let (built, model) = prepare(text, path)?;
+    for w in &model.warnings {
+        eprintln!("warning: {w}");
+    }
     let dir = opts
         .output_dir
         .clone()
@@ -127,6 +137,7 @@ pub struct Runner {
     pvd: Pvd,
     series: CsvSeries,
     outputs: usize,
+    events_written: usize,
 }
 
 impl Runner {
@@ -145,6 +156,10 @@ impl Runner {
             "strain_energy",
             "external_work",
             "damping_dissipation",
+            "joint_work",
+            "broken_joints",
+            "breaks_in_interval",
+            "break_energy_in_interval",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -164,6 +179,7 @@ impl Runner {
             pvd: Pvd::default(),
             series: CsvSeries::new(header),
             outputs: 0,
+            events_written: 0,
         }
     }
 
@@ -177,17 +193,31 @@ impl Runner {
                 m.strain_energy(),
                 m.integrator.energy.external_work,
                 m.integrator.energy.damping_dissipation,
+                m.joint_work(),
             ];
+            let (broken, events) = m.joints.as_ref().map_or((0, &[][..]), |j| (j.broken_count(), &j.events[..]));
+            let new = &events[self.events_written.min(events.len())..];
+            row.extend_from_slice(&[broken as f64, new.len() as f64, new.iter().map(|e| e.energy).sum()]);
             for r in &m.integrator.reactions {
                 row.extend_from_slice(r);
             }
             self.series.push(row);
             self.series.write(self.dir.join("series.csv"))?;
+            if m.joints.is_some() {
+                hfdem_io::write_atomic(self.dir.join("events.csv"), events_csv(events).as_bytes())?;
+            }
+            self.events_written = events.len();
         }
         if self.vtu {
             let file = format!("fields_{:05}.vtu", self.outputs);
             write_vtu(self.dir.join(&file), &fields_grid(m))?;
             self.pvd.add(m.time(), file, 0);
+            if m.joints.is_some() {
+                let file = format!("cracks_{:05}.vtu", self.outputs);
+                let (points, tris, grid) = cracks_grid(m);
+                write_vtu(self.dir.join(&file), &Grid { points: &points, cells: Cells::Triangle(&tris), ..grid })?;
+                self.pvd.add(m.time(), file, 1);
+            }
             self.pvd.write(self.dir.join("run.pvd"))?;
         }
         self.outputs += 1;
@@ -239,6 +269,10 @@ impl Runner {
             outputs: self.outputs,
             output_dir: self.dir.clone(),
             tets: m.tets.len(),
+            joints: m.joints.as_ref().map_or(0, |j| j.len()),
+            broken_joints: m.joints.as_ref().map_or(0, |j| j.broken_count()),
+            break_events: m.joints.as_ref().map_or(0, |j| j.events.len()),
+            joint_work: m.joint_work(),
             nodes: m.state.len(),
             kinetic_energy: m.kinetic_energy(),
             strain_energy: m.strain_energy(),
@@ -279,4 +313,74 @@ pub fn fields_grid(m: &Model) -> Grid<'_> {
             DataArray::i32("region", 1, region),
         ],
     }
+}
+
+/// The break catalogue as CSV: time, joint, centroid, area, mode, energy.
+pub fn events_csv(events: &[hfdem_joint::BreakEvent]) -> String {
+    let mut s = String::from("time,joint,x,y,z,area,mode,energy\n");
+    for e in events {
+        s.push_str(&format!(
+            "{:.10e},{},{:.10e},{:.10e},{:.10e},{:.10e},{},{:.10e}\n",
+            e.time,
+            e.joint,
+            e.centroid[0],
+            e.centroid[1],
+            e.centroid[2],
+            e.area,
+            e.mode.name(),
+            e.energy
+        ));
+    }
+    s
+}
+
+/// The crack surfaces of a model: every joint that is damaged or broken, as a triangle on its
+/// mid-surface (reference points with the mid-surface displacement), with damage, broken flag,
+/// mean normal opening and slip, mode (0 intact, 1 I, 2 II, 3 mixed), break time and initial
+/// aperture per cell. Returns the points and triangles the grid borrows, and the grid's arrays.
+pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
+    let empty = || Grid { points: &[], cells: Cells::Triangle(&[]), point_data: Vec::new(), cell_data: Vec::new() };
+    let Some(set) = &m.joints else {
+        return (Vec::new(), Vec::new(), empty());
+    };
+    let (mut points, mut tris, mut disp) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut damage, mut broken, mut opening, mut slip, mut mode, mut time, mut aperture) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mode_of: std::collections::HashMap<u32, i32> = set.events.iter().map(|e| (e.joint, e.mode.code())).collect();
+    for (j, joint) in set.joints.iter().enumerate() {
+        let d = set.states[j].iter().map(|s| s.damage).sum::<f64>() / 3.0;
+        if d <= 0.0 && !set.broken[j] {
+            continue;
+        }
+        let (_, _, _, pts) = hfdem_joint::kinematics(joint, &m.state.position);
+        let base = points.len() as u32;
+        for i in 0..3 {
+            let (a, b) = (joint.a[i] as usize, joint.b[i] as usize);
+            let (ra, rb) = (m.state.reference[a], m.state.reference[b]);
+            points.push([0.5 * (ra[0] + rb[0]), 0.5 * (ra[1] + rb[1]), 0.5 * (ra[2] + rb[2])]);
+            let (ua, ub) = (m.state.displacement(a), m.state.displacement(b));
+            disp.extend_from_slice(&[0.5 * (ua[0] + ub[0]), 0.5 * (ua[1] + ub[1]), 0.5 * (ua[2] + ub[2])]);
+        }
+        tris.push([base, base + 1, base + 2]);
+        damage.push(d);
+        broken.push(i32::from(set.broken[j]));
+        opening.push(pts.iter().map(|p| p.opening).sum::<f64>() / 3.0);
+        slip.push(pts.iter().map(|p| (p.slip[0] * p.slip[0] + p.slip[1] * p.slip[1] + p.slip[2] * p.slip[2]).sqrt()).sum::<f64>() / 3.0);
+        mode.push(*mode_of.get(&(j as u32)).unwrap_or(&0));
+        time.push(set.break_time[j]);
+        aperture.push(set.aperture0[j]);
+    }
+    let grid = Grid {
+        point_data: vec![DataArray::f64("displacement", 3, disp)],
+        cell_data: vec![
+            DataArray::f64("damage", 1, damage),
+            DataArray::i32("broken", 1, broken),
+            DataArray::f64("opening", 1, opening),
+            DataArray::f64("slip", 1, slip),
+            DataArray::i32("mode", 1, mode),
+            DataArray::f64("break_time", 1, time),
+            DataArray::f64("initial_aperture", 1, aperture),
+        ],
+        ..empty()
+    };
+    (points, tris, grid)
 }

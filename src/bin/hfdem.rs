@@ -90,10 +90,13 @@ fn real_main() -> anyhow::Result<()> {
                 hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG,
             );
             println!("scene:       {}", path.display());
+            let joints = model.joints.as_ref();
             println!(
-                "model:       {} nodes, {} tetrahedra, 0 joints",
+                "model:       {} nodes, {} tetrahedra, {} joints ({} pre-existing)",
                 model.state.len(),
-                model.tets.len()
+                model.tets.len(),
+                joints.map_or(0, |j| j.len()),
+                joints.map_or(0, |j| j.broken_count())
             );
             println!("regions:     {}", model.mesh.regions.join(", "));
             println!("modules:     {}", model.modules().join(", "));
@@ -112,6 +115,9 @@ fn real_main() -> anyhow::Result<()> {
                 q.max_aspect,
                 q.slivers.len()
             );
+            for w in &model.warnings {
+                println!("warning:     {w}");
+            }
             println!("ok");
         }
         Command::MeshInfo { file } => {

@@ -2,16 +2,19 @@
 //!
 //! This crate owns the [`Model`]: the physics modules a scene needs, assembled over one mesh, and the
 //! order in which they act in one explicit step. It is the only crate that knows the physics
-//! modules work together. Today a model holds the mechanical module (`hfdem-mech`); joints,
-//! contact, matrix and fracture flow join here as their crates land, each built only when the
-//! scene asks for it ([`Model::modules`] lists what was built).
+//! modules work together. Today a model holds the mechanical module (`hfdem-mech`) and, when the
+//! scene has fracturable regions, region interfaces or pre-existing fractures, the joints
+//! (`hfdem-joint`) over the FDEM split of the mesh; contact, matrix and fracture flow join here as
+//! their crates land, each built only when the scene asks for it ([`Model::modules`] lists what was
+//! built).
 //!
 //! It does not parse scenes (`hfdem-scene` builds a [`ModelConfig`]) and does not write files
 //! (`hfdem-io`); the run driver in the `hfdem` crate connects the three.
 //!
 //! One step (DESIGN §3.6, mechanics only for now):
 //! 1. clear the nodal forces;
-//! 2. add the tetrahedron forces (elastic + prestress), then face loads and gravity;
+//! 2. add the tetrahedron forces (elastic + prestress), the joint forces (damage, breaks and their
+//!    events), then face loads and gravity;
 //! 3. central-difference update of velocities and positions with damping and constraints.
 //!
 //! ```
@@ -22,6 +25,7 @@
 //! let rock = Material::new(2700.0, 20e9, 0.25).unwrap();
 //! let cfg = ModelConfig {
 //!     mechanics: MechanicsConfig::elastic(vec![rock; mesh.tets.len()]),
+//!     joints: None, // an elastic scene builds no joints
 //! };
 //! let mut model = Model::new(mesh, cfg).unwrap();
 //! model.step();
@@ -29,11 +33,13 @@
 //! assert!(model.dt() > 0.0 && model.dt() <= model.stable_dt());
 //! ```
 
+use hfdem_joint::{Joint, JointError, JointLaw, JointSet};
 use hfdem_mech::{
     Constraint, Damping, ElasticTets, FaceLoad, Integrator, Material, MechError, NodalState,
     StrainMeasure,
 };
-use hfdem_mesh::TetMesh;
+use hfdem_mesh::fdem::{FdemMesh, split};
+use hfdem_mesh::{TetMesh, Topology};
 
 /// Errors raised while assembling a model.
 #[derive(Debug, thiserror::Error)]
@@ -42,6 +48,32 @@ pub enum CouplingError {
     Mech(#[from] MechError),
     #[error("time-step factor {0} is outside (0, 1]: a factor above 1 exceeds the stable limit")]
     StepFactor(f64),
+    #[error(transparent)]
+    Joint(#[from] JointError),
+    #[error("{0}")]
+    Boundary(String),
+}
+
+/// A pre-existing fracture: joints born broken, with an initial hydraulic aperture (m).
+#[derive(Clone, Debug, PartialEq)]
+pub enum PreExisting {
+    /// The joints on a disc (`center`, unit `normal`, `radius`; vertices within `tolerance` of the
+    /// plane), in m.
+    Disc { center: [f64; 3], normal: [f64; 3], radius: f64, tolerance: f64, aperture: f64 },
+    /// The joints on a named surface of the mesh (index into `TetMesh::surfaces`).
+    Surface { surface: u32, aperture: f64 },
+}
+
+/// What the joint module needs.
+#[derive(Clone, Debug)]
+pub struct JointsConfig {
+    /// Per region: whether it is fracturable (own nodes per tetrahedron, joints on every face).
+    pub fracturable: Vec<bool>,
+    /// Joints on the faces between regions too.
+    pub interfaces: bool,
+    /// The law of every joint.
+    pub law: JointLaw,
+    pub pre_existing: Vec<PreExisting>,
 }
 
 /// What the mechanical module needs, per tetrahedron and per boundary.
@@ -80,18 +112,25 @@ impl MechanicsConfig {
 #[derive(Clone, Debug)]
 pub struct ModelConfig {
     pub mechanics: MechanicsConfig,
+    /// Joints, when the scene has fracturable regions, interfaces or pre-existing fractures.
+    pub joints: Option<JointsConfig>,
 }
 
 /// The assembled model: mesh, modules, state, time stepping.
 #[derive(Debug)]
 pub struct Model {
     pub mesh: TetMesh,
+    /// The FDEM split, when the model has joints (nodes are then split nodes).
+    pub fdem: Option<FdemMesh>,
+    pub joints: Option<JointSet>,
     pub tets: ElasticTets,
     pub state: NodalState,
     pub integrator: Integrator,
     stable_dt: f64,
     omega_fundamental: f64,
     modules: Vec<&'static str>,
+    /// Things the user should know that do not stop the run (e.g. a joint law that snaps back).
+    pub warnings: Vec<String>,
 }
 
 /// A one-line description of a state that cannot be continued.
@@ -114,49 +153,62 @@ impl std::fmt::Display for Instability {
 
 impl Model {
     /// Builds the modules the configuration needs and computes the stable step.
+    ///
+    /// With joints, the mesh is split (DESIGN §3.2) and boundary conditions given on mesh vertices
+    /// and boundary faces are carried over to the split nodes.
     pub fn new(mesh: TetMesh, cfg: ModelConfig) -> Result<Model, CouplingError> {
         let m = cfg.mechanics;
         if !(m.dt_factor > 0.0 && m.dt_factor <= 1.0) {
             return Err(CouplingError::StepFactor(m.dt_factor));
         }
-        let tets = ElasticTets::new(
-            &mesh.vertices,
-            &mesh.tets,
-            &m.materials,
-            m.strain,
-            m.prestress,
-        )?;
-        let state = NodalState::new(mesh.vertices.clone(), &tets);
+        let mut modules = vec!["mechanics"];
+        let (nodes, tet_nodes, fdem, joints, constraints, face_loads) = match &cfg.joints {
+            None => (mesh.vertices.clone(), mesh.tets.clone(), None, None, m.constraints, m.face_loads),
+            Some(jc) => {
+                let topo = Topology::build(&mesh);
+                let fdem = split(&mesh, &topo, &jc.fracturable, jc.interfaces);
+                let list: Vec<Joint> = fdem
+                    .joints
+                    .iter()
+                    .map(|j| {
+                        let p = j.a.map(|i| fdem.nodes[i as usize]);
+                        let e = |u: usize, v: usize| ((0..3).map(|k| (p[u][k] - p[v][k]).powi(2)).sum::<f64>()).sqrt();
+                        Joint { a: j.a, b: j.b, h: e(0, 1).min(e(1, 2)).min(e(2, 0)) }
+                    })
+                    .collect();
+                let n = list.len();
+                let mut set = JointSet::new(list, vec![jc.law], vec![0; n])?;
+                for pre in &jc.pre_existing {
+                    let (ids, aperture) = match pre {
+                        PreExisting::Disc { center, normal, radius, tolerance, aperture } => (fdem.joints_on_disc(*center, *normal, *radius, *tolerance), *aperture),
+                        PreExisting::Surface { surface, aperture } => (fdem.joints_on_surface(&mesh, *surface), *aperture),
+                    };
+                    for j in ids {
+                        set.set_pre_existing(j, aperture);
+                    }
+                }
+                let (constraints, face_loads) = carry_boundaries(&mesh, &topo, &fdem, m.constraints, m.face_loads)?;
+                modules.push("joints");
+                (fdem.nodes.clone(), fdem.tets.clone(), Some(fdem), Some(set), constraints, face_loads)
+            }
+        };
+        let tets = ElasticTets::new(&nodes, &tet_nodes, &m.materials, m.strain, m.prestress)?;
+        let state = NodalState::new(nodes, &tets);
         // Fundamental-mode estimate for fraction-of-critical damping: ω₁ ≈ π c_s / L with L the
         // largest extent of the body (a half wavelength of the slowest shear wave across it).
         let (lo, hi) = mesh.bounding_box();
         let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-        let cs = m
-            .materials
-            .iter()
-            .map(|x| x.s_wave_speed())
-            .fold(f64::INFINITY, f64::min);
+        let cs = m.materials.iter().map(|x| x.s_wave_speed()).fold(f64::INFINITY, f64::min);
         let omega_fundamental = std::f64::consts::PI * cs / extent;
         let damping = m.damping.nodal_rates(&tets, &state.mass, omega_fundamental);
         let alpha_max = damping.iter().cloned().fold(0.0, f64::max);
-        let stable_dt = tets.stable_time_step(alpha_max);
-        let integrator = Integrator::new(
-            state.len(),
-            m.dt_factor * stable_dt,
-            damping,
-            m.constraints,
-            m.face_loads,
-            m.gravity,
-        );
-        Ok(Model {
-            mesh,
-            tets,
-            state,
-            integrator,
-            stable_dt,
-            omega_fundamental,
-            modules: vec!["mechanics"],
-        })
+        // λ_max(M⁻¹(K_t + K_j)) ≤ λ_max(M⁻¹K_t) + λ_max(M⁻¹K_j): both bounds are rigorous.
+        let w_tets = tets.element_max_frequency().into_iter().fold(0.0, f64::max);
+        let w2_joints = joints.as_ref().map_or(0.0, |j| j.max_frequency_squared(&state.reference, &state.mass));
+        let stable_dt = hfdem_mech::stable_time_step((w_tets * w_tets + w2_joints).sqrt(), alpha_max);
+        let integrator = Integrator::new(state.len(), m.dt_factor * stable_dt, damping, constraints, face_loads, m.gravity);
+        let warnings = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
+        Ok(Model { mesh, fdem, joints, tets, state, integrator, stable_dt, omega_fundamental, modules, warnings })
     }
 
     /// The modules this model built, in step order.
@@ -189,6 +241,9 @@ impl Model {
         self.state.clear_forces();
         self.tets
             .add_forces(&self.state.position, &mut self.state.force);
+        if let Some(j) = &mut self.joints {
+            j.add_forces(&self.state.position, &mut self.state.force, self.integrator.time);
+        }
         self.integrator.add_external_forces(&mut self.state);
         self.integrator.advance(&mut self.state);
     }
@@ -232,4 +287,89 @@ impl Model {
     pub fn strain_energy(&self) -> f64 {
         self.tets.strain_energy(&self.state.position)
     }
+
+    /// Work done on the joints so far (J): stored in intact ones, dissipated by breaking and
+    /// friction. Zero without joints.
+    pub fn joint_work(&self) -> f64 {
+        self.joints.as_ref().map_or(0.0, |j| j.work(&self.state.position))
+    }
+}
+
+/// Snap-back check of the joint law: the elastic energy per area stored at the peak (⅔ f_t o_p in
+/// opening, ⅔ c s_p in slip, both growing with the joint size h) must stay below G_I (G_II), or the
+/// softening cannot be followed stably. Reports the largest joint and the fix.
+fn snap_back_warnings(set: &JointSet) -> Vec<String> {
+    let h = set.joints.iter().map(|j| j.h).fold(0.0, f64::max);
+    let mut out = Vec::new();
+    for law in &set.laws {
+        let (p, ft, c) = (law.penalty, law.tensile_strength, law.cohesion);
+        let e_i = law.peak_energy(h);
+        if e_i >= law.g_i {
+            out.push(format!(
+                "joint law snaps back in mode I: at h = {h:.3e} m the elastic energy at peak ⅔ f_t o_p = {e_i:.3e} J/m² exceeds G_I = {:.3e} J/m²; raise the penalty above {:.3e} Pa or refine joints below h = {:.3e} m",
+                law.g_i,
+                4.0 * h * ft * ft / (3.0 * law.g_i),
+                3.0 * p * law.g_i / (4.0 * ft * ft)
+            ));
+        }
+        let e_ii = 2.0 / 3.0 * c * (2.0 * h * c / p);
+        if e_ii >= law.g_ii {
+            out.push(format!(
+                "joint law snaps back in mode II: at h = {h:.3e} m the elastic energy at peak ⅔ c s_p = {e_ii:.3e} J/m² exceeds G_II = {:.3e} J/m²; raise the penalty above {:.3e} Pa or refine joints below h = {:.3e} m",
+                law.g_ii,
+                4.0 * h * c * c / (3.0 * law.g_ii),
+                3.0 * p * law.g_ii / (4.0 * c * c)
+            ));
+        }
+    }
+    out
+}
+
+/// Carries constraints (on mesh vertices) and face loads (on outward boundary faces of mesh
+/// vertices) over to the split nodes: a vertex's constraint holds all its nodes; a boundary face
+/// acts on the nodes of its one tetrahedron.
+fn carry_boundaries(mesh: &TetMesh, topo: &Topology, fdem: &FdemMesh, constraints: Vec<Constraint>, loads: Vec<FaceLoad>) -> Result<(Vec<Constraint>, Vec<FaceLoad>), CouplingError> {
+    let nv = mesh.vertices.len();
+    let mut offsets = vec![0usize; nv + 1];
+    for &v in &fdem.node_vertex {
+        offsets[v as usize + 1] += 1;
+    }
+    for v in 0..nv {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut fill = offsets.clone();
+    let mut of_vertex = vec![0u32; fdem.node_vertex.len()];
+    for (node, &v) in fdem.node_vertex.iter().enumerate() {
+        of_vertex[fill[v as usize]] = node as u32;
+        fill[v as usize] += 1;
+    }
+    let constraints = constraints
+        .into_iter()
+        .map(|mut c| {
+            c.nodes = c.nodes.iter().flat_map(|&v| of_vertex[offsets[v as usize]..offsets[v as usize + 1]].iter().copied()).collect();
+            c
+        })
+        .collect();
+    let mut out = Vec::with_capacity(loads.len());
+    for l in loads {
+        let mut faces = Vec::with_capacity(l.faces.len());
+        for f in &l.faces {
+            let mut key = *f;
+            key.sort_unstable();
+            let face = topo
+                .faces
+                .binary_search_by(|g| g.vertices.cmp(&key))
+                .ok()
+                .map(|i| topo.faces[i])
+                .filter(|g| g.is_boundary())
+                .ok_or_else(|| CouplingError::Boundary(format!("load {:?} acts on face {f:?}, which is not on the boundary of the mesh", l.name)))?;
+            let tet = face.tet.0 as usize;
+            faces.push(f.map(|v| {
+                let k = mesh.tets[tet].iter().position(|&w| w == v).unwrap_or(0);
+                fdem.tets[tet][k]
+            }));
+        }
+        out.push(FaceLoad::new(l.name.clone(), faces, l.kind, l.amplitude.clone(), &fdem.nodes));
+    }
+    Ok((constraints, out))
 }

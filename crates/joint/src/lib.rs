@@ -5,13 +5,12 @@
 //! fracture energies, Mohr–Coulomb shear strength, penalty p), the irreversible damage of a Gauss
 //! point ([`PointState`]), the residual contact of a broken point (penalty in compression, Coulomb
 //! friction with a residual angle, a tangential penalty with slip), and the 6-node joint element
-//! force kernel ([`joint_forces`]) with its Gauss and break rules.
+//! force pass over all joints ([`JointSet`], with the work account and break events) with its
+//! Gauss and break rules.
 //!
 //! It does not own the FDEM split of the mesh (topology, in `hfdem-mesh`), the nodal state
 //! (`hfdem-mech`), general contact between fragments (`hfdem-contact`) or the fluid pressure on crack
-//! faces (`hfdem-fracflow`). Sequencing with the solid is `hfdem-coupling`'s. Work in progress: the
-//! law and the element kernel are here and unit-verified; coupling, events and the verification cases
-//! of the joint issue are not yet wired.
+//! faces (`hfdem-fracflow`). Sequencing with the solid is `hfdem-coupling`'s.
 //!
 //! **Gauss rule**: nodal (Newton–Cotes) integration, one point per node pair with weight A/3. It
 //! decouples the three points, which avoids the spurious traction oscillations of Gauss–Legendre
@@ -31,6 +30,10 @@
 //! let t = law.traction(law.peak_opening(h), [0.0; 3], h, &mut st);
 //! assert!((t.normal - 5e6).abs() < 1.0);
 //! ```
+
+mod set;
+
+pub use set::{BreakEvent, JointSet, Mode, PointKinematics, kinematics};
 
 /// Errors in joint parameters.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -273,65 +276,6 @@ pub struct Joint {
     pub h: f64,
 }
 
-/// Forces of one joint at positions `x` into `force`, updating its three point states; nodal
-/// (Newton–Cotes) integration, weight A/3 per node pair, on the current mid-surface. Returns the
-/// number of broken points.
-pub fn joint_forces(
-    law: &JointLaw,
-    joint: &Joint,
-    x: &[[f64; 3]],
-    states: &mut [PointState; 3],
-    force: &mut [[f64; 3]],
-) -> usize {
-    let p = |i: u32| x[i as usize];
-    let mid: [[f64; 3]; 3] = std::array::from_fn(|i| {
-        let (a, b) = (p(joint.a[i]), p(joint.b[i]));
-        [
-            0.5 * (a[0] + b[0]),
-            0.5 * (a[1] + b[1]),
-            0.5 * (a[2] + b[2]),
-        ]
-    });
-    let u = [
-        mid[1][0] - mid[0][0],
-        mid[1][1] - mid[0][1],
-        mid[1][2] - mid[0][2],
-    ];
-    let v = [
-        mid[2][0] - mid[0][0],
-        mid[2][1] - mid[0][1],
-        mid[2][2] - mid[0][2],
-    ];
-    let c = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
-    let twice_area = norm(c);
-    if twice_area == 0.0 {
-        return states.iter().filter(|s| s.is_broken()).count();
-    }
-    let n = [c[0] / twice_area, c[1] / twice_area, c[2] / twice_area];
-    let w = twice_area / 6.0; // A/3
-    let mut broken = 0;
-    for i in 0..3 {
-        let (a, b) = (p(joint.a[i]), p(joint.b[i]));
-        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let o = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
-        let s = [d[0] - o * n[0], d[1] - o * n[1], d[2] - o * n[2]];
-        let t = law.traction(o, s, joint.h, &mut states[i]);
-        for k in 0..3 {
-            let f = w * (t.normal * n[k] + t.shear[k]);
-            force[joint.a[i] as usize][k] += f;
-            force[joint.b[i] as usize][k] -= f;
-        }
-        if states[i].is_broken() {
-            broken += 1;
-        }
-    }
-    broken
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -479,9 +423,9 @@ mod tests {
             b: [3, 4, 5],
             h: 1.0,
         };
-        let mut st = [PointState::default(); 3];
+        let mut set = JointSet::new(vec![j], vec![law], vec![0]).unwrap();
         let mut f = vec![[0.0; 3]; 6];
-        joint_forces(&law, &j, &x, &mut st, &mut f);
+        set.add_forces(&x, &mut f, 0.0);
         for k in 0..3 {
             assert!(f.iter().map(|v| v[k]).sum::<f64>().abs() < 1e-6);
         }

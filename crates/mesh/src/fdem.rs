@@ -29,32 +29,32 @@ pub struct FdemMesh {
 }
 
 /// Splits `mesh`: tetrahedra of regions with `fracturable[region]` get their own four nodes; the
-/// others share one node per vertex. Every internal face with a fracturable tetrahedron on at least
-/// one side gets a joint.
-pub fn split(mesh: &TetMesh, topo: &Topology, fracturable: &[bool]) -> FdemMesh {
-    let frac = |t: usize| {
-        fracturable
-            .get(mesh.tet_region[t] as usize)
-            .copied()
-            .unwrap_or(false)
-    };
+/// others share one node per vertex (per region when `interfaces`). Every internal face with a
+/// fracturable tetrahedron on at least one side gets a joint, and with `interfaces` every face
+/// between two regions too (a bedding plane, or a weak contact between two materials).
+pub fn split(mesh: &TetMesh, topo: &Topology, fracturable: &[bool], interfaces: bool) -> FdemMesh {
+    let frac = |t: usize| fracturable.get(mesh.tet_region[t] as usize).copied().unwrap_or(false);
+    let clusters = if interfaces { mesh.regions.len().max(1) } else { 1 };
+    let nv = mesh.vertices.len();
     let mut nodes = Vec::new();
     let mut node_vertex = Vec::new();
-    let mut shared = vec![u32::MAX; mesh.vertices.len()];
+    let mut shared = vec![u32::MAX; nv * clusters];
     let mut tets = Vec::with_capacity(mesh.tets.len());
     for (t, tet) in mesh.tets.iter().enumerate() {
+        let cluster = if interfaces { mesh.tet_region[t] as usize } else { 0 };
         let mut n = [0u32; 4];
         for (k, &v) in tet.iter().enumerate() {
-            if frac(t) || shared[v as usize] == u32::MAX {
+            let slot = cluster * nv + v as usize;
+            if frac(t) || shared[slot] == u32::MAX {
                 let id = nodes.len() as u32;
                 nodes.push(mesh.vertices[v as usize]);
                 node_vertex.push(v);
                 if !frac(t) {
-                    shared[v as usize] = id;
+                    shared[slot] = id;
                 }
                 n[k] = id;
             } else {
-                n[k] = shared[v as usize];
+                n[k] = shared[slot];
             }
         }
         tets.push(n);
@@ -63,7 +63,8 @@ pub fn split(mesh: &TetMesh, topo: &Topology, fracturable: &[bool]) -> FdemMesh 
     for f in topo.internal_faces() {
         let Some((tb, _)) = f.other else { continue };
         let (ta, la) = f.tet;
-        if !frac(ta as usize) && !frac(tb as usize) {
+        let between = interfaces && mesh.tet_region[ta as usize] != mesh.tet_region[tb as usize];
+        if !frac(ta as usize) && !frac(tb as usize) && !between {
             continue;
         }
         let lf = LOCAL_FACES[la as usize];
@@ -92,6 +93,55 @@ pub fn split(mesh: &TetMesh, topo: &Topology, fracturable: &[bool]) -> FdemMesh 
     }
 }
 
+impl FdemMesh {
+    /// The geometric vertices of joint `j`'s face (sorted).
+    pub fn joint_vertices(&self, j: usize) -> [u32; 3] {
+        let mut v = self.joints[j].a.map(|n| self.node_vertex[n as usize]);
+        v.sort_unstable();
+        v
+    }
+
+    /// Joints on the disc of `radius` about `center` with unit `normal`: the three vertices within
+    /// `tolerance` of the disc's plane and the centroid within the radius.
+    pub fn joints_on_disc(&self, center: [f64; 3], normal: [f64; 3], radius: f64, tolerance: f64) -> Vec<usize> {
+        let len = (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]).sqrt();
+        let n = normal.map(|c| c / len);
+        let off = |q: [f64; 3]| [q[0] - center[0], q[1] - center[1], q[2] - center[2]];
+        let height = |q: [f64; 3]| {
+            let d = off(q);
+            d[0] * n[0] + d[1] * n[1] + d[2] * n[2]
+        };
+        (0..self.joints.len())
+            .filter(|&j| {
+                let p = self.joints[j].a.map(|i| self.nodes[i as usize]);
+                if p.iter().any(|q| height(*q).abs() > tolerance) {
+                    return false;
+                }
+                let c: [f64; 3] = std::array::from_fn(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
+                let d = off(c);
+                let along = height(c);
+                d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - along * along <= radius * radius
+            })
+            .collect()
+    }
+
+    /// Joints whose face is a triangle of the named surface `surface` of `mesh`.
+    pub fn joints_on_surface(&self, mesh: &TetMesh, surface: u32) -> Vec<usize> {
+        let mut keys: Vec<[u32; 3]> = mesh
+            .faces
+            .iter()
+            .filter(|f| f.surface == surface)
+            .map(|f| {
+                let mut k = f.vertices;
+                k.sort_unstable();
+                k
+            })
+            .collect();
+        keys.sort_unstable();
+        (0..self.joints.len()).filter(|&j| keys.binary_search(&self.joint_vertices(j)).is_ok()).collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,7 +156,7 @@ mod tests {
         })
         .unwrap();
         let topo = Topology::build(&mesh);
-        let s = split(&mesh, &topo, &[true]);
+        let s = split(&mesh, &topo, &[true], false);
         assert_eq!(s.nodes.len(), 4 * mesh.tets.len());
         assert_eq!(s.joints.len(), topo.internal_faces().count());
         for j in &s.joints {
@@ -165,7 +215,7 @@ mod tests {
             mesh.tet_region[t] = u32::from(zc > 0.5);
         }
         let topo = Topology::build(&mesh);
-        let s = split(&mesh, &topo, &[false, true]);
+        let s = split(&mesh, &topo, &[false, true], false);
         let upper = mesh.tet_region.iter().filter(|&&r| r == 1).count();
         let lower_vertices = 3 * 3 * 2; // z = 0 and z = 0.5 planes of the 3×3 grid
         assert_eq!(s.nodes.len(), 4 * upper + lower_vertices);
@@ -179,8 +229,16 @@ mod tests {
             .count();
         assert_eq!(s.joints.len(), expect);
         // no fracturable region: no joints, nodes = vertices
-        let c = split(&mesh, &topo, &[false, false]);
+        let c = split(&mesh, &topo, &[false, false], false);
         assert!(c.joints.is_empty());
         assert_eq!(c.nodes.len(), mesh.vertices.len());
+        // interfaces only: the 2×2 squares of z = 0.5, two triangles each
+        let i = split(&mesh, &topo, &[false, false], true);
+        assert_eq!(i.joints.len(), 8);
+        assert_eq!(i.nodes.len(), 2 * 18);
+        assert!(i.joints.iter().all(|j| j.a.iter().all(|&n| (i.nodes[n as usize][2] - 0.5).abs() < 1e-12)));
+        // a disc of radius 0.3 about the centre of z = 0.5 holds the triangles whose centroid is inside
+        let d = i.joints_on_disc([0.5, 0.5, 0.5], [0.0, 0.0, 2.0], 0.3, 1e-9);
+        assert!(!d.is_empty() && d.len() < 8);
     }
 }

@@ -42,6 +42,17 @@ pub struct BoxSpec {
     /// Seed of the jitter (the same seed gives the same mesh on every machine).
     pub seed: u64,
     pub grading: Option<Grading>,
+    /// Two regions split by a plane, instead of the single region `rock`.
+    pub layer: Option<Layer>,
+}
+
+/// Splits a box into two regions at the plane x[axis] = at: tetrahedra whose centroid lies below
+/// go to `names[0]`, the others to `names[1]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layer {
+    pub axis: usize,
+    pub at: f64,
+    pub names: [String; 2],
 }
 
 impl Default for BoxSpec {
@@ -53,6 +64,7 @@ impl Default for BoxSpec {
             jitter: 0.0,
             seed: 1,
             grading: None,
+            layer: None,
         }
     }
 }
@@ -260,6 +272,16 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
             .collect(),
     };
     mesh.validate(true)?;
+    if let Some(layer) = &spec.layer {
+        if layer.axis > 2 || layer.names[0] == layer.names[1] {
+            return Err(MeshError::Generator("a layer needs an axis 0..2 and two different region names".into()));
+        }
+        mesh.regions = layer.names.to_vec();
+        for t in 0..mesh.tets.len() {
+            let c: f64 = mesh.tet_vertices(t).iter().map(|v| v[layer.axis]).sum::<f64>() / 4.0;
+            mesh.tet_region[t] = u32::from(c >= layer.at);
+        }
+    }
     // Tag boundary triangles by the box face their three vertices lie on (grid indices, exact).
     let ijk = |v: u32| {
         let v = v as usize;
@@ -301,6 +323,7 @@ mod tests {
             jitter: 0.3,
             seed: 7,
             grading: None,
+            layer: None,
         };
         let m = box_mesh(&spec).unwrap();
         assert!((m.total_volume() - 12.0).abs() < 1e-12);

@@ -2,12 +2,14 @@
 
 use std::path::Path;
 
-use hfdem_coupling::{MechanicsConfig, ModelConfig};
+use hfdem_coupling::{JointsConfig, MechanicsConfig, ModelConfig, PreExisting};
+use hfdem_joint::JointLaw;
 use hfdem_mech::{Amplitude, Constraint, Damping, FaceLoad, FaceLoadKind, Material, StrainMeasure};
-use hfdem_mesh::generate::{BoxSpec, Focus, Grading, box_mesh};
+use hfdem_mesh::generate::{BoxSpec, Focus, Grading, Layer, box_mesh};
 use hfdem_mesh::{TetMesh, Topology};
 
 use crate::{
+    JointsSpec, PreExistingSpec,
     AmplitudeSpec, Boundary, DampingSpec, GradingSpec, MeshSource, OutputSpec, Scene, SceneError,
     Strain, locate,
 };
@@ -80,14 +82,8 @@ pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, Scen
                     ratio: ratio.0,
                 },
             });
-            box_mesh(&BoxSpec {
-                min: b.min,
-                max: b.max,
-                cells: b.cells,
-                jitter: b.jitter.0,
-                seed: b.seed,
-                grading,
-            })
+            let layer = b.layer.as_ref().map(|l| Layer { axis: l.axis.index(), at: l.at, names: [l.below.clone(), l.above.clone()] });
+            box_mesh(&BoxSpec { min: b.min, max: b.max, cells: b.cells, jitter: b.jitter.0, seed: b.seed, grading, layer })
             .map_err(mesh_err)
         }
     }
@@ -159,6 +155,46 @@ fn amplitude(a: &AmplitudeSpec) -> Amplitude {
         },
         AmplitudeSpec::Table(t) => Amplitude::Table(t.clone()),
     }
+}
+
+/// The joint module's configuration: region names resolved, angles in radians.
+fn joints_config(js: &JointsSpec, mesh: &TetMesh, text: &str, path: &Path) -> Result<JointsConfig, SceneError> {
+    let mut fracturable = vec![false; mesh.regions.len()];
+    for name in &js.fracturable {
+        if name == "*" {
+            fracturable.iter_mut().for_each(|f| *f = true);
+        } else if let Some(r) = mesh.region_index(name) {
+            fracturable[r as usize] = true;
+        } else {
+            return Err(invalid(path, text, &format!("\"{name}\""), format!("fracturable region {name:?} is not in the mesh; regions: {}", mesh.regions.join(", "))));
+        }
+    }
+    let l = &js.law;
+    let law = JointLaw::new(l.penalty.0, l.tensile_strength.0, l.cohesion.0, l.friction.0.to_radians(), l.g_i.0, l.g_ii.0, l.residual_friction.0.to_radians())
+        .map_err(|e| invalid(path, text, "JointLaw", e.to_string()))?;
+    let (lo, hi) = mesh.bounding_box();
+    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let mut pre_existing = Vec::new();
+    for p in &js.pre_existing {
+        pre_existing.push(match p {
+            PreExistingSpec::Disc { center, normal, radius, tolerance, aperture } => {
+                if normal.iter().all(|c| *c == 0.0) {
+                    return Err(invalid(path, text, "Disc", "a pre-existing disc needs a non-zero normal".into()));
+                }
+                PreExisting::Disc { center: *center, normal: *normal, radius: radius.0, tolerance: tolerance.map_or(1e-6 * extent, |t| t.0), aperture: aperture.0 }
+            }
+            PreExistingSpec::Surface { name, aperture } => {
+                let surface = mesh.surface_index(name).ok_or_else(|| {
+                    invalid(path, text, &format!("\"{name}\""), format!("pre-existing fracture surface {name:?} is not in the mesh; surfaces: {}", mesh.surfaces.join(", ")))
+                })?;
+                PreExisting::Surface { surface, aperture: aperture.0 }
+            }
+        });
+    }
+    if !js.interfaces && !fracturable.iter().any(|&f| f) {
+        return Err(invalid(path, text, "Joints", "joints need a fracturable region or `interfaces: true`".into()));
+    }
+    Ok(JointsConfig { fracturable, interfaces: js.interfaces, law, pre_existing })
 }
 
 /// Builds the mesh and the model configuration of `scene`. `text` is the scene's source (for the
@@ -374,6 +410,10 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             face_loads,
             gravity: scene.gravity,
             dt_factor: scene.time.safety.0,
+        },
+        joints: match &scene.joints {
+            None => None,
+            Some(js) => Some(joints_config(js, &mesh, text, path)?),
         },
     };
     Ok(Built {

@@ -38,6 +38,9 @@ checked!(
     /// Mesh jitter as a fraction of the cell size, in [0, 0.4].
     Jitter, |v| (0.0..=0.4).contains(&v), "jitter must lie in [0, 0.4] of the cell size");
 checked!(
+    /// An angle in degrees, 0 ≤ φ < 90.
+    Degrees, |v| (0.0..90.0).contains(&v), "the angle must lie in [0, 90) degrees");
+checked!(
     /// A grading ratio ≥ 1.
     Ratio, |v| (1.0..=10.0).contains(&v), "the grading ratio must lie in [1, 10]");
 
@@ -85,6 +88,10 @@ pub struct Scene {
     pub in_situ: Vec<InSitu>,
     #[serde(default)]
     pub boundary: Vec<Boundary>,
+    /// Joint elements (FDEM): fracturable regions, interfaces, pre-existing fractures. None by
+    /// default: an elastic scene builds no joints.
+    #[serde(default)]
+    pub joints: Option<JointsSpec>,
     /// Gravity acceleration (m/s²), e.g. (0, 0, -9.81); none by default.
     #[serde(default)]
     pub gravity: Option<[f64; 3]>,
@@ -118,6 +125,84 @@ pub struct BoxMesh {
     pub seed: u64,
     #[serde(default)]
     pub grading: Option<GradingSpec>,
+    /// Two regions split by a plane (instead of the one region `rock`).
+    #[serde(default)]
+    pub layer: Option<LayerSpec>,
+}
+
+/// `Layer(axis: "z", at: 0.5, below: "lower", above: "upper")`: tetrahedra whose centroid lies below
+/// the plane x[axis] = at form region `below`, the others region `above`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Layer")]
+pub struct LayerSpec {
+    pub axis: Axis,
+    pub at: f64,
+    pub below: String,
+    pub above: String,
+}
+
+/// The joints of a scene.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Joints")]
+pub struct JointsSpec {
+    /// Fracturable regions ("*" for all): own nodes per tetrahedron and a joint on every face.
+    #[serde(default)]
+    pub fracturable: Vec<String>,
+    /// Joints on the faces between two regions too (default false).
+    #[serde(default)]
+    pub interfaces: bool,
+    pub law: JointLawSpec,
+    /// Pre-existing fractures: joints born broken.
+    #[serde(default)]
+    pub pre_existing: Vec<PreExistingSpec>,
+}
+
+/// The joint law (DESIGN §3.2).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "JointLaw")]
+pub struct JointLawSpec {
+    /// Penalty p (Pa), typically 10–100 E.
+    pub penalty: Positive,
+    /// Tensile strength f_t (Pa).
+    pub tensile_strength: Positive,
+    /// Cohesion c (Pa).
+    pub cohesion: Positive,
+    /// Friction angle φ of the intact joint (degrees).
+    pub friction: Degrees,
+    /// Mode I fracture energy G_I (J/m²).
+    pub g_i: Positive,
+    /// Mode II fracture energy G_II (J/m²).
+    pub g_ii: Positive,
+    /// Residual friction angle φ_r of broken joints (degrees).
+    pub residual_friction: Degrees,
+}
+
+/// A pre-existing fracture.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename = "PreExisting")]
+pub enum PreExistingSpec {
+    /// Joints on a disc: `center` (m), `normal` (any length), `radius` (m); faces whose vertices are
+    /// within `tolerance` (m, default 1e-6 of the mesh size) of the plane and whose centroid lies
+    /// within the radius. `aperture`: initial hydraulic aperture (m, default 0).
+    Disc {
+        center: [f64; 3],
+        normal: [f64; 3],
+        radius: Positive,
+        #[serde(default)]
+        tolerance: Option<Positive>,
+        #[serde(default = "zero_aperture")]
+        aperture: NonNegative,
+    },
+    /// Joints on a named surface of the mesh (a Gmsh physical surface).
+    Surface {
+        name: String,
+        #[serde(default = "zero_aperture")]
+        aperture: NonNegative,
+    },
+}
+
+fn zero_aperture() -> NonNegative {
+    NonNegative(0.0)
 }
 
 fn zero_jitter() -> Jitter {

@@ -1,0 +1,316 @@
+//! All the joints of a model: their laws and point states, the force pass, the work account and
+//! the break events.
+
+use rayon::prelude::*;
+
+use crate::{Joint, JointError, JointLaw, PointState};
+
+/// Failure mode of a break, from the share of the damage that came from opening: above ⅔ mode I,
+/// below ⅓ mode II, mixed between.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    I,
+    II,
+    Mixed,
+}
+
+impl Mode {
+    fn of_share(share: f64) -> Mode {
+        if share > 2.0 / 3.0 {
+            Mode::I
+        } else if share < 1.0 / 3.0 {
+            Mode::II
+        } else {
+            Mode::Mixed
+        }
+    }
+
+    /// 1, 2 or 3 (mixed), for output arrays.
+    pub fn code(self) -> i32 {
+        match self {
+            Mode::I => 1,
+            Mode::II => 2,
+            Mode::Mixed => 3,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::I => "I",
+            Mode::II => "II",
+            Mode::Mixed => "mixed",
+        }
+    }
+}
+
+/// One joint break: a synthetic acoustic-emission record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BreakEvent {
+    /// Time of the break (s).
+    pub time: f64,
+    pub joint: u32,
+    /// Centroid of the joint's mid-surface (m).
+    pub centroid: [f64; 3],
+    /// Area of the joint (m²).
+    pub area: f64,
+    pub mode: Mode,
+    /// Work done on the joint from the start until it broke (J): the energy it took out of the
+    /// solid (pre-peak work included; it is not recovered once the joint is broken).
+    pub energy: f64,
+}
+
+/// Kinematics of one point of a joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointKinematics {
+    /// Normal opening (m), positive apart.
+    pub opening: f64,
+    /// Slip vector in the joint plane (m).
+    pub slip: [f64; 3],
+}
+
+/// Mid-surface unit normal (from face A into B), area, centroid and the three point kinematics of
+/// `joint` at positions `x`.
+pub fn kinematics(joint: &Joint, x: &[[f64; 3]]) -> ([f64; 3], f64, [f64; 3], [PointKinematics; 3]) {
+    let p = |i: u32| x[i as usize];
+    let mid: [[f64; 3]; 3] = std::array::from_fn(|i| {
+        let (a, b) = (p(joint.a[i]), p(joint.b[i]));
+        [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])]
+    });
+    let u = [mid[1][0] - mid[0][0], mid[1][1] - mid[0][1], mid[1][2] - mid[0][2]];
+    let v = [mid[2][0] - mid[0][0], mid[2][1] - mid[0][1], mid[2][2] - mid[0][2]];
+    let c = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let twice = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    let n = if twice > 0.0 { [c[0] / twice, c[1] / twice, c[2] / twice] } else { [0.0; 3] };
+    let centroid = std::array::from_fn(|k| (mid[0][k] + mid[1][k] + mid[2][k]) / 3.0);
+    let pts = std::array::from_fn(|i| {
+        let (a, b) = (p(joint.a[i]), p(joint.b[i]));
+        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let o = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+        PointKinematics { opening: o, slip: [d[0] - o * n[0], d[1] - o * n[1], d[2] - o * n[2]] }
+    });
+    (n, 0.5 * twice, centroid, pts)
+}
+
+/// The joints of a model with their laws, states and history.
+#[derive(Clone, Debug)]
+pub struct JointSet {
+    pub joints: Vec<Joint>,
+    pub laws: Vec<JointLaw>,
+    /// Index into `laws` of each joint.
+    pub law_of: Vec<u16>,
+    pub states: Vec<[PointState; 3]>,
+    /// Whether each joint is broken (all three points at D = 1).
+    pub broken: Vec<bool>,
+    /// Joints born broken (pre-existing fractures).
+    pub pre_existing: Vec<bool>,
+    /// Initial hydraulic aperture of pre-existing joints (m), 0 for the others.
+    pub aperture0: Vec<f64>,
+    /// Time each joint broke (s); NaN while intact, 0 for pre-existing ones.
+    pub break_time: Vec<f64>,
+    /// Every break so far, in time order.
+    pub events: Vec<BreakEvent>,
+    /// Cumulative work per unit area on each point (J/m²).
+    work: Vec<[f64; 3]>,
+    /// Relative displacement b − a and traction of each point at the last pass.
+    last_delta: Vec<[[f64; 3]; 3]>,
+    last_traction: Vec<[[f64; 3]; 3]>,
+    /// Per-joint force buffer for the parallel pass (A-side forces; B gets the opposite).
+    scratch: Vec<[[f64; 3]; 3]>,
+}
+
+/// Below this many joints the force pass runs sequentially.
+const PAR_MIN: usize = 4096;
+
+impl JointSet {
+    /// Joints with one law each (`law_of` indexes `laws`).
+    pub fn new(joints: Vec<Joint>, laws: Vec<JointLaw>, law_of: Vec<u16>) -> Result<JointSet, JointError> {
+        if law_of.len() != joints.len() {
+            return Err(JointError::Law(format!("{} law indices for {} joints", law_of.len(), joints.len())));
+        }
+        if let Some(bad) = law_of.iter().find(|&&l| l as usize >= laws.len()) {
+            return Err(JointError::Law(format!("law index {bad} but only {} laws", laws.len())));
+        }
+        let n = joints.len();
+        Ok(JointSet {
+            joints,
+            laws,
+            law_of,
+            states: vec![[PointState::default(); 3]; n],
+            broken: vec![false; n],
+            pre_existing: vec![false; n],
+            aperture0: vec![0.0; n],
+            break_time: vec![f64::NAN; n],
+            events: Vec::new(),
+            work: vec![[0.0; 3]; n],
+            last_delta: vec![[[0.0; 3]; 3]; n],
+            last_traction: vec![[[0.0; 3]; 3]; n],
+            scratch: vec![[[0.0; 3]; 3]; n],
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.joints.is_empty()
+    }
+
+    /// Makes joint `j` a pre-existing fracture: born broken, with initial aperture `aperture` (m).
+    pub fn set_pre_existing(&mut self, j: usize, aperture: f64) {
+        self.pre_existing[j] = true;
+        self.broken[j] = true;
+        self.break_time[j] = 0.0;
+        self.aperture0[j] = aperture;
+        for s in &mut self.states[j] {
+            s.damage = 1.0;
+        }
+    }
+
+    /// Number of broken joints (pre-existing ones included).
+    pub fn broken_count(&self) -> usize {
+        self.broken.iter().filter(|&&b| b).count()
+    }
+
+    /// Total work done on all joints so far (J): stored in intact joints plus taken by breaking and
+    /// friction. Used in the energy balance.
+    pub fn work(&self, x: &[[f64; 3]]) -> f64 {
+        self.joints
+            .iter()
+            .zip(&self.work)
+            .map(|(j, w)| {
+                let (_, area, _, _) = kinematics(j, x);
+                area / 3.0 * (w[0] + w[1] + w[2])
+            })
+            .sum()
+    }
+
+    /// A rigorous bound on the largest eigenvalue of M⁻¹K_joints (rad²/s²): each point is an
+    /// isotropic spring k = p A/(3h) (the initial slope of the law in opening, slip and contact)
+    /// between its two nodes; Gershgorin's theorem on M^{-½} K M^{-½} gives
+    /// λ ≤ max_i Σ_springs k (1/m_i + 1/√(m_i m_j)). Add it to the tetrahedra's bound.
+    pub fn max_frequency_squared(&self, reference: &[[f64; 3]], mass: &[f64]) -> f64 {
+        let mut row = vec![0.0; mass.len()];
+        for (j, law) in self.joints.iter().zip(&self.law_of) {
+            let (_, area, _, _) = kinematics(j, reference);
+            let k = self.laws[*law as usize].penalty * area / (3.0 * j.h);
+            for i in 0..3 {
+                let (a, b) = (j.a[i] as usize, j.b[i] as usize);
+                let cross = k / (mass[a] * mass[b]).sqrt();
+                row[a] += k / mass[a] + cross;
+                row[b] += k / mass[b] + cross;
+            }
+        }
+        row.into_iter().fold(0.0, f64::max)
+    }
+
+    /// Adds the joint forces at positions `x` into `force`, updates damage, the work account and the
+    /// broken flags, and records a [`BreakEvent`] for each joint that breaks at time `time`.
+    /// Returns the number of joints that broke in this pass.
+    pub fn add_forces(&mut self, x: &[[f64; 3]], force: &mut [[f64; 3]], time: f64) -> usize {
+        let laws = &self.laws;
+        let law_of = &self.law_of;
+        let joints = &self.joints;
+        let pass = |(((j, st), (buf, w)), (ld, lt)): (((usize, &mut [PointState; 3]), (&mut [[f64; 3]; 3], &mut [f64; 3])), (&mut [[f64; 3]; 3], &mut [[f64; 3]; 3]))| {
+            let joint = &joints[j];
+            let law = &laws[law_of[j] as usize];
+            let (n, area, _, pts) = kinematics(joint, x);
+            let wgt = area / 3.0;
+            for i in 0..3 {
+                let t = law.traction(pts[i].opening, pts[i].slip, joint.h, &mut st[i]);
+                let tv = [t.normal * n[0] + t.shear[0], t.normal * n[1] + t.shear[1], t.normal * n[2] + t.shear[2]];
+                let d = [pts[i].opening * n[0] + pts[i].slip[0], pts[i].opening * n[1] + pts[i].slip[1], pts[i].opening * n[2] + pts[i].slip[2]];
+                let mut dw = 0.0;
+                for k in 0..3 {
+                    dw += 0.5 * (tv[k] + lt[i][k]) * (d[k] - ld[i][k]);
+                    buf[i][k] = wgt * tv[k];
+                }
+                w[i] += dw;
+                ld[i] = d;
+                lt[i] = tv;
+            }
+        };
+        let it = self.states.iter_mut().enumerate().zip(self.scratch.iter_mut().zip(self.work.iter_mut())).zip(self.last_delta.iter_mut().zip(self.last_traction.iter_mut()));
+        if joints.len() >= PAR_MIN {
+            self.states
+                .par_iter_mut()
+                .enumerate()
+                .zip(self.scratch.par_iter_mut().zip(self.work.par_iter_mut()))
+                .zip(self.last_delta.par_iter_mut().zip(self.last_traction.par_iter_mut()))
+                .for_each(pass);
+        } else {
+            it.for_each(pass);
+        }
+        // Scatter in joint order (deterministic), then look for new breaks.
+        let mut new = 0;
+        for (j, joint) in self.joints.iter().enumerate() {
+            let buf = &self.scratch[j];
+            for i in 0..3 {
+                for k in 0..3 {
+                    force[joint.a[i] as usize][k] += buf[i][k];
+                    force[joint.b[i] as usize][k] -= buf[i][k];
+                }
+            }
+            if !self.broken[j] && self.states[j].iter().all(|s| s.is_broken()) {
+                self.broken[j] = true;
+                self.break_time[j] = time;
+                let (_, area, centroid, _) = kinematics(joint, x);
+                let share = self.states[j].iter().map(|s| s.mode_i_share).sum::<f64>() / 3.0;
+                let w = self.work[j];
+                self.events.push(BreakEvent {
+                    time,
+                    joint: j as u32,
+                    centroid,
+                    area,
+                    mode: Mode::of_share(share),
+                    energy: area / 3.0 * (w[0] + w[1] + w[2]),
+                });
+                new += 1;
+            }
+        }
+        new
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_joint_pulled_apart_breaks_once_in_mode_i_with_its_work() {
+        let law = JointLaw::new(1e12, 5e6, 8e6, 0.5, 60.0, 300.0, 0.3).unwrap();
+        let joint = Joint { a: [0, 1, 2], b: [3, 4, 5], h: 1.0 };
+        let mut set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
+        let base = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let end = law.peak_opening(1.0) + 1.01 * law.softening_opening();
+        let n = 20000;
+        for s in 0..=n {
+            let o = end * s as f64 / n as f64;
+            let mut x: Vec<[f64; 3]> = base.to_vec();
+            x.extend(base.iter().map(|p| [p[0], p[1], o]));
+            let mut f = vec![[0.0; 3]; 6];
+            set.add_forces(&x, &mut f, s as f64);
+        }
+        assert_eq!(set.events.len(), 1);
+        let e = set.events[0];
+        assert_eq!(e.mode, Mode::I);
+        assert!((e.area - 0.5).abs() < 1e-12);
+        // work to break = area (G_I + ⅔ f_t o_p)
+        let expect = 0.5 * (law.g_i + law.peak_energy(1.0));
+        assert!((e.energy - expect).abs() < 1e-3 * expect, "{} vs {expect}", e.energy);
+        assert_eq!(set.broken_count(), 1);
+    }
+
+    #[test]
+    fn gershgorin_bound_is_exact_for_one_spring_pair() {
+        // one joint between two unit masses per node: each point is a spring k between masses m,
+        // whose frequency is ω² = 2k/m; the bound gives k/m + k/m = 2k/m.
+        let law = JointLaw::new(3e9, 1e6, 1e6, 0.5, 1.0, 1.0, 0.3).unwrap();
+        let joint = Joint { a: [0, 1, 2], b: [3, 4, 5], h: 1.0 };
+        let set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
+        let x = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let k = 3e9 * 0.5 / 3.0;
+        let w2 = set.max_frequency_squared(&x, &[2.0; 6]);
+        assert!((w2 - 2.0 * k / 2.0).abs() < 1e-6 * w2);
+    }
+}
