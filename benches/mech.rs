@@ -40,7 +40,14 @@ fn model() -> Model {
             amplitude: Amplitude::Constant,
         },
     ];
-    Model::new(mesh, ModelConfig { mechanics: mech, joints: None }).expect("model")
+    Model::new(
+        mesh,
+        ModelConfig {
+            mechanics: mech,
+            joints: None,
+        },
+    )
+    .expect("model")
 }
 
 fn bench(c: &mut Criterion) {

@@ -64,10 +64,18 @@ impl std::fmt::Display for RunSummary {
         writeln!(
             f,
             "energy:   kinetic {:.4e} J, strain {:.4e} J, damped {:.4e} J, joints {:.4e} J, external work {:.4e} J",
-            self.kinetic_energy, self.strain_energy, self.damping_dissipation, self.joint_work, self.external_work
+            self.kinetic_energy,
+            self.strain_energy,
+            self.damping_dissipation,
+            self.joint_work,
+            self.external_work
         )?;
         if self.joints > 0 {
-            writeln!(f, "joints:   {} ({} broken, {} break events; see events.csv)", self.joints, self.broken_joints, self.break_events)?;
+            writeln!(
+                f,
+                "joints:   {} ({} broken, {} break events; see events.csv)",
+                self.joints, self.broken_joints, self.break_events
+            )?;
         }
         write!(
             f,
@@ -195,9 +203,16 @@ impl Runner {
                 m.integrator.energy.damping_dissipation,
                 m.joint_work(),
             ];
-            let (broken, events) = m.joints.as_ref().map_or((0, &[][..]), |j| (j.broken_count(), &j.events[..]));
+            let (broken, events) = m
+                .joints
+                .as_ref()
+                .map_or((0, &[][..]), |j| (j.broken_count(), &j.events[..]));
             let new = &events[self.events_written.min(events.len())..];
-            row.extend_from_slice(&[broken as f64, new.len() as f64, new.iter().map(|e| e.energy).sum()]);
+            row.extend_from_slice(&[
+                broken as f64,
+                new.len() as f64,
+                new.iter().map(|e| e.energy).sum(),
+            ]);
             for r in &m.integrator.reactions {
                 row.extend_from_slice(r);
             }
@@ -215,7 +230,14 @@ impl Runner {
             if m.joints.is_some() {
                 let file = format!("cracks_{:05}.vtu", self.outputs);
                 let (points, tris, grid) = cracks_grid(m);
-                write_vtu(self.dir.join(&file), &Grid { points: &points, cells: Cells::Triangle(&tris), ..grid })?;
+                write_vtu(
+                    self.dir.join(&file),
+                    &Grid {
+                        points: &points,
+                        cells: Cells::Triangle(&tris),
+                        ..grid
+                    },
+                )?;
                 self.pvd.add(m.time(), file, 1);
             }
             self.pvd.write(self.dir.join("run.pvd"))?;
@@ -339,13 +361,23 @@ pub fn events_csv(events: &[hfdem_joint::BreakEvent]) -> String {
 /// mean normal opening and slip, mode (0 intact, 1 I, 2 II, 3 mixed), break time and initial
 /// aperture per cell. Returns the points and triangles the grid borrows, and the grid's arrays.
 pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
-    let empty = || Grid { points: &[], cells: Cells::Triangle(&[]), point_data: Vec::new(), cell_data: Vec::new() };
+    let empty = || Grid {
+        points: &[],
+        cells: Cells::Triangle(&[]),
+        point_data: Vec::new(),
+        cell_data: Vec::new(),
+    };
     let Some(set) = &m.joints else {
         return (Vec::new(), Vec::new(), empty());
     };
     let (mut points, mut tris, mut disp) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut damage, mut broken, mut opening, mut slip, mut mode, mut time, mut aperture) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
-    let mode_of: std::collections::HashMap<u32, i32> = set.events.iter().map(|e| (e.joint, e.mode.code())).collect();
+    let (mut damage, mut broken, mut opening, mut slip, mut mode, mut time, mut aperture) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mode_of: std::collections::HashMap<u32, i32> = set
+        .events
+        .iter()
+        .map(|e| (e.joint, e.mode.code()))
+        .collect();
     for (j, joint) in set.joints.iter().enumerate() {
         let d = set.states[j].iter().map(|s| s.damage).sum::<f64>() / 3.0;
         if d <= 0.0 && !set.broken[j] {
@@ -356,15 +388,30 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
         for i in 0..3 {
             let (a, b) = (joint.a[i] as usize, joint.b[i] as usize);
             let (ra, rb) = (m.state.reference[a], m.state.reference[b]);
-            points.push([0.5 * (ra[0] + rb[0]), 0.5 * (ra[1] + rb[1]), 0.5 * (ra[2] + rb[2])]);
+            points.push([
+                0.5 * (ra[0] + rb[0]),
+                0.5 * (ra[1] + rb[1]),
+                0.5 * (ra[2] + rb[2]),
+            ]);
             let (ua, ub) = (m.state.displacement(a), m.state.displacement(b));
-            disp.extend_from_slice(&[0.5 * (ua[0] + ub[0]), 0.5 * (ua[1] + ub[1]), 0.5 * (ua[2] + ub[2])]);
+            disp.extend_from_slice(&[
+                0.5 * (ua[0] + ub[0]),
+                0.5 * (ua[1] + ub[1]),
+                0.5 * (ua[2] + ub[2]),
+            ]);
         }
         tris.push([base, base + 1, base + 2]);
         damage.push(d);
         broken.push(i32::from(set.broken[j]));
         opening.push(pts.iter().map(|p| p.opening).sum::<f64>() / 3.0);
-        slip.push(pts.iter().map(|p| (p.slip[0] * p.slip[0] + p.slip[1] * p.slip[1] + p.slip[2] * p.slip[2]).sqrt()).sum::<f64>() / 3.0);
+        slip.push(
+            pts.iter()
+                .map(|p| {
+                    (p.slip[0] * p.slip[0] + p.slip[1] * p.slip[1] + p.slip[2] * p.slip[2]).sqrt()
+                })
+                .sum::<f64>()
+                / 3.0,
+        );
         mode.push(*mode_of.get(&(j as u32)).unwrap_or(&0));
         time.push(set.break_time[j]);
         aperture.push(set.aperture0[j]);

@@ -31,6 +31,9 @@ struct Case {
     /// Tolerance of each metric (relative), for every resolution unless it gives its own.
     tolerance: BTreeMap<String, f64>,
     scene: Scene,
+    /// A metric that must fall from each resolution to the next (checked on full runs).
+    #[serde(default)]
+    decreasing: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -40,6 +43,9 @@ struct Resolution {
     cells: [usize; 3],
     #[serde(default)]
     tolerance: Option<BTreeMap<String, f64>>,
+    /// Override of the joint penalty (Pa).
+    #[serde(default)]
+    penalty: Option<f64>,
 }
 
 #[derive(Deserialize, Clone)]
@@ -50,6 +56,20 @@ enum Check {
     Wave { station: f64 },
     /// Uniaxial compression: E and ν from the reaction on `top` and the strains.
     Uniaxial { top: String, lateral: String },
+    /// One layer of joints (the interface of two blocks) driven by the prescribed `top` until it
+    /// breaks: traction from the reaction over the joint area against opening and slip.
+    JointDrive { top: String, mode: DriveMode },
+    /// A bar pulled by `top` to failure: peak stress against f_t and the number of cracks.
+    Tension { top: String },
+    /// A pre-broken interface under a normal pressure sheared by `top` along x.
+    ShearSlide { top: String, normal_stress: f64 },
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+enum DriveMode {
+    Opening,
+    Slip,
+    Mixed,
 }
 
 #[derive(Serialize)]
@@ -166,6 +186,27 @@ fn verify(args: &[String]) -> Result<()> {
             ));
             records.push(rec);
         }
+        if let (Some(metric), false) = (&case.decreasing, quick) {
+            let values: Vec<f64> = records
+                .iter()
+                .filter(|r| r.case == name)
+                .filter_map(|r| r.metrics.get(metric).copied())
+                .collect();
+            let falls = values.windows(2).all(|w| w[1] < w[0]);
+            report.push_str(&format!(
+                "\n{metric} falls with each resolution: {}\n",
+                if falls { "yes" } else { "**NO**" }
+            ));
+            println!(
+                "{name:<10} {metric} falls with each resolution: {}",
+                if falls { "yes" } else { "NO" }
+            );
+            if !falls {
+                for r in records.iter_mut().filter(|r| r.case == name) {
+                    r.pass = false;
+                }
+            }
+        }
         report.push('\n');
     }
     if !found {
@@ -207,6 +248,9 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         MeshSource::Box(b) => b.cells = res.cells,
         MeshSource::File { .. } => bail!("{name}: resolutions need a Box mesh"),
     }
+    if let (Some(p), Some(j)) = (res.penalty, scene.joints.as_mut()) {
+        j.law.penalty = hfdem::scene::Positive(p);
+    }
     let start = Instant::now();
     let built = hfdem::scene::build(&scene, text, file)?;
     let mut model = Model::new(built.mesh.clone(), built.config.clone())
@@ -215,7 +259,9 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
     let mat = &scene.materials[0];
     let (young, poisson, density) = (mat.young.0, mat.poisson.0, mat.density.0);
     let mut metrics = BTreeMap::new();
+    let joint_metrics = joint_check(name, &case.check, &scene, &mut model, steps)?;
     match &case.check {
+        Check::JointDrive { .. } | Check::Tension { .. } | Check::ShearSlide { .. } => {}
         Check::Patch => {
             for _ in 0..steps {
                 model.step();
@@ -264,6 +310,25 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
                 .map(|s| (0..6).map(|k| (s[k] - exact[k]).abs()).fold(0.0, f64::max))
                 .fold(0.0, f64::max);
             metrics.insert("stress_max_rel".into(), err / scale);
+            // Effective stiffness: the volume-averaged stress projected on the exact one.
+            let stress = model.tets.cauchy_stress(&model.state.position);
+            let vol: f64 = model.tets.volume.iter().sum();
+            let mean: Vec<f64> = (0..6)
+                .map(|k| {
+                    stress
+                        .iter()
+                        .zip(&model.tets.volume)
+                        .map(|(s, v)| s[k] * v)
+                        .sum::<f64>()
+                        / vol
+                })
+                .collect();
+            let w = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
+            let dot = |a: &[f64], b: &[f64]| (0..6).map(|k| w[k] * a[k] * b[k]).sum::<f64>();
+            metrics.insert(
+                "modulus_rel".into(),
+                (dot(&mean, &exact) / dot(&exact, &exact) - 1.0).abs(),
+            );
         }
         Check::Wave { station } => {
             let at: Vec<usize> = (0..model.state.len())
@@ -345,6 +410,7 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         }
     }
     let wall_s = start.elapsed().as_secs_f64();
+    metrics.extend(joint_metrics);
     let tolerance = res
         .tolerance
         .clone()
@@ -360,7 +426,7 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         case: name.to_string(),
         resolution: res.name.clone(),
         elements: model.tets.len(),
-        joints: 0,
+        joints: model.joints.as_ref().map_or(0, |j| j.len()),
         steps: model.integrator.steps,
         wall_s,
         threads: hfdem::mech::threads(),
@@ -368,4 +434,228 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         tolerance,
         pass,
     })
+}
+
+/// The joint-case checks: they run the model themselves and return their metrics.
+fn joint_check(
+    name: &str,
+    check: &Check,
+    scene: &Scene,
+    model: &mut Model,
+    steps: u64,
+) -> Result<BTreeMap<String, f64>> {
+    let mut metrics = BTreeMap::new();
+    let top_of = |model: &Model, top: &str| {
+        model
+            .integrator
+            .constraints
+            .iter()
+            .position(|c| c.name == top)
+            .with_context(|| format!("{name}: no constraint on {top:?}"))
+    };
+    match check {
+        Check::JointDrive { top, mode } => {
+            let c = top_of(model, top)?;
+            let spec = scene.joints.as_ref().context("joint case needs joints")?;
+            let l = &spec.law;
+            let law = hfdem::joint::JointLaw::new(
+                l.penalty.0,
+                l.tensile_strength.0,
+                l.cohesion.0,
+                l.friction.0.to_radians(),
+                l.g_i.0,
+                l.g_ii.0,
+                l.residual_friction.0.to_radians(),
+            )?;
+            // (opening, slip magnitude, σ, τ) per step, area-weighted over the joint layer
+            let mut hist: Vec<[f64; 4]> = Vec::with_capacity(steps as usize);
+            let mut broke_at = None;
+            for s in 0..steps {
+                model.step();
+                let set = model.joints.as_ref().context("joints")?;
+                let (mut area, mut o, mut sl, mut sx) = (0.0, 0.0, 0.0, 0.0);
+                for j in &set.joints {
+                    let (_, a, _, pts) = hfdem::joint::kinematics(j, &model.state.position);
+                    for p in &pts {
+                        o += a / 3.0 * p.opening;
+                        sl += a / 3.0
+                            * (p.slip[0] * p.slip[0]
+                                + p.slip[1] * p.slip[1]
+                                + p.slip[2] * p.slip[2])
+                                .sqrt();
+                        sx += a / 3.0 * p.slip[0];
+                    }
+                    area += a;
+                }
+                // The force the joints put on the driven block (its elastic forces vanish in rigid
+                // motion): the platen reaction less the block's inertia and damping.
+                let mut r = [0.0; 3];
+                for &i in &model.integrator.constraints[c].nodes {
+                    for k in 0..3 {
+                        r[k] -= model.state.force[i as usize][k];
+                    }
+                }
+                let sigma = r[2] / area;
+                let tau = r[0] / area * sx.signum();
+                hist.push([o / area, sl / area, sigma, tau]);
+                if broke_at.is_none() && set.broken.iter().all(|&b| b) {
+                    broke_at = Some(s as usize);
+                }
+            }
+            let end = broke_at
+                .with_context(|| format!("{name}: the joint did not break within {steps} steps"))?;
+            let h = &hist[..=end];
+            let work = |from: usize| -> f64 {
+                (from + 1..h.len())
+                    .map(|i| {
+                        0.5 * (h[i][2] + h[i - 1][2]) * (h[i][0] - h[i - 1][0])
+                            + 0.5 * (h[i][3] + h[i - 1][3]) * (h[i][1] - h[i - 1][1])
+                    })
+                    .sum()
+            };
+            let argmax = |k: usize| {
+                (0..h.len())
+                    .max_by(|&a, &b| h[a][k].total_cmp(&h[b][k]))
+                    .unwrap_or(0)
+            };
+            match mode {
+                DriveMode::Opening => {
+                    let peak = argmax(2);
+                    metrics.insert("energy_rel".into(), (work(peak) - law.g_i).abs() / law.g_i);
+                    metrics.insert(
+                        "peak_rel".into(),
+                        (h[peak][2] - law.tensile_strength).abs() / law.tensile_strength,
+                    );
+                }
+                DriveMode::Slip => {
+                    let peak = argmax(3);
+                    metrics.insert(
+                        "energy_rel".into(),
+                        (work(peak) - law.g_ii).abs() / law.g_ii,
+                    );
+                    metrics.insert(
+                        "peak_rel".into(),
+                        (h[peak][3] - law.cohesion).abs() / law.cohesion,
+                    );
+                }
+                DriveMode::Mixed => {
+                    // The law's own work along the measured path, from an undamaged point.
+                    let mut st = hfdem::joint::PointState::default();
+                    let hj = model.joints.as_ref().map(|j| j.joints[0].h).unwrap_or(1.0);
+                    let mut prev = (0.0, 0.0, 0.0, 0.0);
+                    let mut expect = 0.0;
+                    for r in h {
+                        let t = law.traction(r[0], [r[1], 0.0, 0.0], hj, &mut st);
+                        expect += 0.5 * (t.normal + prev.2) * (r[0] - prev.0)
+                            + 0.5 * (t.shear[0] + prev.3) * (r[1] - prev.1);
+                        prev = (r[0], r[1], t.normal, t.shear[0]);
+                    }
+                    metrics.insert("energy_rel".into(), (work(0) - expect).abs() / expect);
+                }
+            }
+        }
+        Check::Tension { top } => {
+            let c = top_of(model, top)?;
+            let (lo, hi) = model.mesh.bounding_box();
+            let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+            let mut peak: f64 = 0.0;
+            for _ in 0..steps {
+                model.step();
+                peak = peak.max(model.integrator.reactions[c][2] / area);
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let ft = scene
+                .joints
+                .as_ref()
+                .context("tension needs joints")?
+                .law
+                .tensile_strength
+                .0;
+            metrics.insert("peak_rel".into(), (peak - ft).abs() / ft);
+            // one crack leaves two fragments; none (1) or more (3, …) both count as a miss
+            let pieces = fragments(model);
+            metrics.insert("extra_cracks".into(), (pieces as f64 - 2.0).abs());
+            if std::env::var_os("HFDEM_DEBUG").is_some() {
+                let set = model.joints.as_ref().context("joints")?;
+                let zs: Vec<String> = set
+                    .events
+                    .iter()
+                    .map(|e| format!("{:.3}", e.centroid[2]))
+                    .collect();
+                eprintln!(
+                    "{name}: {pieces} fragments, {} broken; break heights {}",
+                    set.broken_count(),
+                    zs.join(" ")
+                );
+            }
+        }
+        Check::ShearSlide { top, normal_stress } => {
+            let c = top_of(model, top)?;
+            let set = model.joints.as_ref().context("joints")?;
+            let area: f64 = set
+                .joints
+                .iter()
+                .map(|j| hfdem::joint::kinematics(j, &model.state.reference).1)
+                .sum();
+            let mut tau = Vec::with_capacity(steps as usize);
+            for _ in 0..steps {
+                model.step();
+                tau.push(model.integrator.reactions[c][0] / area);
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let phi = scene
+                .joints
+                .as_ref()
+                .context("joints")?
+                .law
+                .residual_friction
+                .0
+                .to_radians();
+            let expect = normal_stress * phi.tan();
+            // the sliding plateau: the last 30 % of the run
+            let tail = &tau[tau.len() * 7 / 10..];
+            let plateau = tail.iter().sum::<f64>() / tail.len() as f64;
+            metrics.insert("slip_onset_rel".into(), (plateau - expect).abs() / expect);
+        }
+        _ => {}
+    }
+    Ok(metrics)
+}
+
+/// Number of fragments: tetrahedra connected through unbroken joints or shared nodes.
+fn fragments(model: &Model) -> usize {
+    let n = model.tets.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let union = |p: &mut Vec<usize>, a: usize, b: usize| {
+        let (ra, rb) = (find(p, a), find(p, b));
+        if ra != rb {
+            p[ra] = rb;
+        }
+    };
+    if let (Some(fdem), Some(set)) = (&model.fdem, &model.joints) {
+        for (j, jf) in fdem.joints.iter().enumerate() {
+            if !set.broken[j] {
+                union(&mut parent, jf.tet_a as usize, jf.tet_b as usize);
+            }
+        }
+    }
+    // shared nodes (continuum regions) connect their tetrahedra
+    let mut owner = vec![usize::MAX; model.state.len()];
+    for (t, nodes) in model.tets.nodes.iter().enumerate() {
+        for &i in nodes {
+            if owner[i as usize] == usize::MAX {
+                owner[i as usize] = t;
+            } else {
+                union(&mut parent, owner[i as usize], t);
+            }
+        }
+    }
+    (0..n).filter(|&i| find(&mut parent, i) == i).count()
 }

@@ -59,7 +59,13 @@ pub enum CouplingError {
 pub enum PreExisting {
     /// The joints on a disc (`center`, unit `normal`, `radius`; vertices within `tolerance` of the
     /// plane), in m.
-    Disc { center: [f64; 3], normal: [f64; 3], radius: f64, tolerance: f64, aperture: f64 },
+    Disc {
+        center: [f64; 3],
+        normal: [f64; 3],
+        radius: f64,
+        tolerance: f64,
+        aperture: f64,
+    },
     /// The joints on a named surface of the mesh (index into `TetMesh::surfaces`).
     Surface { surface: u32, aperture: f64 },
 }
@@ -86,6 +92,9 @@ pub struct MechanicsConfig {
     pub prestress: Option<Vec<[f64; 6]>>,
     pub damping: Damping,
     pub constraints: Vec<Constraint>,
+    /// Constraints on every node of a region (index into `TetMesh::regions`), e.g. a block driven
+    /// as a rigid platen; their `nodes` are filled in by the model.
+    pub region_constraints: Vec<(u32, Constraint)>,
     pub face_loads: Vec<FaceLoad>,
     pub gravity: Option<[f64; 3]>,
     /// Safety factor on the computed stable step, in (0, 1].
@@ -101,6 +110,7 @@ impl MechanicsConfig {
             prestress: None,
             damping: Damping::None,
             constraints: Vec::new(),
+            region_constraints: Vec::new(),
             face_loads: Vec::new(),
             gravity: None,
             dt_factor: 0.5,
@@ -163,7 +173,14 @@ impl Model {
         }
         let mut modules = vec!["mechanics"];
         let (nodes, tet_nodes, fdem, joints, constraints, face_loads) = match &cfg.joints {
-            None => (mesh.vertices.clone(), mesh.tets.clone(), None, None, m.constraints, m.face_loads),
+            None => (
+                mesh.vertices.clone(),
+                mesh.tets.clone(),
+                None,
+                None,
+                m.constraints,
+                m.face_loads,
+            ),
             Some(jc) => {
                 let topo = Topology::build(&mesh);
                 let fdem = split(&mesh, &topo, &jc.fracturable, jc.interfaces);
@@ -172,43 +189,106 @@ impl Model {
                     .iter()
                     .map(|j| {
                         let p = j.a.map(|i| fdem.nodes[i as usize]);
-                        let e = |u: usize, v: usize| ((0..3).map(|k| (p[u][k] - p[v][k]).powi(2)).sum::<f64>()).sqrt();
-                        Joint { a: j.a, b: j.b, h: e(0, 1).min(e(1, 2)).min(e(2, 0)) }
+                        let e = |u: usize, v: usize| {
+                            ((0..3).map(|k| (p[u][k] - p[v][k]).powi(2)).sum::<f64>()).sqrt()
+                        };
+                        Joint {
+                            a: j.a,
+                            b: j.b,
+                            h: e(0, 1).min(e(1, 2)).min(e(2, 0)),
+                        }
                     })
                     .collect();
                 let n = list.len();
                 let mut set = JointSet::new(list, vec![jc.law], vec![0; n])?;
                 for pre in &jc.pre_existing {
                     let (ids, aperture) = match pre {
-                        PreExisting::Disc { center, normal, radius, tolerance, aperture } => (fdem.joints_on_disc(*center, *normal, *radius, *tolerance), *aperture),
-                        PreExisting::Surface { surface, aperture } => (fdem.joints_on_surface(&mesh, *surface), *aperture),
+                        PreExisting::Disc {
+                            center,
+                            normal,
+                            radius,
+                            tolerance,
+                            aperture,
+                        } => (
+                            fdem.joints_on_disc(*center, *normal, *radius, *tolerance),
+                            *aperture,
+                        ),
+                        PreExisting::Surface { surface, aperture } => {
+                            (fdem.joints_on_surface(&mesh, *surface), *aperture)
+                        }
                     };
                     for j in ids {
                         set.set_pre_existing(j, aperture);
                     }
                 }
-                let (constraints, face_loads) = carry_boundaries(&mesh, &topo, &fdem, m.constraints, m.face_loads)?;
+                let (constraints, face_loads) =
+                    carry_boundaries(&mesh, &topo, &fdem, m.constraints, m.face_loads)?;
                 modules.push("joints");
-                (fdem.nodes.clone(), fdem.tets.clone(), Some(fdem), Some(set), constraints, face_loads)
+                (
+                    fdem.nodes.clone(),
+                    fdem.tets.clone(),
+                    Some(fdem),
+                    Some(set),
+                    constraints,
+                    face_loads,
+                )
             }
         };
+        let mut constraints = constraints;
+        for (r, mut c) in m.region_constraints {
+            let mut held: Vec<u32> = tet_nodes
+                .iter()
+                .zip(&mesh.tet_region)
+                .filter(|(_, tr)| **tr == r)
+                .flat_map(|(n, _)| *n)
+                .collect();
+            held.sort_unstable();
+            held.dedup();
+            c.nodes = held;
+            constraints.push(c);
+        }
         let tets = ElasticTets::new(&nodes, &tet_nodes, &m.materials, m.strain, m.prestress)?;
         let state = NodalState::new(nodes, &tets);
         // Fundamental-mode estimate for fraction-of-critical damping: ω₁ ≈ π c_s / L with L the
         // largest extent of the body (a half wavelength of the slowest shear wave across it).
         let (lo, hi) = mesh.bounding_box();
         let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-        let cs = m.materials.iter().map(|x| x.s_wave_speed()).fold(f64::INFINITY, f64::min);
+        let cs = m
+            .materials
+            .iter()
+            .map(|x| x.s_wave_speed())
+            .fold(f64::INFINITY, f64::min);
         let omega_fundamental = std::f64::consts::PI * cs / extent;
         let damping = m.damping.nodal_rates(&tets, &state.mass, omega_fundamental);
         let alpha_max = damping.iter().cloned().fold(0.0, f64::max);
         // λ_max(M⁻¹(K_t + K_j)) ≤ λ_max(M⁻¹K_t) + λ_max(M⁻¹K_j): both bounds are rigorous.
         let w_tets = tets.element_max_frequency().into_iter().fold(0.0, f64::max);
-        let w2_joints = joints.as_ref().map_or(0.0, |j| j.max_frequency_squared(&state.reference, &state.mass));
-        let stable_dt = hfdem_mech::stable_time_step((w_tets * w_tets + w2_joints).sqrt(), alpha_max);
-        let integrator = Integrator::new(state.len(), m.dt_factor * stable_dt, damping, constraints, face_loads, m.gravity);
+        let w2_joints = joints.as_ref().map_or(0.0, |j| {
+            j.max_frequency_squared(&state.reference, &state.mass)
+        });
+        let stable_dt =
+            hfdem_mech::stable_time_step((w_tets * w_tets + w2_joints).sqrt(), alpha_max);
+        let integrator = Integrator::new(
+            state.len(),
+            m.dt_factor * stable_dt,
+            damping,
+            constraints,
+            face_loads,
+            m.gravity,
+        );
         let warnings = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
-        Ok(Model { mesh, fdem, joints, tets, state, integrator, stable_dt, omega_fundamental, modules, warnings })
+        Ok(Model {
+            mesh,
+            fdem,
+            joints,
+            tets,
+            state,
+            integrator,
+            stable_dt,
+            omega_fundamental,
+            modules,
+            warnings,
+        })
     }
 
     /// The modules this model built, in step order.
@@ -242,7 +322,11 @@ impl Model {
         self.tets
             .add_forces(&self.state.position, &mut self.state.force);
         if let Some(j) = &mut self.joints {
-            j.add_forces(&self.state.position, &mut self.state.force, self.integrator.time);
+            j.add_forces(
+                &self.state.position,
+                &mut self.state.force,
+                self.integrator.time,
+            );
         }
         self.integrator.add_external_forces(&mut self.state);
         self.integrator.advance(&mut self.state);
@@ -291,7 +375,9 @@ impl Model {
     /// Work done on the joints so far (J): stored in intact ones, dissipated by breaking and
     /// friction. Zero without joints.
     pub fn joint_work(&self) -> f64 {
-        self.joints.as_ref().map_or(0.0, |j| j.work(&self.state.position))
+        self.joints
+            .as_ref()
+            .map_or(0.0, |j| j.work(&self.state.position))
     }
 }
 
@@ -328,7 +414,13 @@ fn snap_back_warnings(set: &JointSet) -> Vec<String> {
 /// Carries constraints (on mesh vertices) and face loads (on outward boundary faces of mesh
 /// vertices) over to the split nodes: a vertex's constraint holds all its nodes; a boundary face
 /// acts on the nodes of its one tetrahedron.
-fn carry_boundaries(mesh: &TetMesh, topo: &Topology, fdem: &FdemMesh, constraints: Vec<Constraint>, loads: Vec<FaceLoad>) -> Result<(Vec<Constraint>, Vec<FaceLoad>), CouplingError> {
+fn carry_boundaries(
+    mesh: &TetMesh,
+    topo: &Topology,
+    fdem: &FdemMesh,
+    constraints: Vec<Constraint>,
+    loads: Vec<FaceLoad>,
+) -> Result<(Vec<Constraint>, Vec<FaceLoad>), CouplingError> {
     let nv = mesh.vertices.len();
     let mut offsets = vec![0usize; nv + 1];
     for &v in &fdem.node_vertex {
@@ -346,7 +438,15 @@ fn carry_boundaries(mesh: &TetMesh, topo: &Topology, fdem: &FdemMesh, constraint
     let constraints = constraints
         .into_iter()
         .map(|mut c| {
-            c.nodes = c.nodes.iter().flat_map(|&v| of_vertex[offsets[v as usize]..offsets[v as usize + 1]].iter().copied()).collect();
+            c.nodes = c
+                .nodes
+                .iter()
+                .flat_map(|&v| {
+                    of_vertex[offsets[v as usize]..offsets[v as usize + 1]]
+                        .iter()
+                        .copied()
+                })
+                .collect();
             c
         })
         .collect();
@@ -362,14 +462,25 @@ fn carry_boundaries(mesh: &TetMesh, topo: &Topology, fdem: &FdemMesh, constraint
                 .ok()
                 .map(|i| topo.faces[i])
                 .filter(|g| g.is_boundary())
-                .ok_or_else(|| CouplingError::Boundary(format!("load {:?} acts on face {f:?}, which is not on the boundary of the mesh", l.name)))?;
+                .ok_or_else(|| {
+                    CouplingError::Boundary(format!(
+                        "load {:?} acts on face {f:?}, which is not on the boundary of the mesh",
+                        l.name
+                    ))
+                })?;
             let tet = face.tet.0 as usize;
             faces.push(f.map(|v| {
                 let k = mesh.tets[tet].iter().position(|&w| w == v).unwrap_or(0);
                 fdem.tets[tet][k]
             }));
         }
-        out.push(FaceLoad::new(l.name.clone(), faces, l.kind, l.amplitude.clone(), &fdem.nodes));
+        out.push(FaceLoad::new(
+            l.name.clone(),
+            faces,
+            l.kind,
+            l.amplitude.clone(),
+            &fdem.nodes,
+        ));
     }
     Ok((constraints, out))
 }

@@ -54,7 +54,9 @@ pub fn softening(d: f64) -> f64 {
     let d = d.clamp(0.0, 1.0);
     let (a, b, c) = (Z_A, Z_B, Z_C);
     let e = (d * (a + c * b) / ((a + b) * (1.0 - a - b))).exp();
-    (1.0 - (a + b - 1.0) / (a + b) * e) * (a * (1.0 - d) + b * (1.0 - d).powf(c))
+    // c = 6 exactly: an integer power is much cheaper than powf
+    debug_assert!(c == 6.0);
+    (1.0 - (a + b - 1.0) / (a + b) * e) * (a * (1.0 - d) + b * (1.0 - d).powi(6))
 }
 
 /// ∫₀¹ z(D) dD by composite Simpson's rule (2000 panels; ≈ 0.3863).
@@ -234,7 +236,11 @@ impl JointLaw {
                 };
             }
         }
-        let z = softening(st.damage);
+        let z = if st.damage == 0.0 {
+            1.0
+        } else {
+            softening(st.damage)
+        };
         let sigma = if o < 0.0 {
             k * o
         } else if o <= op {

@@ -70,23 +70,49 @@ pub struct PointKinematics {
 
 /// Mid-surface unit normal (from face A into B), area, centroid and the three point kinematics of
 /// `joint` at positions `x`.
-pub fn kinematics(joint: &Joint, x: &[[f64; 3]]) -> ([f64; 3], f64, [f64; 3], [PointKinematics; 3]) {
+pub fn kinematics(
+    joint: &Joint,
+    x: &[[f64; 3]],
+) -> ([f64; 3], f64, [f64; 3], [PointKinematics; 3]) {
     let p = |i: u32| x[i as usize];
     let mid: [[f64; 3]; 3] = std::array::from_fn(|i| {
         let (a, b) = (p(joint.a[i]), p(joint.b[i]));
-        [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])]
+        [
+            0.5 * (a[0] + b[0]),
+            0.5 * (a[1] + b[1]),
+            0.5 * (a[2] + b[2]),
+        ]
     });
-    let u = [mid[1][0] - mid[0][0], mid[1][1] - mid[0][1], mid[1][2] - mid[0][2]];
-    let v = [mid[2][0] - mid[0][0], mid[2][1] - mid[0][1], mid[2][2] - mid[0][2]];
-    let c = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let u = [
+        mid[1][0] - mid[0][0],
+        mid[1][1] - mid[0][1],
+        mid[1][2] - mid[0][2],
+    ];
+    let v = [
+        mid[2][0] - mid[0][0],
+        mid[2][1] - mid[0][1],
+        mid[2][2] - mid[0][2],
+    ];
+    let c = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
     let twice = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-    let n = if twice > 0.0 { [c[0] / twice, c[1] / twice, c[2] / twice] } else { [0.0; 3] };
+    let n = if twice > 0.0 {
+        [c[0] / twice, c[1] / twice, c[2] / twice]
+    } else {
+        [0.0; 3]
+    };
     let centroid = std::array::from_fn(|k| (mid[0][k] + mid[1][k] + mid[2][k]) / 3.0);
     let pts = std::array::from_fn(|i| {
         let (a, b) = (p(joint.a[i]), p(joint.b[i]));
         let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let o = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
-        PointKinematics { opening: o, slip: [d[0] - o * n[0], d[1] - o * n[1], d[2] - o * n[2]] }
+        PointKinematics {
+            opening: o,
+            slip: [d[0] - o * n[0], d[1] - o * n[1], d[2] - o * n[2]],
+        }
     });
     (n, 0.5 * twice, centroid, pts)
 }
@@ -123,12 +149,23 @@ const PAR_MIN: usize = 4096;
 
 impl JointSet {
     /// Joints with one law each (`law_of` indexes `laws`).
-    pub fn new(joints: Vec<Joint>, laws: Vec<JointLaw>, law_of: Vec<u16>) -> Result<JointSet, JointError> {
+    pub fn new(
+        joints: Vec<Joint>,
+        laws: Vec<JointLaw>,
+        law_of: Vec<u16>,
+    ) -> Result<JointSet, JointError> {
         if law_of.len() != joints.len() {
-            return Err(JointError::Law(format!("{} law indices for {} joints", law_of.len(), joints.len())));
+            return Err(JointError::Law(format!(
+                "{} law indices for {} joints",
+                law_of.len(),
+                joints.len()
+            )));
         }
         if let Some(bad) = law_of.iter().find(|&&l| l as usize >= laws.len()) {
-            return Err(JointError::Law(format!("law index {bad} but only {} laws", laws.len())));
+            return Err(JointError::Law(format!(
+                "law index {bad} but only {} laws",
+                laws.len()
+            )));
         }
         let n = joints.len();
         Ok(JointSet {
@@ -211,15 +248,29 @@ impl JointSet {
         let laws = &self.laws;
         let law_of = &self.law_of;
         let joints = &self.joints;
-        let pass = |(((j, st), (buf, w)), (ld, lt)): (((usize, &mut [PointState; 3]), (&mut [[f64; 3]; 3], &mut [f64; 3])), (&mut [[f64; 3]; 3], &mut [[f64; 3]; 3]))| {
+        let pass = |(((j, st), (buf, w)), (ld, lt)): (
+            (
+                (usize, &mut [PointState; 3]),
+                (&mut [[f64; 3]; 3], &mut [f64; 3]),
+            ),
+            (&mut [[f64; 3]; 3], &mut [[f64; 3]; 3]),
+        )| {
             let joint = &joints[j];
             let law = &laws[law_of[j] as usize];
             let (n, area, _, pts) = kinematics(joint, x);
             let wgt = area / 3.0;
             for i in 0..3 {
                 let t = law.traction(pts[i].opening, pts[i].slip, joint.h, &mut st[i]);
-                let tv = [t.normal * n[0] + t.shear[0], t.normal * n[1] + t.shear[1], t.normal * n[2] + t.shear[2]];
-                let d = [pts[i].opening * n[0] + pts[i].slip[0], pts[i].opening * n[1] + pts[i].slip[1], pts[i].opening * n[2] + pts[i].slip[2]];
+                let tv = [
+                    t.normal * n[0] + t.shear[0],
+                    t.normal * n[1] + t.shear[1],
+                    t.normal * n[2] + t.shear[2],
+                ];
+                let d = [
+                    pts[i].opening * n[0] + pts[i].slip[0],
+                    pts[i].opening * n[1] + pts[i].slip[1],
+                    pts[i].opening * n[2] + pts[i].slip[2],
+                ];
                 let mut dw = 0.0;
                 for k in 0..3 {
                     dw += 0.5 * (tv[k] + lt[i][k]) * (d[k] - ld[i][k]);
@@ -230,13 +281,26 @@ impl JointSet {
                 lt[i] = tv;
             }
         };
-        let it = self.states.iter_mut().enumerate().zip(self.scratch.iter_mut().zip(self.work.iter_mut())).zip(self.last_delta.iter_mut().zip(self.last_traction.iter_mut()));
+        let it = self
+            .states
+            .iter_mut()
+            .enumerate()
+            .zip(self.scratch.iter_mut().zip(self.work.iter_mut()))
+            .zip(
+                self.last_delta
+                    .iter_mut()
+                    .zip(self.last_traction.iter_mut()),
+            );
         if joints.len() >= PAR_MIN {
             self.states
                 .par_iter_mut()
                 .enumerate()
                 .zip(self.scratch.par_iter_mut().zip(self.work.par_iter_mut()))
-                .zip(self.last_delta.par_iter_mut().zip(self.last_traction.par_iter_mut()))
+                .zip(
+                    self.last_delta
+                        .par_iter_mut()
+                        .zip(self.last_traction.par_iter_mut()),
+                )
                 .for_each(pass);
         } else {
             it.for_each(pass);
@@ -279,7 +343,11 @@ mod tests {
     #[test]
     fn a_joint_pulled_apart_breaks_once_in_mode_i_with_its_work() {
         let law = JointLaw::new(1e12, 5e6, 8e6, 0.5, 60.0, 300.0, 0.3).unwrap();
-        let joint = Joint { a: [0, 1, 2], b: [3, 4, 5], h: 1.0 };
+        let joint = Joint {
+            a: [0, 1, 2],
+            b: [3, 4, 5],
+            h: 1.0,
+        };
         let mut set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
         let base = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
         let end = law.peak_opening(1.0) + 1.01 * law.softening_opening();
@@ -297,7 +365,11 @@ mod tests {
         assert!((e.area - 0.5).abs() < 1e-12);
         // work to break = area (G_I + ⅔ f_t o_p)
         let expect = 0.5 * (law.g_i + law.peak_energy(1.0));
-        assert!((e.energy - expect).abs() < 1e-3 * expect, "{} vs {expect}", e.energy);
+        assert!(
+            (e.energy - expect).abs() < 1e-3 * expect,
+            "{} vs {expect}",
+            e.energy
+        );
         assert_eq!(set.broken_count(), 1);
     }
 
@@ -306,9 +378,20 @@ mod tests {
         // one joint between two unit masses per node: each point is a spring k between masses m,
         // whose frequency is ω² = 2k/m; the bound gives k/m + k/m = 2k/m.
         let law = JointLaw::new(3e9, 1e6, 1e6, 0.5, 1.0, 1.0, 0.3).unwrap();
-        let joint = Joint { a: [0, 1, 2], b: [3, 4, 5], h: 1.0 };
+        let joint = Joint {
+            a: [0, 1, 2],
+            b: [3, 4, 5],
+            h: 1.0,
+        };
         let set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
-        let x = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let x = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
         let k = 3e9 * 0.5 / 3.0;
         let w2 = set.max_frequency_squared(&x, &[2.0; 6]);
         assert!((w2 - 2.0 * k / 2.0).abs() < 1e-6 * w2);

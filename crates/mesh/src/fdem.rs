@@ -33,15 +33,28 @@ pub struct FdemMesh {
 /// fracturable tetrahedron on at least one side gets a joint, and with `interfaces` every face
 /// between two regions too (a bedding plane, or a weak contact between two materials).
 pub fn split(mesh: &TetMesh, topo: &Topology, fracturable: &[bool], interfaces: bool) -> FdemMesh {
-    let frac = |t: usize| fracturable.get(mesh.tet_region[t] as usize).copied().unwrap_or(false);
-    let clusters = if interfaces { mesh.regions.len().max(1) } else { 1 };
+    let frac = |t: usize| {
+        fracturable
+            .get(mesh.tet_region[t] as usize)
+            .copied()
+            .unwrap_or(false)
+    };
+    let clusters = if interfaces {
+        mesh.regions.len().max(1)
+    } else {
+        1
+    };
     let nv = mesh.vertices.len();
     let mut nodes = Vec::new();
     let mut node_vertex = Vec::new();
     let mut shared = vec![u32::MAX; nv * clusters];
     let mut tets = Vec::with_capacity(mesh.tets.len());
     for (t, tet) in mesh.tets.iter().enumerate() {
-        let cluster = if interfaces { mesh.tet_region[t] as usize } else { 0 };
+        let cluster = if interfaces {
+            mesh.tet_region[t] as usize
+        } else {
+            0
+        };
         let mut n = [0u32; 4];
         for (k, &v) in tet.iter().enumerate() {
             let slot = cluster * nv + v as usize;
@@ -103,7 +116,13 @@ impl FdemMesh {
 
     /// Joints on the disc of `radius` about `center` with unit `normal`: the three vertices within
     /// `tolerance` of the disc's plane and the centroid within the radius.
-    pub fn joints_on_disc(&self, center: [f64; 3], normal: [f64; 3], radius: f64, tolerance: f64) -> Vec<usize> {
+    pub fn joints_on_disc(
+        &self,
+        center: [f64; 3],
+        normal: [f64; 3],
+        radius: f64,
+        tolerance: f64,
+    ) -> Vec<usize> {
         let len = (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]).sqrt();
         let n = normal.map(|c| c / len);
         let off = |q: [f64; 3]| [q[0] - center[0], q[1] - center[1], q[2] - center[2]];
@@ -138,7 +157,9 @@ impl FdemMesh {
             })
             .collect();
         keys.sort_unstable();
-        (0..self.joints.len()).filter(|&j| keys.binary_search(&self.joint_vertices(j)).is_ok()).collect()
+        (0..self.joints.len())
+            .filter(|&j| keys.binary_search(&self.joint_vertices(j)).is_ok())
+            .collect()
     }
 }
 
@@ -236,7 +257,10 @@ mod tests {
         let i = split(&mesh, &topo, &[false, false], true);
         assert_eq!(i.joints.len(), 8);
         assert_eq!(i.nodes.len(), 2 * 18);
-        assert!(i.joints.iter().all(|j| j.a.iter().all(|&n| (i.nodes[n as usize][2] - 0.5).abs() < 1e-12)));
+        assert!(i.joints.iter().all(|j| {
+            j.a.iter()
+                .all(|&n| (i.nodes[n as usize][2] - 0.5).abs() < 1e-12)
+        }));
         // a disc of radius 0.3 about the centre of z = 0.5 holds the triangles whose centroid is inside
         let d = i.joints_on_disc([0.5, 0.5, 0.5], [0.0, 0.0, 2.0], 0.3, 1e-9);
         assert!(!d.is_empty() && d.len() < 8);

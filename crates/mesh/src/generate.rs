@@ -274,11 +274,18 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
     mesh.validate(true)?;
     if let Some(layer) = &spec.layer {
         if layer.axis > 2 || layer.names[0] == layer.names[1] {
-            return Err(MeshError::Generator("a layer needs an axis 0..2 and two different region names".into()));
+            return Err(MeshError::Generator(
+                "a layer needs an axis 0..2 and two different region names".into(),
+            ));
         }
         mesh.regions = layer.names.to_vec();
         for t in 0..mesh.tets.len() {
-            let c: f64 = mesh.tet_vertices(t).iter().map(|v| v[layer.axis]).sum::<f64>() / 4.0;
+            let c: f64 = mesh
+                .tet_vertices(t)
+                .iter()
+                .map(|v| v[layer.axis])
+                .sum::<f64>()
+                / 4.0;
             mesh.tet_region[t] = u32::from(c >= layer.at);
         }
     }

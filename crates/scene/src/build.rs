@@ -9,9 +9,8 @@ use hfdem_mesh::generate::{BoxSpec, Focus, Grading, Layer, box_mesh};
 use hfdem_mesh::{TetMesh, Topology};
 
 use crate::{
-    JointsSpec, PreExistingSpec,
-    AmplitudeSpec, Boundary, DampingSpec, GradingSpec, MeshSource, OutputSpec, Scene, SceneError,
-    Strain, locate,
+    AmplitudeSpec, Boundary, DampingSpec, GradingSpec, JointsSpec, MeshSource, OutputSpec,
+    PreExistingSpec, Scene, SceneError, Strain, locate,
 };
 
 /// A scene made ready to run.
@@ -82,8 +81,20 @@ pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, Scen
                     ratio: ratio.0,
                 },
             });
-            let layer = b.layer.as_ref().map(|l| Layer { axis: l.axis.index(), at: l.at, names: [l.below.clone(), l.above.clone()] });
-            box_mesh(&BoxSpec { min: b.min, max: b.max, cells: b.cells, jitter: b.jitter.0, seed: b.seed, grading, layer })
+            let layer = b.layer.as_ref().map(|l| Layer {
+                axis: l.axis.index(),
+                at: l.at,
+                names: [l.below.clone(), l.above.clone()],
+            });
+            box_mesh(&BoxSpec {
+                min: b.min,
+                max: b.max,
+                cells: b.cells,
+                jitter: b.jitter.0,
+                seed: b.seed,
+                grading,
+                layer,
+            })
             .map_err(mesh_err)
         }
     }
@@ -158,7 +169,12 @@ fn amplitude(a: &AmplitudeSpec) -> Amplitude {
 }
 
 /// The joint module's configuration: region names resolved, angles in radians.
-fn joints_config(js: &JointsSpec, mesh: &TetMesh, text: &str, path: &Path) -> Result<JointsConfig, SceneError> {
+fn joints_config(
+    js: &JointsSpec,
+    mesh: &TetMesh,
+    text: &str,
+    path: &Path,
+) -> Result<JointsConfig, SceneError> {
     let mut fracturable = vec![false; mesh.regions.len()];
     for name in &js.fracturable {
         if name == "*" {
@@ -166,12 +182,28 @@ fn joints_config(js: &JointsSpec, mesh: &TetMesh, text: &str, path: &Path) -> Re
         } else if let Some(r) = mesh.region_index(name) {
             fracturable[r as usize] = true;
         } else {
-            return Err(invalid(path, text, &format!("\"{name}\""), format!("fracturable region {name:?} is not in the mesh; regions: {}", mesh.regions.join(", "))));
+            return Err(invalid(
+                path,
+                text,
+                &format!("\"{name}\""),
+                format!(
+                    "fracturable region {name:?} is not in the mesh; regions: {}",
+                    mesh.regions.join(", ")
+                ),
+            ));
         }
     }
     let l = &js.law;
-    let law = JointLaw::new(l.penalty.0, l.tensile_strength.0, l.cohesion.0, l.friction.0.to_radians(), l.g_i.0, l.g_ii.0, l.residual_friction.0.to_radians())
-        .map_err(|e| invalid(path, text, "JointLaw", e.to_string()))?;
+    let law = JointLaw::new(
+        l.penalty.0,
+        l.tensile_strength.0,
+        l.cohesion.0,
+        l.friction.0.to_radians(),
+        l.g_i.0,
+        l.g_ii.0,
+        l.residual_friction.0.to_radians(),
+    )
+    .map_err(|e| invalid(path, text, "JointLaw", e.to_string()))?;
     let (lo, hi) = mesh.bounding_box();
     let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
     let mut pre_existing = Vec::new();
@@ -192,9 +224,19 @@ fn joints_config(js: &JointsSpec, mesh: &TetMesh, text: &str, path: &Path) -> Re
         });
     }
     if !js.interfaces && !fracturable.iter().any(|&f| f) {
-        return Err(invalid(path, text, "Joints", "joints need a fracturable region or `interfaces: true`".into()));
+        return Err(invalid(
+            path,
+            text,
+            "Joints",
+            "joints need a fracturable region or `interfaces: true`".into(),
+        ));
     }
-    Ok(JointsConfig { fracturable, interfaces: js.interfaces, law, pre_existing })
+    Ok(JointsConfig {
+        fracturable,
+        interfaces: js.interfaces,
+        law,
+        pre_existing,
+    })
 }
 
 /// Builds the mesh and the model configuration of `scene`. `text` is the scene's source (for the
@@ -297,9 +339,10 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
     // Boundary conditions.
     let mut constraints = Vec::new();
     let mut face_loads = Vec::new();
+    let mut region_constraints = Vec::new();
     for b in &scene.boundary {
         let on = b.on();
-        let faces = surface_faces(&mesh, &topo, on).ok_or_else(|| {
+        let unknown = || {
             let mut names: Vec<String> = mesh.surfaces.clone();
             names.extend(BOX_FACES.iter().map(|s| s.to_string()));
             names.dedup();
@@ -308,12 +351,24 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                 text,
                 &format!("\"{on}\""),
                 format!(
-                    "surface {on:?} is not in the mesh; surfaces: {}",
-                    names.join(", ")
+                    "surface {on:?} is not in the mesh; surfaces: {}; regions: {}",
+                    names.join(", "),
+                    mesh.regions.join(", ")
                 ),
             )
-        })?;
-        if faces.is_empty() {
+        };
+        // A surface (or box face) first; else a region, whose every node a constraint holds.
+        let faces = surface_faces(&mesh, &topo, on);
+        let region = if faces.is_none() {
+            mesh.region_index(on)
+        } else {
+            None
+        };
+        if faces.is_none() && region.is_none() {
+            return Err(unknown());
+        }
+        let faces = faces.unwrap_or_default();
+        if region.is_none() && faces.is_empty() {
             return Err(invalid(
                 path,
                 text,
@@ -334,34 +389,36 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                 ),
             )
         };
-        match b {
-            Boundary::Fixed { axes, .. } => {
-                let ax = parse_axes(axes).ok_or_else(|| bad_axes(axes))?;
-                constraints.push(Constraint {
-                    name: on.to_string(),
-                    nodes,
-                    axes: ax,
-                    velocity: [0.0; 3],
-                    gradient: None,
-                    amplitude: Amplitude::Constant,
-                });
-            }
+        let constraint = match b {
+            Boundary::Fixed { axes, .. } => Some(Constraint {
+                name: on.to_string(),
+                nodes,
+                axes: parse_axes(axes).ok_or_else(|| bad_axes(axes))?,
+                velocity: [0.0; 3],
+                gradient: None,
+                amplitude: Amplitude::Constant,
+            }),
             Boundary::Velocity {
                 axes,
                 value,
                 gradient,
                 amplitude: a,
                 ..
-            } => {
-                let ax = parse_axes(axes).ok_or_else(|| bad_axes(axes))?;
-                constraints.push(Constraint {
-                    name: on.to_string(),
-                    nodes,
-                    axes: ax,
-                    velocity: *value,
-                    gradient: *gradient,
-                    amplitude: amplitude(a),
-                });
+            } => Some(Constraint {
+                name: on.to_string(),
+                nodes,
+                axes: parse_axes(axes).ok_or_else(|| bad_axes(axes))?,
+                velocity: *value,
+                gradient: *gradient,
+                amplitude: amplitude(a),
+            }),
+            Boundary::Traction { .. } | Boundary::Pressure { .. } if region.is_some() => {
+                return Err(invalid(
+                    path,
+                    text,
+                    &format!("\"{on}\""),
+                    format!("{on:?} is a region: tractions and pressures act on surfaces"),
+                ));
             }
             Boundary::Traction {
                 value,
@@ -375,6 +432,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                     amplitude(a),
                     &mesh.vertices,
                 ));
+                None
             }
             Boundary::Pressure {
                 value,
@@ -388,7 +446,13 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                     amplitude(a),
                     &mesh.vertices,
                 ));
+                None
             }
+        };
+        match (constraint, region) {
+            (Some(c), Some(r)) => region_constraints.push((r, c)),
+            (Some(c), None) => constraints.push(c),
+            _ => {}
         }
     }
     let damping = match scene.damping {
@@ -407,6 +471,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             prestress,
             damping,
             constraints,
+            region_constraints,
             face_loads,
             gravity: scene.gravity,
             dt_factor: scene.time.safety.0,

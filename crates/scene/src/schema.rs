@@ -224,15 +224,27 @@ pub enum GradingSpec {
     },
 }
 
-/// A coordinate axis.
+/// A coordinate axis, written "x", "y" or "z".
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(try_from = "String")]
 pub enum Axis {
-    #[serde(rename = "x")]
     X,
-    #[serde(rename = "y")]
     Y,
-    #[serde(rename = "z")]
     Z,
+}
+
+impl TryFrom<String> for Axis {
+    type Error = String;
+    fn try_from(s: String) -> Result<Axis, String> {
+        match s.as_str() {
+            "x" => Ok(Axis::X),
+            "y" => Ok(Axis::Y),
+            "z" => Ok(Axis::Z),
+            _ => Err(format!(
+                "axis {s:?} is not allowed: use \"x\", \"y\" or \"z\""
+            )),
+        }
+    }
 }
 
 impl Axis {
