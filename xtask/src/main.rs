@@ -61,8 +61,9 @@ enum Check {
     JointDrive { top: String, mode: DriveMode },
     /// A bar pulled by `top` to failure: peak stress against f_t and the number of cracks.
     Tension { top: String },
-    /// A pre-broken interface under a normal pressure sheared by `top` along x.
-    ShearSlide { top: String, normal_stress: f64 },
+    /// A pre-broken interface under a normal pressure, sheared along x; the friction is the force
+    /// of the joints on the `held` block.
+    ShearSlide { held: String, normal_stress: f64 },
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -575,32 +576,26 @@ fn joint_check(
             // one crack leaves two fragments; none (1) or more (3, …) both count as a miss
             let pieces = fragments(model);
             metrics.insert("extra_cracks".into(), (pieces as f64 - 2.0).abs());
-            if std::env::var_os("HFDEM_DEBUG").is_some() {
-                let set = model.joints.as_ref().context("joints")?;
-                let zs: Vec<String> = set
-                    .events
-                    .iter()
-                    .map(|e| format!("{:.3}", e.centroid[2]))
-                    .collect();
-                eprintln!(
-                    "{name}: {pieces} fragments, {} broken; break heights {}",
-                    set.broken_count(),
-                    zs.join(" ")
-                );
-            }
         }
-        Check::ShearSlide { top, normal_stress } => {
-            let c = top_of(model, top)?;
+        Check::ShearSlide {
+            held,
+            normal_stress,
+        } => {
+            let c = top_of(model, held)?;
             let set = model.joints.as_ref().context("joints")?;
             let area: f64 = set
                 .joints
                 .iter()
                 .map(|j| hfdem::joint::kinematics(j, &model.state.reference).1)
                 .sum();
-            let mut tau = Vec::with_capacity(steps as usize);
+            let mut tau: Vec<(f64, f64)> = Vec::with_capacity(steps as usize);
             for _ in 0..steps {
                 model.step();
-                tau.push(model.integrator.reactions[c][0] / area);
+                // the held block is rigid: its nodal forces are the joints' alone
+                let held = &model.integrator.constraints[c].nodes;
+                let fx: f64 = held.iter().map(|&i| model.state.force[i as usize][0]).sum();
+                let fz: f64 = held.iter().map(|&i| model.state.force[i as usize][2]).sum();
+                tau.push((fx / area, -fz / area));
             }
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let phi = scene
@@ -611,11 +606,19 @@ fn joint_check(
                 .residual_friction
                 .0
                 .to_radians();
-            let expect = normal_stress * phi.tan();
-            // the sliding plateau: the last 30 % of the run
+            // Steady sliding over the last 30 % of the run: τ against σ_n tan φ_r with σ_n the
+            // normal stress the interface actually carries (the slab rocks by a few % about the
+            // applied `normal_stress`).
             let tail = &tau[tau.len() * 7 / 10..];
-            let plateau = tail.iter().sum::<f64>() / tail.len() as f64;
-            metrics.insert("slip_onset_rel".into(), (plateau - expect).abs() / expect);
+            let mean_tau = tail.iter().map(|t| t.0).sum::<f64>() / tail.len() as f64;
+            let mean_sigma = tail.iter().map(|t| t.1).sum::<f64>() / tail.len() as f64;
+            if (mean_sigma - normal_stress).abs() > 0.05 * normal_stress {
+                bail!(
+                    "{name}: the interface carries {mean_sigma:.4e} Pa, not the applied {normal_stress:.4e} Pa"
+                );
+            }
+            let expect = mean_sigma * phi.tan();
+            metrics.insert("slip_onset_rel".into(), (mean_tau - expect).abs() / expect);
         }
         _ => {}
     }

@@ -135,13 +135,20 @@ pub struct JointSet {
     pub break_time: Vec<f64>,
     /// Every break so far, in time order.
     pub events: Vec<BreakEvent>,
+    /// Per joint: the force buffer of the parallel pass and the work account of its points.
+    history: Vec<JointHistory>,
+}
+
+/// What the force pass keeps per joint between steps.
+#[derive(Clone, Copy, Debug, Default)]
+struct JointHistory {
+    /// A-side force of each point in the last pass (B gets the opposite), N.
+    force: [[f64; 3]; 3],
     /// Cumulative work per unit area on each point (J/m²).
-    work: Vec<[f64; 3]>,
-    /// Relative displacement b − a and traction of each point at the last pass.
-    last_delta: Vec<[[f64; 3]; 3]>,
-    last_traction: Vec<[[f64; 3]; 3]>,
-    /// Per-joint force buffer for the parallel pass (A-side forces; B gets the opposite).
-    scratch: Vec<[[f64; 3]; 3]>,
+    work: [f64; 3],
+    /// Relative displacement b − a and traction vector of each point at the last pass.
+    delta: [[f64; 3]; 3],
+    traction: [[f64; 3]; 3],
 }
 
 /// Below this many joints the force pass runs sequentially.
@@ -178,10 +185,7 @@ impl JointSet {
             aperture0: vec![0.0; n],
             break_time: vec![f64::NAN; n],
             events: Vec::new(),
-            work: vec![[0.0; 3]; n],
-            last_delta: vec![[[0.0; 3]; 3]; n],
-            last_traction: vec![[[0.0; 3]; 3]; n],
-            scratch: vec![[[0.0; 3]; 3]; n],
+            history: vec![JointHistory::default(); n],
         })
     }
 
@@ -214,10 +218,10 @@ impl JointSet {
     pub fn work(&self, x: &[[f64; 3]]) -> f64 {
         self.joints
             .iter()
-            .zip(&self.work)
-            .map(|(j, w)| {
+            .zip(&self.history)
+            .map(|(j, h)| {
                 let (_, area, _, _) = kinematics(j, x);
-                area / 3.0 * (w[0] + w[1] + w[2])
+                area / 3.0 * (h.work[0] + h.work[1] + h.work[2])
             })
             .sum()
     }
@@ -248,13 +252,7 @@ impl JointSet {
         let laws = &self.laws;
         let law_of = &self.law_of;
         let joints = &self.joints;
-        let pass = |(((j, st), (buf, w)), (ld, lt)): (
-            (
-                (usize, &mut [PointState; 3]),
-                (&mut [[f64; 3]; 3], &mut [f64; 3]),
-            ),
-            (&mut [[f64; 3]; 3], &mut [[f64; 3]; 3]),
-        )| {
+        let pass = |(j, (st, h)): (usize, (&mut [PointState; 3], &mut JointHistory))| {
             let joint = &joints[j];
             let law = &laws[law_of[j] as usize];
             let (n, area, _, pts) = kinematics(joint, x);
@@ -273,42 +271,31 @@ impl JointSet {
                 ];
                 let mut dw = 0.0;
                 for k in 0..3 {
-                    dw += 0.5 * (tv[k] + lt[i][k]) * (d[k] - ld[i][k]);
-                    buf[i][k] = wgt * tv[k];
+                    dw += 0.5 * (tv[k] + h.traction[i][k]) * (d[k] - h.delta[i][k]);
+                    h.force[i][k] = wgt * tv[k];
                 }
-                w[i] += dw;
-                ld[i] = d;
-                lt[i] = tv;
+                h.work[i] += dw;
+                h.delta[i] = d;
+                h.traction[i] = tv;
             }
         };
-        let it = self
-            .states
-            .iter_mut()
-            .enumerate()
-            .zip(self.scratch.iter_mut().zip(self.work.iter_mut()))
-            .zip(
-                self.last_delta
-                    .iter_mut()
-                    .zip(self.last_traction.iter_mut()),
-            );
         if joints.len() >= PAR_MIN {
             self.states
                 .par_iter_mut()
+                .zip(self.history.par_iter_mut())
                 .enumerate()
-                .zip(self.scratch.par_iter_mut().zip(self.work.par_iter_mut()))
-                .zip(
-                    self.last_delta
-                        .par_iter_mut()
-                        .zip(self.last_traction.par_iter_mut()),
-                )
                 .for_each(pass);
         } else {
-            it.for_each(pass);
+            self.states
+                .iter_mut()
+                .zip(self.history.iter_mut())
+                .enumerate()
+                .for_each(pass);
         }
         // Scatter in joint order (deterministic), then look for new breaks.
         let mut new = 0;
         for (j, joint) in self.joints.iter().enumerate() {
-            let buf = &self.scratch[j];
+            let buf = &self.history[j].force;
             for i in 0..3 {
                 for k in 0..3 {
                     force[joint.a[i] as usize][k] += buf[i][k];
@@ -320,7 +307,7 @@ impl JointSet {
                 self.break_time[j] = time;
                 let (_, area, centroid, _) = kinematics(joint, x);
                 let share = self.states[j].iter().map(|s| s.mode_i_share).sum::<f64>() / 3.0;
-                let w = self.work[j];
+                let w = self.history[j].work;
                 self.events.push(BreakEvent {
                     time,
                     joint: j as u32,
