@@ -35,7 +35,8 @@ fn mesh_info_reads_a_gmsh_file() {
     let (ok, text) = hfdem(&["mesh-info", file.to_str().unwrap()]);
     assert!(ok, "{text}");
     assert!(
-        text.contains("regions:     lower, upper") && text.contains("surfaces:    bottom, top"),
+        text.contains("regions:     lower, upper")
+            && text.contains("surfaces:    bottom, fault, top"),
         "{text}"
     );
     assert!(text.contains("slivers (< 5°):"), "{text}");

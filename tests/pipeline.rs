@@ -161,7 +161,7 @@ fn physical_group_absent_from_the_mesh_is_refused_with_the_choices() {
     let text = scene("File(path: \"m.msh\")", ROCK, "").replace("on: \"zmin\"", "on: \"roof\"");
     let e = err_of(&text, &dir.join("s.ron"));
     assert!(
-        e.contains("surface \"roof\" is not in the mesh; surfaces: bottom, top, xmin"),
+        e.contains("surface \"roof\" is not in the mesh; surfaces: bottom, fault, top, xmin"),
         "{e}"
     );
 }
@@ -248,20 +248,22 @@ fn unwritable_output_folder_is_reported_before_the_run() {
 
 #[test]
 fn intact_block_under_in_situ_stress_stays_still() {
-    // In-situ stress −10/−20/−30 MPa with matching boundary tractions: nothing moves.
+    // In-situ stress −10/−20/−30 MPa, rollers on the min faces and matching tractions on the max
+    // faces: nothing moves over 10⁴ steps. (Dead tractions on all six faces would leave the rigid
+    // rotation free, which the Green–Lagrange law makes unstable under compressive prestress.)
     let text = "Scene(
         mesh: Box(cells: (3, 3, 3), jitter: 0.3),
         materials: [Material(region: \"*\", density: 2700, young: 20e9, poisson: 0.25)],
         in_situ: [InSitu(region: \"*\", stress: (-10e6, -20e6, -30e6, 0, 0, 0))],
         boundary: [
-            Traction(on: \"xmin\", value: (10e6, 0, 0)), Traction(on: \"xmax\", value: (-10e6, 0, 0)),
-            Traction(on: \"ymin\", value: (0, 20e6, 0)), Traction(on: \"ymax\", value: (0, -20e6, 0)),
-            Traction(on: \"zmin\", value: (0, 0, 30e6)), Traction(on: \"zmax\", value: (0, 0, -30e6)),
+            Fixed(on: \"xmin\", axes: \"x\"), Traction(on: \"xmax\", value: (-10e6, 0, 0)),
+            Fixed(on: \"ymin\", axes: \"y\"), Traction(on: \"ymax\", value: (0, -20e6, 0)),
+            Fixed(on: \"zmin\", axes: \"z\"), Traction(on: \"zmax\", value: (0, 0, -30e6)),
         ],
-        time: Time(steps: 2000),
+        time: Time(steps: 10000),
     )";
     let (_, mut model) = hfdem::run::prepare(text, Path::new("insitu.ron")).unwrap();
-    for _ in 0..2000 {
+    for _ in 0..10_000 {
         model.step();
     }
     let umax = (0..model.state.len())

@@ -172,6 +172,7 @@ impl Model {
             return Err(CouplingError::StepFactor(m.dt_factor));
         }
         let mut modules = vec!["mechanics"];
+        let mut overstressed = 0usize;
         let (nodes, tet_nodes, fdem, joints, constraints, face_loads) = match &cfg.joints {
             None => (
                 mesh.vertices.clone(),
@@ -219,6 +220,22 @@ impl Model {
                     };
                     for j in ids {
                         set.set_pre_existing(j, aperture);
+                    }
+                }
+                // In-situ stress: every joint starts carrying σ₀·n, so the body starts in
+                // equilibrium (DESIGN §3.1).
+                if let Some(pre) = &m.prestress {
+                    for (j, jf) in fdem.joints.iter().enumerate() {
+                        let s = pre[jf.tet_a as usize];
+                        let (n, _, _, _) = hfdem_joint::kinematics(&set.joints[j], &fdem.nodes);
+                        let t = [
+                            s[0] * n[0] + s[5] * n[1] + s[4] * n[2],
+                            s[5] * n[0] + s[1] * n[1] + s[3] * n[2],
+                            s[4] * n[0] + s[3] * n[1] + s[2] * n[2],
+                        ];
+                        if !set.set_initial_traction(j, n, t) {
+                            overstressed += 1;
+                        }
                     }
                 }
                 let (constraints, face_loads) =
@@ -276,7 +293,12 @@ impl Model {
             face_loads,
             m.gravity,
         );
-        let warnings = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
+        let mut warnings = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
+        if overstressed > 0 {
+            warnings.push(format!(
+                "{overstressed} joints carry an in-situ traction at or beyond their strength (tension above f_t, shear above f_s, or a broken joint's shear above friction): they will fail or slide at the first step"
+            ));
+        }
         Ok(Model {
             mesh,
             fdem,

@@ -137,6 +137,8 @@ pub struct JointSet {
     pub events: Vec<BreakEvent>,
     /// Per joint: the force buffer of the parallel pass and the work account of its points.
     history: Vec<JointHistory>,
+    /// Per joint: the relative displacement at which it carries its initial (in-situ) traction.
+    offset: Vec<Offset>,
 }
 
 /// What the force pass keeps per joint between steps.
@@ -149,6 +151,14 @@ struct JointHistory {
     /// Relative displacement b − a and traction vector of each point at the last pass.
     delta: [[f64; 3]; 3],
     traction: [[f64; 3]; 3],
+}
+
+/// The shift of a joint's reference for an initial traction: an opening along the current normal
+/// and a slip vector (set in the reference frame, projected on the current plane).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Offset {
+    opening: f64,
+    slip: [f64; 3],
 }
 
 /// Below this many joints the force pass runs sequentially.
@@ -186,6 +196,7 @@ impl JointSet {
             break_time: vec![f64::NAN; n],
             events: Vec::new(),
             history: vec![JointHistory::default(); n],
+            offset: vec![Offset::default(); n],
         })
     }
 
@@ -206,6 +217,50 @@ impl JointSet {
         for s in &mut self.states[j] {
             s.damage = 1.0;
         }
+    }
+
+    /// Gives joint `j` the traction `traction` (Pa, the in-situ stress times the normal from A into
+    /// B) at zero relative displacement, so that a body under in-situ stress starts in equilibrium.
+    ///
+    /// The joint's reference is shifted by the relative displacement at which its law carries that
+    /// traction: o₀ = σ h/p in compression, the pre-peak branch inverted in tension
+    /// (x = 1 − √(1 − σ/f_t)), and likewise s₀ for the shear part with f_s(σ); a broken joint gets
+    /// the friction anchor that holds the shear. Returns false when the traction is at or beyond the
+    /// joint's strength (the offset is then held at the peak).
+    pub fn set_initial_traction(&mut self, j: usize, normal: [f64; 3], traction: [f64; 3]) -> bool {
+        let law = self.laws[self.law_of[j] as usize];
+        let h = self.joints[j].h;
+        let sn = traction[0] * normal[0] + traction[1] * normal[1] + traction[2] * normal[2];
+        let tau: [f64; 3] = std::array::from_fn(|k| traction[k] - sn * normal[k]);
+        let tmag = (tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]).sqrt();
+        let k = law.penalty / h;
+        let mut within = true;
+        let o0 = if sn <= 0.0 {
+            sn / k
+        } else {
+            let r = sn / law.tensile_strength;
+            within &= r < 1.0;
+            (1.0 - (1.0 - r.min(1.0)).sqrt()) * law.peak_opening(h)
+        };
+        let mut s0 = [0.0; 3];
+        if self.broken[j] {
+            within &= tmag <= -sn.min(0.0) * law.residual_friction.tan();
+            for i in 0..3 {
+                self.states[j][i].anchor = std::array::from_fn(|c| -tau[c] / k);
+            }
+        } else if tmag > 0.0 {
+            let fs = law.shear_strength(sn);
+            let r = tmag / fs;
+            within &= r < 1.0;
+            let sp = 2.0 * h * fs / law.penalty;
+            let y = (1.0 - (1.0 - r.min(1.0)).sqrt()) * sp;
+            s0 = std::array::from_fn(|c| y * tau[c] / tmag);
+        }
+        self.offset[j] = Offset {
+            opening: o0,
+            slip: s0,
+        };
+        within
     }
 
     /// Number of broken joints (pre-existing ones included).
@@ -252,10 +307,21 @@ impl JointSet {
         let laws = &self.laws;
         let law_of = &self.law_of;
         let joints = &self.joints;
+        let offsets = &self.offset;
         let pass = |(j, (st, h)): (usize, (&mut [PointState; 3], &mut JointHistory))| {
             let joint = &joints[j];
             let law = &laws[law_of[j] as usize];
-            let (n, area, _, pts) = kinematics(joint, x);
+            let (n, area, _, mut pts) = kinematics(joint, x);
+            let off = offsets[j];
+            if off != Offset::default() {
+                let along = off.slip[0] * n[0] + off.slip[1] * n[1] + off.slip[2] * n[2];
+                for p in &mut pts {
+                    p.opening += off.opening;
+                    for k in 0..3 {
+                        p.slip[k] += off.slip[k] - along * n[k];
+                    }
+                }
+            }
             let wgt = area / 3.0;
             for i in 0..3 {
                 let t = law.traction(pts[i].opening, pts[i].slip, joint.h, &mut st[i]);
@@ -358,6 +424,36 @@ mod tests {
             e.energy
         );
         assert_eq!(set.broken_count(), 1);
+    }
+
+    #[test]
+    fn initial_traction_is_carried_at_zero_displacement() {
+        let law = JointLaw::new(1e12, 5e6, 8e6, 0.5, 60.0, 300.0, 0.3).unwrap();
+        let joint = Joint {
+            a: [0, 1, 2],
+            b: [3, 4, 5],
+            h: 1.0,
+        };
+        let x = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        for t0 in [[1e6, -2e6, -10e6], [0.5e6, 0.0, 3e6]] {
+            let mut set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
+            assert!(set.set_initial_traction(0, [0.0, 0.0, 1.0], t0));
+            let mut f = vec![[0.0; 3]; 6];
+            set.add_forces(&x, &mut f, 0.0);
+            // the force on face A is the traction times A/3 per node
+            for k in 0..3 {
+                let got: f64 = f[..3].iter().map(|v| v[k]).sum::<f64>() / 0.5;
+                assert!((got - t0[k]).abs() < 1e-6 * 1e7, "{k}: {got} vs {}", t0[k]);
+            }
+            assert!(set.states[0].iter().all(|s| s.damage == 0.0));
+        }
     }
 
     #[test]

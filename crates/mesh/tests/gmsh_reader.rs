@@ -125,8 +125,8 @@ fn malformed_node_line_is_reported_at_its_line() {
     let e = parse_msh(bad.as_bytes(), std::path::Path::new("bad.msh"))
         .unwrap_err()
         .to_string();
-    // line 17 of the file: 11 header lines, $Nodes, count, nodes 1..4
-    assert!(e.starts_with("bad.msh:17:"), "{e}");
+    // line 18 of the file: 12 header lines, $Nodes, count, nodes 1..4
+    assert!(e.starts_with("bad.msh:18:"), "{e}");
     assert!(e.contains("expected `id x y z`"), "{e}");
 }
 

@@ -1,0 +1,227 @@
+//! Joints in whole models: the hard cases of the joint issue and the joint outputs.
+
+use std::path::Path;
+
+use hfdem::run::{RunOptions, prepare, run_scene_text};
+
+const LAW: &str = "JointLaw(penalty: 200e9, tensile_strength: 5e6, cohesion: 10e6, friction: 30, g_i: 100, g_ii: 500, residual_friction: 25)";
+
+fn max_displacement(model: &hfdem::coupling::Model) -> f64 {
+    (0..model.state.len())
+        .map(|i| {
+            model
+                .state
+                .displacement(i)
+                .iter()
+                .fold(0.0f64, |a, b| a.max(b.abs()))
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn elastic_scene_builds_no_joints() {
+    let (_, model) = prepare(hfdem::DEFAULT_SCENE, Path::new("default.ron")).unwrap();
+    assert_eq!(model.modules(), &["mechanics"]);
+    assert!(model.joints.is_none() && model.fdem.is_none());
+    assert_eq!(model.state.len(), model.mesh.vertices.len());
+}
+
+#[test]
+fn fully_jointed_block_under_in_situ_stress_stays_still() {
+    // σ₀ with a shear part on a jittered mesh: inclined joints carry normal and shear in-situ
+    // tractions. Rollers on the min faces (with the in-situ shear as traction there) and t = σ₀·n on
+    // the max faces; nothing may move or break in 10⁴ steps. (Held by dead tractions alone, the
+    // body's free rigid rotation is unstable under the Green–Lagrange law with compressive
+    // prestress: a physical effect of dead loads, measured while writing this test.)
+    let text = format!(
+        "Scene(
+        mesh: Box(cells: (3, 3, 3), jitter: 0.3, seed: 4),
+        materials: [Material(region: \"*\", density: 2700, young: 20e9, poisson: 0.25)],
+        in_situ: [InSitu(region: \"*\", stress: (-10e6, -20e6, -30e6, 0, 0, -2e6))],
+        joints: Joints(fracturable: [\"*\"], law: {LAW}),
+        boundary: [
+            Fixed(on: \"xmin\", axes: \"x\"), Traction(on: \"xmin\", value: (0, 2e6, 0)), Traction(on: \"xmax\", value: (-10e6, -2e6, 0)),
+            Fixed(on: \"ymin\", axes: \"y\"), Traction(on: \"ymin\", value: (2e6, 0, 0)), Traction(on: \"ymax\", value: (-2e6, -20e6, 0)),
+            Fixed(on: \"zmin\", axes: \"z\"), Traction(on: \"zmax\", value: (0, 0, -30e6)),
+        ],
+        time: Time(steps: 10000),
+    )"
+    );
+    let (_, mut model) = prepare(&text, Path::new("insitu-jointed.ron")).unwrap();
+    assert!(model.warnings.is_empty(), "{:?}", model.warnings);
+    for _ in 0..10_000 {
+        model.step();
+    }
+    let set = model.joints.as_ref().unwrap();
+    assert_eq!(set.events.len(), 0, "spurious breaking");
+    assert!(
+        set.states.iter().flatten().all(|s| s.damage == 0.0),
+        "spurious damage"
+    );
+    // the in-situ displacement scale σ/E·L is 1.5e-3 m; round-off drift must stay far below it
+    let drift = max_displacement(&model);
+    assert!(drift < 1e-12, "drift {drift} m");
+}
+
+#[test]
+fn penalty_of_1000_e_runs_stably_at_the_computed_step() {
+    let text = "Scene(
+        mesh: Box(cells: (3, 3, 3), jitter: 0.2),
+        materials: [Material(region: \"*\", density: 2700, young: 20e9, poisson: 0.25)],
+        damping: Critical(0.5),
+        joints: Joints(fracturable: [\"*\"], law: JointLaw(penalty: 20e12, tensile_strength: 5e6, cohesion: 10e6, friction: 30, g_i: 100, g_ii: 500, residual_friction: 25)),
+        boundary: [Fixed(on: \"zmin\", axes: \"xyz\"), Pressure(on: \"zmax\", value: 2e6, amplitude: SmoothRamp(duration: 1e-3))],
+        time: Time(end: 3e-3, safety: 1.0),
+    )";
+    let (built, mut model) = prepare(text, Path::new("p1000.ron")).unwrap();
+    let steps = hfdem::run::planned_steps(&built, model.dt());
+    for _ in 0..steps {
+        model.step();
+    }
+    model.check().unwrap();
+    // settled under 2 MPa: the top moves down by about σ/E·H = 1e-4 m, no more than that order
+    let u = max_displacement(&model);
+    assert!(u > 5e-5 && u < 2e-4, "displacement {u}");
+    // the energy account closes: W_ext = K + U + D + W_joints to 2 %
+    let e = &model.integrator.energy;
+    let bal = e.external_work
+        - model.kinetic_energy()
+        - model.strain_energy()
+        - e.damping_dissipation
+        - model.joint_work();
+    assert!(
+        bal.abs() < 0.02 * e.external_work,
+        "energy balance off by {bal} of {}",
+        e.external_work
+    );
+}
+
+#[test]
+fn snap_back_law_is_reported_with_the_fix() {
+    let text = "Scene(
+        mesh: Box(cells: (2, 2, 2)),
+        materials: [Material(region: \"*\", density: 2700, young: 20e9, poisson: 0.25)],
+        joints: Joints(fracturable: [\"*\"], law: JointLaw(penalty: 200e9, tensile_strength: 5e6, cohesion: 10e6, friction: 30, g_i: 1, g_ii: 500, residual_friction: 25)),
+        time: Time(steps: 1),
+    )";
+    let (_, model) = prepare(text, Path::new("snap.ron")).unwrap();
+    let w = model.warnings.join("\n");
+    assert!(
+        w.contains("snaps back in mode I")
+            && w.contains("raise the penalty above")
+            && w.contains("refine joints below"),
+        "{w}"
+    );
+}
+
+#[test]
+fn pre_existing_fracture_on_a_gmsh_surface_is_born_broken() {
+    let dir = std::env::temp_dir().join(format!("hfdem-joints-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(
+        hfdem::mesh::gmsh::fixture_dir().join("two_boxes_v41.msh"),
+        dir.join("m.msh"),
+    )
+    .unwrap();
+    let text = format!(
+        "Scene(
+        mesh: File(path: \"m.msh\"),
+        materials: [Material(region: \"*\", density: 2700, young: 20e9, poisson: 0.25)],
+        joints: Joints(interfaces: true, law: {LAW}, pre_existing: [Surface(name: \"fault\", aperture: 1e-4)]),
+        time: Time(steps: 1),
+    )"
+    );
+    let (_, model) = prepare(&text, &dir.join("s.ron")).unwrap();
+    let set = model.joints.as_ref().unwrap();
+    // interfaces only: every joint is on z = 1, and all of them are on the fault
+    assert!(set.len() > 0);
+    assert_eq!(set.broken_count(), set.len());
+    assert!(set.aperture0.iter().all(|&a| a == 1e-4));
+    let fdem = model.fdem.as_ref().unwrap();
+    for j in &fdem.joints {
+        for &n in &j.a {
+            assert!((fdem.nodes[n as usize][2] - 1.0).abs() < 1e-12);
+        }
+    }
+    let e = prepare(&text.replace("\"fault\"", "\"fualt\""), &dir.join("s.ron"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("pre-existing fracture surface \"fualt\" is not in the mesh; surfaces: bottom, fault, top"), "{e}");
+}
+
+#[test]
+fn a_pulled_bar_writes_break_events_and_crack_surfaces() {
+    let out = std::env::temp_dir().join(format!("hfdem-joints-run-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let text = format!(
+        "Scene(
+        mesh: Box(max: (0.05, 0.05, 0.2), cells: (1, 1, 8)),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.2)],
+        damping: Critical(0.1),
+        joints: Joints(fracturable: [\"*\"], law: JointLaw(penalty: 400e9, tensile_strength: 5e6, cohesion: 10e6, friction: 30, g_i: 200, g_ii: 1000, residual_friction: 25)),
+        boundary: [Fixed(on: \"zmin\", axes: \"z\"), Fixed(on: \"xmin\", axes: \"x\"), Fixed(on: \"ymin\", axes: \"y\"),
+                   Velocity(on: \"zmax\", axes: \"z\", value: (0, 0, 0.05), amplitude: SmoothRamp(duration: 5e-4))],
+        time: Time(end: 5e-3, safety: 0.9),
+        output: Output(every: 2000),
+    )"
+    );
+    let s = run_scene_text(
+        &text,
+        Path::new("bar.ron"),
+        &RunOptions {
+            output_dir: Some(out.clone()),
+            quiet: true,
+        },
+    )
+    .unwrap();
+    assert!(s.break_events > 0 && s.broken_joints == s.break_events);
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    assert_eq!(events.lines().count(), s.break_events + 1);
+    assert!(events.lines().nth(1).unwrap().contains(",I,"), "{events}");
+    // the series carries the breaks per interval; they sum to the catalogue
+    let csv = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == "breaks_in_interval")
+        .unwrap();
+    let total: f64 = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(k).unwrap().parse::<f64>().unwrap())
+        .sum();
+    assert_eq!(total as usize, s.break_events);
+    // the PVD has a crack part, and the last crack file holds every broken joint
+    let pvd = std::fs::read_to_string(out.join("run.pvd")).unwrap();
+    assert!(pvd.contains("part=\"1\" file=\"cracks_"));
+    let last = pvd
+        .split("file=\"")
+        .filter_map(|s| s.split('"').next())
+        .filter(|f| f.starts_with("cracks_"))
+        .last()
+        .unwrap()
+        .to_string();
+    let vtu = std::fs::read_to_string(out.join(last)).unwrap();
+    let cells: usize = vtu
+        .split("NumberOfCells=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        cells >= s.broken_joints,
+        "{cells} crack cells for {} broken joints",
+        s.broken_joints
+    );
+    // energy balance with joints: W_ext = K + U + D + W_joints to 1 %
+    let bal =
+        s.external_work - s.kinetic_energy - s.strain_energy - s.damping_dissipation - s.joint_work;
+    assert!(
+        bal.abs() < 0.01 * s.external_work,
+        "balance {bal} of {}",
+        s.external_work
+    );
+}
