@@ -134,7 +134,7 @@ fn pre_existing_fracture_on_a_gmsh_surface_is_born_broken() {
     let (_, model) = prepare(&text, &dir.join("s.ron")).unwrap();
     let set = model.joints.as_ref().unwrap();
     // interfaces only: every joint is on z = 1, and all of them are on the fault
-    assert!(set.len() > 0);
+    assert!(!set.is_empty());
     assert_eq!(set.broken_count(), set.len());
     assert!(set.aperture0.iter().all(|&a| a == 1e-4));
     let fdem = model.fdem.as_ref().unwrap();
@@ -153,8 +153,7 @@ fn pre_existing_fracture_on_a_gmsh_surface_is_born_broken() {
 fn a_pulled_bar_writes_break_events_and_crack_surfaces() {
     let out = std::env::temp_dir().join(format!("hfdem-joints-run-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let text = format!(
-        "Scene(
+    let text = "Scene(
         mesh: Box(max: (0.05, 0.05, 0.2), cells: (1, 1, 8)),
         materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.2)],
         damping: Critical(0.1),
@@ -163,8 +162,7 @@ fn a_pulled_bar_writes_break_events_and_crack_surfaces() {
                    Velocity(on: \"zmax\", axes: \"z\", value: (0, 0, 0.05), amplitude: SmoothRamp(duration: 5e-4))],
         time: Time(end: 5e-3, safety: 0.9),
         output: Output(every: 2000),
-    )"
-    );
+    )";
     let s = run_scene_text(
         &text,
         Path::new("bar.ron"),
