@@ -164,7 +164,7 @@ fn a_pulled_bar_writes_break_events_and_crack_surfaces() {
         output: Output(every: 2000),
     )";
     let s = run_scene_text(
-        &text,
+        text,
         Path::new("bar.ron"),
         &RunOptions {
             output_dir: Some(out.clone()),
