@@ -46,6 +46,10 @@ struct Resolution {
     /// Override of the joint penalty (Pa).
     #[serde(default)]
     penalty: Option<f64>,
+    /// A mesh file for this resolution (relative to the case file), for cases meshed by Gmsh;
+    /// `cells` is then ignored.
+    #[serde(default)]
+    mesh: Option<String>,
 }
 
 #[derive(Deserialize, Clone)]
@@ -61,6 +65,12 @@ enum Check {
     JointDrive { top: String, mode: DriveMode },
     /// A bar pulled by `top` to failure: peak stress against f_t and the number of cracks.
     Tension { top: String },
+    /// A Brazilian disc split between loading strips: tensile strength from the peak load.
+    Brazilian {
+        top: String,
+        diameter: f64,
+        thickness: f64,
+    },
     /// A pre-broken interface under a normal pressure, sheared along x; the friction is the force
     /// of the joints on the `held` block.
     ShearSlide { held: String, normal_stress: f64 },
@@ -245,9 +255,13 @@ fn verify(args: &[String]) -> Result<()> {
 
 fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) -> Result<Record> {
     let mut scene = case.scene.clone();
-    match &mut scene.mesh {
-        MeshSource::Box(b) => b.cells = res.cells,
-        MeshSource::File { .. } => bail!("{name}: resolutions need a Box mesh"),
+    match (&mut scene.mesh, &res.mesh) {
+        (MeshSource::File { path }, Some(file)) => *path = file.clone(),
+        (MeshSource::Box(b), None) => b.cells = res.cells,
+        _ => bail!(
+            "{name}/{}: a resolution sets `mesh` for a File scene, or `cells` for a Box scene",
+            res.name
+        ),
     }
     if let (Some(p), Some(j)) = (res.penalty, scene.joints.as_mut()) {
         j.law.penalty = hfdem::scene::Positive(p);
@@ -262,7 +276,10 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
     let mut metrics = BTreeMap::new();
     let joint_metrics = joint_check(name, &case.check, &scene, &mut model, steps)?;
     match &case.check {
-        Check::JointDrive { .. } | Check::Tension { .. } | Check::ShearSlide { .. } => {}
+        Check::JointDrive { .. }
+        | Check::Tension { .. }
+        | Check::ShearSlide { .. }
+        | Check::Brazilian { .. } => {}
         Check::Patch => {
             for _ in 0..steps {
                 model.step();
@@ -522,21 +539,24 @@ fn joint_check(
             match mode {
                 DriveMode::Opening => {
                     let peak = argmax(2);
-                    metrics.insert("energy_rel".into(), (work(peak) - law.g_i).abs() / law.g_i);
+                    metrics.insert(
+                        "energy_rel".into(),
+                        (work(peak) - law.g_i()).abs() / law.g_i(),
+                    );
                     metrics.insert(
                         "peak_rel".into(),
-                        (h[peak][2] - law.tensile_strength).abs() / law.tensile_strength,
+                        (h[peak][2] - law.tensile_strength()).abs() / law.tensile_strength(),
                     );
                 }
                 DriveMode::Slip => {
                     let peak = argmax(3);
                     metrics.insert(
                         "energy_rel".into(),
-                        (work(peak) - law.g_ii).abs() / law.g_ii,
+                        (work(peak) - law.g_ii()).abs() / law.g_ii(),
                     );
                     metrics.insert(
                         "peak_rel".into(),
-                        (h[peak][3] - law.cohesion).abs() / law.cohesion,
+                        (h[peak][3] - law.cohesion()).abs() / law.cohesion(),
                     );
                 }
                 DriveMode::Mixed => {
@@ -554,6 +574,36 @@ fn joint_check(
                     metrics.insert("energy_rel".into(), (work(0) - expect).abs() / expect);
                 }
             }
+        }
+        Check::Brazilian {
+            top,
+            diameter,
+            thickness,
+        } => {
+            let c = top_of(model, top)?;
+            let mut peak: f64 = 0.0;
+            for _ in 0..steps {
+                model.step();
+                // the top strip pushes down (−y): the load is the reaction's magnitude
+                peak = peak.max(-model.integrator.reactions[c][1]);
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let ft = scene
+                .joints
+                .as_ref()
+                .context("brazilian needs joints")?
+                .law
+                .tensile_strength
+                .0;
+            let strength = 2.0 * peak / (std::f64::consts::PI * diameter * thickness);
+            metrics.insert("peak_rel".into(), (strength - ft).abs() / ft);
+            // the splitting crack passes through the centre: some broken joint within D/10 of it
+            let set = model.joints.as_ref().context("joints")?;
+            let through = set.joints.iter().zip(&set.broken).any(|(j, &b)| {
+                let (_, _, c, _) = hfdem::joint::kinematics(j, &model.state.reference);
+                b && (c[0] * c[0] + c[1] * c[1]).sqrt() < 0.1 * diameter
+            });
+            metrics.insert("centre_miss".into(), if through { 0.0 } else { 1.0 });
         }
         Check::Tension { top } => {
             let c = top_of(model, top)?;

@@ -410,23 +410,23 @@ fn snap_back_warnings(set: &JointSet) -> Vec<String> {
     let h = set.joints.iter().map(|j| j.h).fold(0.0, f64::max);
     let mut out = Vec::new();
     for law in &set.laws {
-        let (p, ft, c) = (law.penalty, law.tensile_strength, law.cohesion);
+        let (p, ft, c) = (law.penalty(), law.tensile_strength(), law.cohesion());
         let e_i = law.peak_energy(h);
-        if e_i >= law.g_i {
+        if e_i >= law.g_i() {
             out.push(format!(
                 "joint law snaps back in mode I: at h = {h:.3e} m the elastic energy at peak ⅔ f_t o_p = {e_i:.3e} J/m² exceeds G_I = {:.3e} J/m²; raise the penalty above {:.3e} Pa or refine joints below h = {:.3e} m",
-                law.g_i,
-                4.0 * h * ft * ft / (3.0 * law.g_i),
-                3.0 * p * law.g_i / (4.0 * ft * ft)
+                law.g_i(),
+                4.0 * h * ft * ft / (3.0 * law.g_i()),
+                3.0 * p * law.g_i() / (4.0 * ft * ft)
             ));
         }
         let e_ii = 2.0 / 3.0 * c * (2.0 * h * c / p);
-        if e_ii >= law.g_ii {
+        if e_ii >= law.g_ii() {
             out.push(format!(
                 "joint law snaps back in mode II: at h = {h:.3e} m the elastic energy at peak ⅔ c s_p = {e_ii:.3e} J/m² exceeds G_II = {:.3e} J/m²; raise the penalty above {:.3e} Pa or refine joints below h = {:.3e} m",
-                law.g_ii,
-                4.0 * h * c * c / (3.0 * law.g_ii),
-                3.0 * p * law.g_ii / (4.0 * c * c)
+                law.g_ii(),
+                4.0 * h * c * c / (3.0 * law.g_ii()),
+                3.0 * p * law.g_ii() / (4.0 * c * c)
             ));
         }
     }

@@ -70,25 +70,25 @@ pub fn softening_integral() -> f64 {
     s * h / 3.0
 }
 
-/// The joint's material: strengths, fracture energies, penalty and residual friction.
+/// The joint's material: strengths, fracture energies, penalty and residual friction. Built by
+/// [`JointLaw::new`], which checks the values and precomputes what the force pass needs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLaw {
-    /// Penalty p (Pa), typically 10–100 E.
-    pub penalty: f64,
-    /// Tensile strength f_t (Pa).
-    pub tensile_strength: f64,
-    /// Cohesion c (Pa).
-    pub cohesion: f64,
-    /// Internal friction angle φ (rad) of the intact joint.
-    pub friction: f64,
-    /// Mode I fracture energy G_I (J/m²).
-    pub g_i: f64,
-    /// Mode II fracture energy G_II (J/m²).
-    pub g_ii: f64,
-    /// Residual friction angle φ_r (rad) of a broken joint.
-    pub residual_friction: f64,
+    penalty: f64,
+    tensile_strength: f64,
+    cohesion: f64,
+    friction: f64,
+    g_i: f64,
+    g_ii: f64,
+    residual_friction: f64,
     /// ∫₀¹ z dD.
     z_integral: f64,
+    /// tan φ and tan φ_r.
+    tan_friction: f64,
+    tan_residual: f64,
+    /// 1/o_c and ∫z/G_II (so that 1/s_c = f_s ∫z/G_II).
+    inv_oc: f64,
+    z_over_g_ii: f64,
 }
 
 /// The state of one integration point: damage and the anchor of the residual friction spring.
@@ -120,7 +120,7 @@ fn norm(v: [f64; 3]) -> f64 {
 }
 
 impl JointLaw {
-    /// Checks p, f_t, c, G_I, G_II > 0 and 0 ≤ φ, φ_r < 90°.
+    /// Checks p, f_t, c, G_I, G_II > 0 and 0 ≤ φ, φ_r < 90° (angles in radians).
     pub fn new(
         penalty: f64,
         tensile_strength: f64,
@@ -152,6 +152,7 @@ impl JointLaw {
                 )));
             }
         }
+        let z_integral = softening_integral();
         Ok(JointLaw {
             penalty,
             tensile_strength,
@@ -160,8 +161,41 @@ impl JointLaw {
             g_i,
             g_ii,
             residual_friction,
-            z_integral: softening_integral(),
+            z_integral,
+            tan_friction: friction.tan(),
+            tan_residual: residual_friction.tan(),
+            inv_oc: tensile_strength * z_integral / g_i,
+            z_over_g_ii: z_integral / g_ii,
         })
+    }
+
+    /// Penalty p (Pa).
+    pub fn penalty(&self) -> f64 {
+        self.penalty
+    }
+    /// Tensile strength f_t (Pa).
+    pub fn tensile_strength(&self) -> f64 {
+        self.tensile_strength
+    }
+    /// Cohesion c (Pa).
+    pub fn cohesion(&self) -> f64 {
+        self.cohesion
+    }
+    /// Friction angle φ of the intact joint (rad).
+    pub fn friction(&self) -> f64 {
+        self.friction
+    }
+    /// Mode I fracture energy G_I (J/m²).
+    pub fn g_i(&self) -> f64 {
+        self.g_i
+    }
+    /// Mode II fracture energy G_II (J/m²).
+    pub fn g_ii(&self) -> f64 {
+        self.g_ii
+    }
+    /// Residual friction angle φ_r of a broken joint (rad).
+    pub fn residual_friction(&self) -> f64 {
+        self.residual_friction
     }
 
     /// Peak opening o_p = 2h f_t/p (m) for a joint of characteristic size h.
@@ -176,7 +210,7 @@ impl JointLaw {
 
     /// Shear strength f_s = c − σ tan φ for normal stress σ (tension positive; no gain in tension).
     pub fn shear_strength(&self, normal_stress: f64) -> f64 {
-        self.cohesion - normal_stress.min(0.0) * self.friction.tan()
+        self.cohesion - normal_stress.min(0.0) * self.tan_friction
     }
 
     /// Elastic energy per area stored at the peak of pure opening, ⅔ f_t o_p (J/m²). When it
@@ -188,14 +222,15 @@ impl JointLaw {
     /// Traction for opening `o` and slip vector `slip` at a point of a joint of size `h`, updating
     /// its damage (irreversibly) and, once broken, its friction anchor.
     pub fn traction(&self, o: f64, slip: [f64; 3], h: f64, st: &mut PointState) -> Traction {
-        let k = self.penalty / h; // 2 f_t / o_p: the normal stiffness near o = 0
+        let inv_h = 1.0 / h;
+        let k = self.penalty * inv_h; // 2 f_t / o_p: the normal stiffness near o = 0
         if st.is_broken() {
             let sigma = (k * o).min(0.0);
             let mut tau = [0.0; 3];
             for i in 0..3 {
                 tau[i] = k * (slip[i] - st.anchor[i]);
             }
-            let limit = -sigma * self.residual_friction.tan();
+            let limit = -sigma * self.tan_residual;
             let t = norm(tau);
             if t > limit {
                 let scale = if t > 0.0 { limit / t } else { 0.0 };
@@ -210,30 +245,28 @@ impl JointLaw {
             };
         }
         let ft = self.tensile_strength;
-        let op = self.peak_opening(h);
-        let oc = self.softening_opening();
+        let op = 2.0 * ft / k;
         // Normal stress before damage to obtain the shear strength.
         let sigma0 = if o < 0.0 { k * o } else { ft };
         let fs = self.shear_strength(sigma0);
-        let sp = 2.0 * h * fs / self.penalty;
-        let sc = self.g_ii / (fs * self.z_integral);
+        let sp = 2.0 * fs / k;
         let s = norm(slip);
-        let d_o = ((o - op) / oc).max(0.0);
-        let d_s = ((s - sp) / sc).max(0.0);
-        let d = (d_o * d_o + d_s * d_s).sqrt().min(1.0);
-        if d > st.damage {
-            st.damage = d;
-            st.mode_i_share = if d_o + d_s > 0.0 {
-                d_o * d_o / (d_o * d_o + d_s * d_s)
-            } else {
-                0.0
-            };
-            if st.is_broken() {
-                st.anchor = slip;
-                return Traction {
-                    normal: (k * o).min(0.0),
-                    shear: [0.0; 3],
-                };
+        if o > op || s > sp {
+            // past a peak: d = √(d_o² + d_s²), never decreasing
+            let d_o = ((o - op) * self.inv_oc).max(0.0);
+            let d_s = ((s - sp) * fs * self.z_over_g_ii).max(0.0);
+            let d2 = d_o * d_o + d_s * d_s;
+            let d = d2.sqrt().min(1.0);
+            if d > st.damage {
+                st.damage = d;
+                st.mode_i_share = d_o * d_o / d2;
+                if st.is_broken() {
+                    st.anchor = slip;
+                    return Traction {
+                        normal: (k * o).min(0.0),
+                        shear: [0.0; 3],
+                    };
+                }
             }
         }
         let z = if st.damage == 0.0 {
@@ -256,11 +289,8 @@ impl JointLaw {
             z * fs
         };
         let shear = if s > 0.0 {
-            [
-                tau_mag * slip[0] / s,
-                tau_mag * slip[1] / s,
-                tau_mag * slip[2] / s,
-            ]
+            let r = tau_mag / s;
+            [r * slip[0], r * slip[1], r * slip[2]]
         } else {
             [0.0; 3]
         };
@@ -344,11 +374,11 @@ mod tests {
         let (w, tmax, st) = path_work(&law, h, end, 0.0, true);
         assert!(st.is_broken());
         assert!(
-            (w - law.g_i).abs() < 1e-3 * law.g_i,
+            (w - law.g_i()).abs() < 1e-3 * law.g_i(),
             "softening work {w} vs G_I {}",
-            law.g_i
+            law.g_i()
         );
-        assert!((tmax - law.tensile_strength).abs() < 1e-6 * law.tensile_strength);
+        assert!((tmax - law.tensile_strength()).abs() < 1e-6 * law.tensile_strength());
         // the mode of the break is pure I
         assert!((st.mode_i_share - 1.0).abs() < 1e-12);
     }
@@ -357,12 +387,12 @@ mod tests {
     fn pure_slip_dissipates_g_ii_and_peaks_at_cohesion() {
         let law = law();
         let h = 0.05;
-        let sc = law.g_ii / (law.cohesion * softening_integral());
-        let end = 2.0 * h * law.cohesion / law.penalty + 1.01 * sc;
+        let sc = law.g_ii() / (law.cohesion() * softening_integral());
+        let end = 2.0 * h * law.cohesion() / law.penalty() + 1.01 * sc;
         let (w, tmax, st) = path_work(&law, h, 0.0, end, true);
         assert!(st.is_broken());
-        assert!((w - law.g_ii).abs() < 1e-3 * law.g_ii, "{w}");
-        assert!((tmax - law.cohesion).abs() < 1e-6 * law.cohesion);
+        assert!((w - law.g_ii()).abs() < 1e-3 * law.g_ii(), "{w}");
+        assert!((tmax - law.cohesion()).abs() < 1e-6 * law.cohesion());
         assert!(st.mode_i_share.abs() < 1e-12);
     }
 
@@ -398,17 +428,17 @@ mod tests {
         assert_eq!(t.normal, 0.0);
         // closed by 1e-6 m and sheared far: τ = σ tan φ_r
         let t = law.traction(-1e-6, [1e-3, 0.0, 0.0], h, &mut st);
-        let sigma = law.penalty / h * -1e-6;
+        let sigma = law.penalty() / h * -1e-6;
         assert!((t.normal - sigma).abs() < 1e-6 * sigma.abs());
-        assert!((t.shear[0] + sigma * law.residual_friction.tan()).abs() < 1e-9 * sigma.abs());
+        assert!((t.shear[0] + sigma * law.residual_friction().tan()).abs() < 1e-9 * sigma.abs());
     }
 
     #[test]
     fn compression_raises_the_shear_strength_by_mohr_coulomb() {
         let law = law();
-        assert_eq!(law.shear_strength(1e6), law.cohesion);
+        assert_eq!(law.shear_strength(1e6), law.cohesion());
         assert!(
-            (law.shear_strength(-10e6) - (law.cohesion + 10e6 * 30f64.to_radians().tan())).abs()
+            (law.shear_strength(-10e6) - (law.cohesion() + 10e6 * 30f64.to_radians().tan())).abs()
                 < 1e-6
         );
     }
@@ -439,7 +469,7 @@ mod tests {
         assert!(f[0][2] > 0.0 && f[3][2] < 0.0);
         let total: f64 = f[3..].iter().map(|v| -v[2]).sum();
         let x_ = 1e-7 / law.peak_opening(1.0);
-        let expect = (2.0 * x_ - x_ * x_) * law.tensile_strength * 0.5;
+        let expect = (2.0 * x_ - x_ * x_) * law.tensile_strength() * 0.5;
         assert!((total - expect).abs() < 1e-9 * expect);
     }
 

@@ -233,18 +233,18 @@ impl JointSet {
         let sn = traction[0] * normal[0] + traction[1] * normal[1] + traction[2] * normal[2];
         let tau: [f64; 3] = std::array::from_fn(|k| traction[k] - sn * normal[k]);
         let tmag = (tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]).sqrt();
-        let k = law.penalty / h;
+        let k = law.penalty() / h;
         let mut within = true;
         let o0 = if sn <= 0.0 {
             sn / k
         } else {
-            let r = sn / law.tensile_strength;
+            let r = sn / law.tensile_strength();
             within &= r < 1.0;
             (1.0 - (1.0 - r.min(1.0)).sqrt()) * law.peak_opening(h)
         };
         let mut s0 = [0.0; 3];
         if self.broken[j] {
-            within &= tmag <= -sn.min(0.0) * law.residual_friction.tan();
+            within &= tmag <= -sn.min(0.0) * law.residual_friction().tan();
             for i in 0..3 {
                 self.states[j][i].anchor = std::array::from_fn(|c| -tau[c] / k);
             }
@@ -252,7 +252,7 @@ impl JointSet {
             let fs = law.shear_strength(sn);
             let r = tmag / fs;
             within &= r < 1.0;
-            let sp = 2.0 * h * fs / law.penalty;
+            let sp = 2.0 * h * fs / law.penalty();
             let y = (1.0 - (1.0 - r.min(1.0)).sqrt()) * sp;
             s0 = std::array::from_fn(|c| y * tau[c] / tmag);
         }
@@ -289,7 +289,7 @@ impl JointSet {
         let mut row = vec![0.0; mass.len()];
         for (j, law) in self.joints.iter().zip(&self.law_of) {
             let (_, area, _, _) = kinematics(j, reference);
-            let k = self.laws[*law as usize].penalty * area / (3.0 * j.h);
+            let k = self.laws[*law as usize].penalty() * area / (3.0 * j.h);
             for i in 0..3 {
                 let (a, b) = (j.a[i] as usize, j.b[i] as usize);
                 let cross = k / (mass[a] * mass[b]).sqrt();
@@ -417,7 +417,7 @@ mod tests {
         assert_eq!(e.mode, Mode::I);
         assert!((e.area - 0.5).abs() < 1e-12);
         // work to break = area (G_I + ⅔ f_t o_p)
-        let expect = 0.5 * (law.g_i + law.peak_energy(1.0));
+        let expect = 0.5 * (law.g_i() + law.peak_energy(1.0));
         assert!(
             (e.energy - expect).abs() < 1e-3 * expect,
             "{} vs {expect}",
