@@ -65,11 +65,12 @@ enum Check {
     JointDrive { top: String, mode: DriveMode },
     /// A bar pulled by `top` to failure: peak stress against f_t and the number of cracks.
     Tension { top: String },
-    /// A Brazilian disc split between loading strips: tensile strength from the peak load.
+    /// A Brazilian disc under a pressure ramp on two opposite rim strips of half-angle
+    /// `half_angle` (degrees): the tensile strength from the pressure at which the centre cracks.
     Brazilian {
         top: String,
         diameter: f64,
-        thickness: f64,
+        half_angle: f64,
     },
     /// A pre-broken interface under a normal pressure, sheared along x; the friction is the force
     /// of the joints on the `held` block.
@@ -578,16 +579,46 @@ fn joint_check(
         Check::Brazilian {
             top,
             diameter,
-            thickness,
+            half_angle,
         } => {
-            let c = top_of(model, top)?;
-            let mut peak: f64 = 0.0;
+            // the pressure ramp on the top strip: p(t) = value · a(t)
+            let (p_max, amp) = scene
+                .boundary
+                .iter()
+                .find_map(|b| match b {
+                    Boundary::Pressure {
+                        on,
+                        value,
+                        amplitude,
+                    } if on == top => Some((*value, amplitude.clone())),
+                    _ => None,
+                })
+                .with_context(|| format!("{name}: needs a Pressure on {top:?}"))?;
+            let ramp = match amp {
+                AmplitudeSpec::Ramp { duration } => duration.0,
+                _ => bail!("{name}: the strip pressure must be a Ramp"),
+            };
+            // run until a joint within D/10 of the centre breaks: the splitting crack
+            let near_centre = |model: &Model, j: usize| {
+                model.joints.as_ref().is_some_and(|s| {
+                    let (_, _, c, _) =
+                        hfdem::joint::kinematics(&s.joints[j], &model.state.reference);
+                    (c[0] * c[0] + c[1] * c[1]).sqrt() < 0.1 * diameter
+                })
+            };
+            let mut seen = 0;
+            let mut cracked_at = None;
             for _ in 0..steps {
                 model.step();
-                // the top strip pushes down (−y): the load is the reaction's magnitude
-                peak = peak.max(-model.integrator.reactions[c][1]);
+                let events: Vec<usize> = model.joints.as_ref().map_or(Vec::new(), |s| {
+                    s.events[seen..].iter().map(|e| e.joint as usize).collect()
+                });
+                seen += events.len();
+                if events.iter().any(|&j| near_centre(model, j)) {
+                    cracked_at = Some(model.time());
+                    break;
+                }
             }
-            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let ft = scene
                 .joints
                 .as_ref()
@@ -595,15 +626,22 @@ fn joint_check(
                 .law
                 .tensile_strength
                 .0;
-            let strength = 2.0 * peak / (std::f64::consts::PI * diameter * thickness);
-            metrics.insert("peak_rel".into(), (strength - ft).abs() / ft);
-            // the splitting crack passes through the centre: some broken joint within D/10 of it
-            let set = model.joints.as_ref().context("joints")?;
-            let through = set.joints.iter().zip(&set.broken).any(|(j, &b)| {
-                let (_, _, c, _) = hfdem::joint::kinematics(j, &model.state.reference);
-                b && (c[0] * c[0] + c[1] * c[1]).sqrt() < 0.1 * diameter
-            });
-            metrics.insert("centre_miss".into(), if through { 0.0 } else { 1.0 });
+            match cracked_at {
+                Some(t) => {
+                    let p = p_max * (t / ramp).min(1.0);
+                    let strength =
+                        hfdem::analytic::hondros_centre_stress(p, half_angle.to_radians());
+                    metrics.insert("peak_rel".into(), (strength - ft).abs() / ft);
+                    metrics.insert("centre_miss".into(), 0.0);
+                }
+                None => {
+                    model
+                        .check()
+                        .map_err(|e| anyhow::anyhow!("{name}: no splitting crack; {e}"))?;
+                    metrics.insert("peak_rel".into(), f64::INFINITY);
+                    metrics.insert("centre_miss".into(), 1.0);
+                }
+            }
         }
         Check::Tension { top } => {
             let c = top_of(model, top)?;

@@ -84,6 +84,14 @@ pub fn svk_cauchy_stress(f: &Mat3, young: f64, poisson: f64) -> [f64; 6] {
     ]
 }
 
+/// Tensile stress at the centre of a disc loaded by a radial pressure `p` (Pa) on two opposite rim
+/// arcs of half-angle `alpha` (rad): σ = (2p/π)(sin 2α − α) (Hondros, 1959, "The evaluation of
+/// Poisson's ratio and the modulus of materials of a low tensile resistance by the Brazilian
+/// test"). With the load P = 2αRtp it tends to the point-load value 2P/(πDt) as α → 0.
+pub fn hondros_centre_stress(p: f64, alpha: f64) -> f64 {
+    2.0 * p / std::f64::consts::PI * ((2.0 * alpha).sin() - alpha)
+}
+
 /// Uniaxial stress test: Young's modulus E = σ_axial/ε_axial and Poisson's ratio
 /// ν = −ε_lateral/ε_axial from measured axial stress and strains (Hooke's law in uniaxial stress).
 pub fn uniaxial_moduli(axial_stress: f64, axial_strain: f64, lateral_strain: f64) -> (f64, f64) {
@@ -113,6 +121,15 @@ mod tests {
                 b[k]
             );
         }
+    }
+
+    #[test]
+    fn hondros_tends_to_the_point_load_formula() {
+        let (r, t, load) = (0.05, 0.02, 1e4);
+        let alpha = 1e-4;
+        let p = load / (2.0 * alpha * r * t);
+        let point = 2.0 * load / (std::f64::consts::PI * 2.0 * r * t);
+        assert!((hondros_centre_stress(p, alpha) / point - 1.0).abs() < 1e-7);
     }
 
     #[test]
