@@ -101,7 +101,7 @@ fn real_main() -> anyhow::Result<()> {
             println!("regions:     {}", model.mesh.regions.join(", "));
             println!("modules:     {}", model.modules().join(", "));
             println!(
-                "stable Δt:   {:.4e} s (tetrahedra, damping included)",
+                "stable Δt:   {:.4e} s (tetrahedra and joints, damping included)",
                 model.stable_dt()
             );
             println!("Δt in use:   {:.4e} s", model.dt());
