@@ -223,3 +223,61 @@ fn a_pulled_bar_writes_break_events_and_crack_surfaces() {
         s.external_work
     );
 }
+
+#[test]
+fn pre_existing_disc_and_polygon_on_a_graded_box() {
+    // A box graded towards the disc's plane has a plane of faces there; the disc takes the faces
+    // whose centroid lies within its radius, a polygon the faces inside it.
+    let scene = |pre: &str| {
+        format!(
+            "Scene(
+            mesh: Box(cells: (8, 8, 8), grading: Disc(axis: \"z\", center: (0.5, 0.5, 0.5), radius: 0.25, ratio: 1.2)),
+            materials: [Material(region: \"*\", density: 2700, young: 20e9, poisson: 0.25)],
+            joints: Joints(fracturable: [\"*\"], law: {LAW}, pre_existing: [{pre}]),
+            time: Time(steps: 1),
+        )"
+        )
+    };
+    let (_, model) = prepare(
+        &scene("Disc(center: (0.5, 0.5, 0.5), normal: (0, 0, 1), radius: 0.25, aperture: 2e-5)"),
+        Path::new("d.ron"),
+    )
+    .unwrap();
+    let set = model.joints.as_ref().unwrap();
+    let area: f64 = (0..set.len())
+        .filter(|&j| set.pre_existing[j])
+        .map(|j| hfdem::joint::kinematics(&set.joints[j], &model.state.reference).1)
+        .sum();
+    let disc = std::f64::consts::PI * 0.25 * 0.25;
+    // the staircase of whole faces approximates the disc's area
+    assert!(
+        (area - disc).abs() < 0.15 * disc,
+        "pre-broken area {area} vs disc {disc}"
+    );
+    let fdem = model.fdem.as_ref().unwrap();
+    for j in (0..set.len()).filter(|&j| set.pre_existing[j]) {
+        assert!(
+            fdem.joints[j]
+                .a
+                .iter()
+                .all(|&n| (fdem.nodes[n as usize][2] - 0.5).abs() < 1e-12)
+        );
+    }
+    let (_, model) = prepare(&scene("Polygon(corners: [(0.3, 0.3, 0.5), (0.7, 0.3, 0.5), (0.7, 0.7, 0.5), (0.3, 0.7, 0.5)])"), Path::new("p.ron")).unwrap();
+    let set = model.joints.as_ref().unwrap();
+    let area: f64 = (0..set.len())
+        .filter(|&j| set.pre_existing[j])
+        .map(|j| hfdem::joint::kinematics(&set.joints[j], &model.state.reference).1)
+        .sum();
+    assert!(
+        (area - 0.16).abs() < 0.2 * 0.16,
+        "pre-broken area {area} vs square 0.16"
+    );
+    let e = prepare(
+        &scene("Polygon(corners: [(0, 0, 0.5), (1, 0, 0.5)])"),
+        Path::new("q.ron"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("needs at least 3 corners"), "{e}");
+}

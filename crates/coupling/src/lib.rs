@@ -66,6 +66,13 @@ pub enum PreExisting {
         tolerance: f64,
         aperture: f64,
     },
+    /// The joints on a planar polygon (`corners` in order, m; vertices within `tolerance` of its
+    /// plane, centroid inside).
+    Polygon {
+        corners: Vec<[f64; 3]>,
+        tolerance: f64,
+        aperture: f64,
+    },
     /// The joints on a named surface of the mesh (index into `TetMesh::surfaces`).
     Surface { surface: u32, aperture: f64 },
 }
@@ -214,6 +221,11 @@ impl Model {
                             fdem.joints_on_disc(*center, *normal, *radius, *tolerance),
                             *aperture,
                         ),
+                        PreExisting::Polygon {
+                            corners,
+                            tolerance,
+                            aperture,
+                        } => (fdem.joints_on_polygon(corners, *tolerance), *aperture),
                         PreExisting::Surface { surface, aperture } => {
                             (fdem.joints_on_surface(&mesh, *surface), *aperture)
                         }

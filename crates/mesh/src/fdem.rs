@@ -144,6 +144,85 @@ impl FdemMesh {
             .collect()
     }
 
+    /// Joints on a planar polygon (`corners` in order, at least three, m): the three vertices within
+    /// `tolerance` of the polygon's plane (its normal by Newell's method) and the centroid inside the
+    /// polygon (even–odd rule in the plane). Empty when the corners span no plane.
+    pub fn joints_on_polygon(&self, corners: &[[f64; 3]], tolerance: f64) -> Vec<usize> {
+        let n = corners.len();
+        if n < 3 {
+            return Vec::new();
+        }
+        // Newell's normal and the centre of the corners
+        let mut nrm = [0.0; 3];
+        let mut c = [0.0; 3];
+        for i in 0..n {
+            let (p, q) = (corners[i], corners[(i + 1) % n]);
+            nrm[0] += (p[1] - q[1]) * (p[2] + q[2]);
+            nrm[1] += (p[2] - q[2]) * (p[0] + q[0]);
+            nrm[2] += (p[0] - q[0]) * (p[1] + q[1]);
+            for k in 0..3 {
+                c[k] += p[k] / n as f64;
+            }
+        }
+        let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
+        if len == 0.0 {
+            return Vec::new();
+        }
+        let nrm = nrm.map(|v| v / len);
+        // an in-plane basis (e1, e2)
+        let pick = if nrm[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let e1 = {
+            let v = cross(nrm, pick);
+            let l = dot(v, v).sqrt();
+            v.map(|x| x / l)
+        };
+        let e2 = cross(nrm, e1);
+        let plane = |q: [f64; 3]| {
+            let d = [q[0] - c[0], q[1] - c[1], q[2] - c[2]];
+            (dot(d, e1), dot(d, e2), dot(d, nrm))
+        };
+        let poly: Vec<(f64, f64)> = corners
+            .iter()
+            .map(|&q| {
+                let (u, v, _) = plane(q);
+                (u, v)
+            })
+            .collect();
+        let inside = |u: f64, v: f64| {
+            let mut odd = false;
+            for i in 0..poly.len() {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                if (a.1 > v) != (b.1 > v) && u < a.0 + (v - a.1) * (b.0 - a.0) / (b.1 - a.1) {
+                    odd = !odd;
+                }
+            }
+            odd
+        };
+        (0..self.joints.len())
+            .filter(|&j| {
+                let p = self.joints[j].a.map(|i| self.nodes[i as usize]);
+                if p.iter().any(|q| plane(*q).2.abs() > tolerance) {
+                    return false;
+                }
+                let cen: [f64; 3] = std::array::from_fn(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
+                let (u, v, _) = plane(cen);
+                inside(u, v)
+            })
+            .collect()
+    }
+
     /// Joints whose face is a triangle of the named surface `surface` of `mesh`.
     pub fn joints_on_surface(&self, mesh: &TetMesh, surface: u32) -> Vec<usize> {
         let mut keys: Vec<[u32; 3]> = mesh
@@ -264,5 +343,31 @@ mod tests {
         // a disc of radius 0.3 about the centre of z = 0.5 holds the triangles whose centroid is inside
         let d = i.joints_on_disc([0.5, 0.5, 0.5], [0.0, 0.0, 2.0], 0.3, 1e-9);
         assert!(!d.is_empty() && d.len() < 8);
+        // a square polygon over the whole plane takes all 8; one over the x < 0.5 half takes 4
+        let all = i.joints_on_polygon(
+            &[
+                [0.0, 0.0, 0.5],
+                [1.0, 0.0, 0.5],
+                [1.0, 1.0, 0.5],
+                [0.0, 1.0, 0.5],
+            ],
+            1e-9,
+        );
+        assert_eq!(all.len(), 8);
+        let half = i.joints_on_polygon(
+            &[
+                [0.0, 0.0, 0.5],
+                [0.5, 0.0, 0.5],
+                [0.5, 1.0, 0.5],
+                [0.0, 1.0, 0.5],
+            ],
+            1e-9,
+        );
+        assert_eq!(half.len(), 4);
+        // off the plane: none
+        assert!(
+            i.joints_on_polygon(&[[0.0, 0.0, 0.7], [1.0, 0.0, 0.7], [1.0, 1.0, 0.7]], 1e-9)
+                .is_empty()
+        );
     }
 }

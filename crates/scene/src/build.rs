@@ -215,6 +215,12 @@ fn joints_config(
                 }
                 PreExisting::Disc { center: *center, normal: *normal, radius: radius.0, tolerance: tolerance.map_or(1e-6 * extent, |t| t.0), aperture: aperture.0 }
             }
+            PreExistingSpec::Polygon { corners, tolerance, aperture } => {
+                if corners.len() < 3 {
+                    return Err(invalid(path, text, "Polygon", format!("a pre-existing polygon needs at least 3 corners, got {}", corners.len())));
+                }
+                PreExisting::Polygon { corners: corners.clone(), tolerance: tolerance.map_or(1e-6 * extent, |t| t.0), aperture: aperture.0 }
+            }
             PreExistingSpec::Surface { name, aperture } => {
                 let surface = mesh.surface_index(name).ok_or_else(|| {
                     invalid(path, text, &format!("\"{name}\""), format!("pre-existing fracture surface {name:?} is not in the mesh; surfaces: {}", mesh.surfaces.join(", ")))

@@ -193,6 +193,16 @@ pub enum PreExistingSpec {
         #[serde(default = "zero_aperture")]
         aperture: NonNegative,
     },
+    /// Joints on a planar polygon: `corners` in order (m, at least 3); faces whose vertices are
+    /// within `tolerance` (m, default 1e-6 of the mesh size) of its plane and whose centroid lies
+    /// inside it.
+    Polygon {
+        corners: Vec<[f64; 3]>,
+        #[serde(default)]
+        tolerance: Option<Positive>,
+        #[serde(default = "zero_aperture")]
+        aperture: NonNegative,
+    },
     /// Joints on a named surface of the mesh (a Gmsh physical surface).
     Surface {
         name: String,
