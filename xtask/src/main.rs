@@ -475,17 +475,12 @@ fn joint_check(
     match check {
         Check::JointDrive { top, mode } => {
             let c = top_of(model, top)?;
-            let spec = scene.joints.as_ref().context("joint case needs joints")?;
-            let l = &spec.law;
-            let law = hfdem::joint::JointLaw::new(
-                l.penalty.0,
-                l.tensile_strength.0,
-                l.cohesion.0,
-                l.friction.0.to_radians(),
-                l.g_i.0,
-                l.g_ii.0,
-                l.residual_friction.0.to_radians(),
-            )?;
+            // the law the model built from the scene (one law for all joints)
+            let law = model
+                .joints
+                .as_ref()
+                .context("joint case needs joints")?
+                .laws[0];
             // (opening, slip magnitude, σ, τ) per step, area-weighted over the joint layer
             let mut hist: Vec<[f64; 4]> = Vec::with_capacity(steps as usize);
             let mut broke_at = None;
