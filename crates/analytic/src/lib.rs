@@ -92,6 +92,29 @@ pub fn hondros_centre_stress(p: f64, alpha: f64) -> f64 {
     2.0 * p / std::f64::consts::PI * ((2.0 * alpha).sin() - alpha)
 }
 
+/// Transient 1D seepage in a column 0 ≤ x ≤ L at rest (p = 0) when the pressure at x = 0 is
+/// raised to p₀ at t = 0, with no flow at x = L; diffusivity c = k/(μS) (m²/s):
+/// p = p₀ [1 − (4/π) Σ_m (2m+1)⁻¹ sin((2m+1)πx/(2L)) exp(−(2m+1)²π² c t/(4L²))]
+/// (separation of variables; Carslaw & Jaeger, Conduction of Heat in Solids, §3.3; the same series
+/// as Terzaghi's consolidation). Summed until the terms fall below 1e-15 p₀.
+pub fn seepage_column(x: f64, t: f64, length: f64, diffusivity: f64, p0: f64) -> f64 {
+    use std::f64::consts::PI;
+    if t <= 0.0 {
+        return if x <= 0.0 { p0 } else { 0.0 };
+    }
+    let mut sum = 0.0;
+    for m in 0..100_000 {
+        let n = (2 * m + 1) as f64;
+        let decay = (-n * n * PI * PI * diffusivity * t / (4.0 * length * length)).exp();
+        let term = (n * PI * x / (2.0 * length)).sin() * decay / n;
+        sum += term;
+        if decay / n < 1e-15 {
+            break;
+        }
+    }
+    p0 * (1.0 - 4.0 / PI * sum)
+}
+
 /// Uniaxial stress test: Young's modulus E = σ_axial/ε_axial and Poisson's ratio
 /// ν = −ε_lateral/ε_axial from measured axial stress and strains (Hooke's law in uniaxial stress).
 pub fn uniaxial_moduli(axial_stress: f64, axial_strain: f64, lateral_strain: f64) -> (f64, f64) {
@@ -130,6 +153,19 @@ mod tests {
         let p = load / (2.0 * alpha * r * t);
         let point = 2.0 * load / (std::f64::consts::PI * 2.0 * r * t);
         assert!((hondros_centre_stress(p, alpha) / point - 1.0).abs() < 1e-7);
+    }
+
+    #[test]
+    fn seepage_column_meets_its_boundary_conditions() {
+        let (l, c, p0) = (2.0, 1e-3, 1e6);
+        let t = 200.0;
+        assert!((seepage_column(0.0, t, l, c, p0) - p0).abs() < 1e-9 * p0);
+        // no flow at x = L: zero slope
+        let h = 1e-5;
+        let slope = (seepage_column(l, t, l, c, p0) - seepage_column(l - h, t, l, c, p0)) / h;
+        assert!(slope.abs() < 1e-3 * p0 / l);
+        // late times: uniform p0
+        assert!((seepage_column(1.0, 1e7, l, c, p0) - p0).abs() < 1e-6 * p0);
     }
 
     #[test]
