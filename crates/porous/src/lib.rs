@@ -203,7 +203,7 @@ fn gradients(x: [[f64; 3]; 4]) -> Option<([[f64; 3]; 4], f64)> {
     };
     let bc = cross(b, c);
     let det = a[0] * bc[0] + a[1] * bc[1] + a[2] * bc[2];
-    if !(det > 0.0) {
+    if det.is_nan() || det <= 0.0 {
         return None;
     }
     // rows of the inverse edge matrix are ∇N_1..3
