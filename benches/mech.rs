@@ -58,6 +58,7 @@ fn build(jointed: bool) -> Model {
         ModelConfig {
             mechanics: mech,
             joints,
+            seepage: None,
         },
     )
     .expect("model")

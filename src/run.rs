@@ -168,6 +168,10 @@ impl Runner {
             "broken_joints",
             "breaks_in_interval",
             "break_energy_in_interval",
+            "fluid_stored",
+            "fluid_injected",
+            "fluid_boundary_inflow",
+            "fluid_balance_rel",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -213,6 +217,12 @@ impl Runner {
                 new.len() as f64,
                 new.iter().map(|e| e.energy).sum(),
             ]);
+            let b = m
+                .seepage
+                .as_ref()
+                .map(|s| s.solver.balance)
+                .unwrap_or_default();
+            row.extend_from_slice(&[b.stored, b.injected, b.boundary, b.relative_error()]);
             for r in &m.integrator.reactions {
                 row.extend_from_slice(r);
             }
@@ -322,18 +332,41 @@ pub fn fields_grid(m: &Model) -> Grid<'_> {
         mises.push((0.5 * d + 3.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5])).sqrt());
     }
     let region: Vec<i32> = m.mesh.tet_region.iter().map(|&r| r as i32).collect();
+    let mut point_data = vec![
+        DataArray::f64("displacement", 3, disp),
+        DataArray::f64("velocity", 3, vel),
+    ];
+    let mut cell_data = vec![
+        DataArray::f64("stress", 9, full),
+        DataArray::f64("von_mises", 1, mises),
+        DataArray::i32("region", 1, region),
+    ];
+    if let Some(s) = &m.seepage {
+        // pressure lives on the mesh vertices; split nodes show their vertex's value
+        let p: Vec<f64> = (0..n)
+            .map(|i| {
+                let v = m.fdem.as_ref().map_or(i, |f| f.node_vertex[i] as usize);
+                s.solver.pressure[v]
+            })
+            .collect();
+        point_data.push(DataArray::f64("pore_pressure", 1, p));
+        let q = s.solver.darcy_velocity(
+            &m.mesh.vertices,
+            &m.mesh.tets,
+            &s.config.media,
+            s.config.gravity,
+        );
+        cell_data.push(DataArray::f64(
+            "darcy_velocity",
+            3,
+            q.into_iter().flatten().collect(),
+        ));
+    }
     Grid {
         points: &m.state.reference,
         cells: Cells::Tetra(&m.tets.nodes),
-        point_data: vec![
-            DataArray::f64("displacement", 3, disp),
-            DataArray::f64("velocity", 3, vel),
-        ],
-        cell_data: vec![
-            DataArray::f64("stress", 9, full),
-            DataArray::f64("von_mises", 1, mises),
-            DataArray::i32("region", 1, region),
-        ],
+        point_data,
+        cell_data,
     }
 }
 

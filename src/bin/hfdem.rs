@@ -104,6 +104,18 @@ fn real_main() -> anyhow::Result<()> {
                 "stable Δt:   {:.4e} s (tetrahedra and joints, damping included)",
                 model.stable_dt()
             );
+            if let Some(s) = &model.seepage {
+                println!(
+                    "seepage:     {} vertices, explicit stable Δt {:.4e} s, solver {}",
+                    s.solver.len(),
+                    s.stable_dt,
+                    if s.config.implicit {
+                        "implicit (factorised once)"
+                    } else {
+                        "explicit"
+                    }
+                );
+            }
             println!("Δt in use:   {:.4e} s", model.dt());
             println!(
                 "steps:       {}",

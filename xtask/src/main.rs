@@ -65,6 +65,9 @@ enum Check {
     JointDrive { top: String, mode: DriveMode },
     /// A bar pulled by `top` to failure: peak stress against f_t and the number of cracks.
     Tension { top: String },
+    /// Transient seepage in a column 0 ≤ x ≤ `length` from a pressure step at x = 0 (no flow at
+    /// the far end): L2 pressure error at the end time against the series solution.
+    SeepColumn { length: f64 },
     /// A Brazilian disc under a pressure ramp on two opposite rim strips of half-angle
     /// `half_angle` (degrees): the tensile strength from the pressure at which the centre cracks.
     Brazilian {
@@ -280,7 +283,8 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         Check::JointDrive { .. }
         | Check::Tension { .. }
         | Check::ShearSlide { .. }
-        | Check::Brazilian { .. } => {}
+        | Check::Brazilian { .. }
+        | Check::SeepColumn { .. } => {}
         Check::Patch => {
             for _ in 0..steps {
                 model.step();
@@ -637,6 +641,36 @@ fn joint_check(
                     metrics.insert("centre_miss".into(), 1.0);
                 }
             }
+        }
+        Check::SeepColumn { length } => {
+            let sp = scene.seepage.as_ref().context("seep case needs seepage")?;
+            let m = &sp.media[0];
+            let phi = m.porosity.0;
+            let alpha = m.biot.map_or(1.0, |a| a.0);
+            let storage = phi / sp.fluid.bulk_modulus.0
+                + m.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0);
+            let c = m.permeability[0] / (sp.fluid.viscosity.0 * storage);
+            let p0 = sp
+                .boundary
+                .iter()
+                .find_map(|b| match b {
+                    hfdem::scene::SeepageBoundary::Pressure { value, .. } => Some(*value),
+                    _ => None,
+                })
+                .context("seep case needs a pressure boundary")?;
+            for _ in 0..steps {
+                model.step();
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let s = model.seepage.as_ref().context("seepage module")?;
+            let (mut e2, mut r2) = (0.0, 0.0);
+            for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
+                let exact = hfdem::analytic::seepage_column(x[0], model.time(), *length, c, p0);
+                e2 += (p - exact).powi(2);
+                r2 += exact * exact;
+            }
+            metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
+            metrics.insert("mass_balance_rel".into(), s.solver.balance.relative_error());
         }
         Check::Tension { top } => {
             let c = top_of(model, top)?;

@@ -25,7 +25,8 @@
 //! let rock = Material::new(2700.0, 20e9, 0.25).unwrap();
 //! let cfg = ModelConfig {
 //!     mechanics: MechanicsConfig::elastic(vec![rock; mesh.tets.len()]),
-//!     joints: None, // an elastic scene builds no joints
+//!     joints: None,  // an elastic scene builds no joints
+//!     seepage: None, // and a dry one no seepage
 //! };
 //! let mut model = Model::new(mesh, cfg).unwrap();
 //! model.step();
@@ -50,6 +51,8 @@ pub enum CouplingError {
     StepFactor(f64),
     #[error(transparent)]
     Joint(#[from] JointError),
+    #[error(transparent)]
+    Porous(#[from] hfdem_porous::PorousError),
     #[error("{0}")]
     Boundary(String),
 }
@@ -125,12 +128,46 @@ impl MechanicsConfig {
     }
 }
 
+/// What the matrix-seepage module needs (on the mesh vertices, not the split nodes).
+#[derive(Clone, Debug)]
+pub struct SeepageConfig {
+    /// One medium per tetrahedron.
+    pub media: Vec<hfdem_porous::Medium>,
+    /// ρ_f g (N/m³), or none.
+    pub gravity: Option<[f64; 3]>,
+    pub initial_pressure: f64,
+    /// Held pressures: (name, mesh vertices, value in Pa, amplitude).
+    pub pressure: Vec<(String, Vec<u32>, f64, hfdem_mech::Amplitude)>,
+    /// Prescribed inflows: (outward faces of mesh vertices, m/s).
+    pub flux: Vec<(Vec<[u32; 3]>, f64)>,
+    pub implicit: bool,
+    /// The solid is not stepped: the model advances by the seepage step alone.
+    pub rigid: bool,
+    /// The seepage step for a rigid solid with the implicit solver (s).
+    pub dt: Option<f64>,
+}
+
+/// The matrix-seepage module of a model.
+#[derive(Debug)]
+pub struct SeepageModule {
+    pub solver: hfdem_porous::Seepage,
+    pub config: SeepageConfig,
+    /// The explicit stable step (s).
+    pub stable_dt: f64,
+    /// Substeps taken by the explicit solver so far.
+    pub substeps: u64,
+    /// The first failure of the implicit solve, if any (reported by `Model::check`).
+    pub failure: Option<String>,
+}
+
 /// Everything a model is built from.
 #[derive(Clone, Debug)]
 pub struct ModelConfig {
     pub mechanics: MechanicsConfig,
     /// Joints, when the scene has fracturable regions, interfaces or pre-existing fractures.
     pub joints: Option<JointsConfig>,
+    /// Matrix seepage, when the scene has a pore fluid.
+    pub seepage: Option<SeepageConfig>,
 }
 
 /// The assembled model: mesh, modules, state, time stepping.
@@ -140,6 +177,7 @@ pub struct Model {
     /// The FDEM split, when the model has joints (nodes are then split nodes).
     pub fdem: Option<FdemMesh>,
     pub joints: Option<JointSet>,
+    pub seepage: Option<SeepageModule>,
     pub tets: ElasticTets,
     pub state: NodalState,
     pub integrator: Integrator,
@@ -311,10 +349,56 @@ impl Model {
                 "{overstressed} joints carry an in-situ traction at or beyond their strength (tension above f_t, shear above f_s, or a broken joint's shear above friction): they will fail or slide at the first step"
             ));
         }
+        let seepage = match cfg.seepage {
+            None => None,
+            Some(sc) => {
+                let mut solver =
+                    hfdem_porous::Seepage::new(&mesh.vertices, &mesh.tets, &sc.media, sc.gravity)?;
+                solver
+                    .pressure
+                    .iter_mut()
+                    .for_each(|p| *p = sc.initial_pressure);
+                for (_, vertices, value, amp) in &sc.pressure {
+                    solver.set_pressure_boundary(vertices, value * amp.at(0.0));
+                }
+                for (faces, flux) in &sc.flux {
+                    solver.add_flux_boundary(&mesh.vertices, faces, *flux);
+                }
+                let stable = solver.stable_step();
+                if sc.rigid && sc.implicit && sc.dt.is_none() {
+                    return Err(CouplingError::Boundary(
+                        "a rigid solid with the implicit seepage solver needs `seepage.dt`".into(),
+                    ));
+                }
+                modules.push("seepage");
+                Some(SeepageModule {
+                    solver,
+                    config: sc,
+                    stable_dt: stable,
+                    substeps: 0,
+                    failure: None,
+                })
+            }
+        };
+        let mut integrator = integrator;
+        if let Some(s) = seepage.as_ref().filter(|s| s.config.rigid) {
+            // the solid is not stepped: the model's step is the seepage step
+            modules.retain(|m| *m != "mechanics");
+            integrator.dt = if s.config.implicit {
+                s.config.dt.unwrap_or(s.stable_dt)
+            } else {
+                m.dt_factor * s.stable_dt
+            };
+        }
+        let mut seepage = seepage;
+        if let Some(s) = seepage.as_mut().filter(|s| s.config.implicit) {
+            s.solver.prefactor(integrator.dt)?;
+        }
         Ok(Model {
             mesh,
             fdem,
             joints,
+            seepage,
             tets,
             state,
             integrator,
@@ -352,18 +436,39 @@ impl Model {
 
     /// One explicit step.
     pub fn step(&mut self) {
-        self.state.clear_forces();
-        self.tets
-            .add_forces(&self.state.position, &mut self.state.force);
-        if let Some(j) = &mut self.joints {
-            j.add_forces(
-                &self.state.position,
-                &mut self.state.force,
-                self.integrator.time,
-            );
+        let rigid = self.seepage.as_ref().is_some_and(|s| s.config.rigid);
+        if !rigid {
+            self.state.clear_forces();
+            self.tets
+                .add_forces(&self.state.position, &mut self.state.force);
+            if let Some(j) = &mut self.joints {
+                j.add_forces(
+                    &self.state.position,
+                    &mut self.state.force,
+                    self.integrator.time,
+                );
+            }
+            self.integrator.add_external_forces(&mut self.state);
+            self.integrator.advance(&mut self.state);
+        } else {
+            self.integrator.time += self.integrator.dt;
+            self.integrator.steps += 1;
         }
-        self.integrator.add_external_forces(&mut self.state);
-        self.integrator.advance(&mut self.state);
+        if let Some(s) = &mut self.seepage {
+            let dt = self.integrator.dt;
+            let t = self.integrator.time;
+            for (_, vertices, value, amp) in &s.config.pressure {
+                s.solver.set_pressure_boundary(vertices, value * amp.at(t));
+            }
+            if s.config.implicit {
+                // factorised in `Model::new` for this step: a failure here is kept for `check`
+                if let Err(e) = s.solver.step_implicit(dt) {
+                    s.failure.get_or_insert_with(|| e.to_string());
+                }
+            } else {
+                s.substeps += s.solver.advance_explicit(dt, 1.0) as u64;
+            }
+        }
     }
 
     /// Checks the state for what cannot be continued: non-finite positions or velocities and
@@ -374,6 +479,16 @@ impl Model {
             step: self.integrator.steps,
             what,
         };
+        if let Some(f) = self.seepage.as_ref().and_then(|s| s.failure.as_ref()) {
+            return Err(bad(format!("the implicit seepage solve failed: {f}")));
+        }
+        if let Some(s) = &self.seepage
+            && let Some(i) = s.solver.pressure.iter().position(|p| !p.is_finite())
+        {
+            return Err(bad(format!(
+                "vertex {i} has a non-finite pore pressure (likely cause: an explicit seepage step above its limit)"
+            )));
+        }
         for (i, (x, v)) in self
             .state
             .position

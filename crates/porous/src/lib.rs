@@ -304,13 +304,16 @@ impl Seepage {
         self.pressure.is_empty()
     }
 
-    /// Holds `vertices` at pressure `value` (Pa) and sets them to it now.
+    /// Holds `vertices` at pressure `value` (Pa) and sets them to it now. Changing the value of
+    /// vertices already held keeps the implicit factor; holding new ones refactors.
     pub fn set_pressure_boundary(&mut self, vertices: &[u32], value: f64) {
         for &v in vertices {
+            if self.fixed[v as usize].is_nan() {
+                self.implicit = None; // the set of unknowns changed
+            }
             self.fixed[v as usize] = value;
             self.pressure[v as usize] = value;
         }
-        self.implicit = None; // the set of unknowns changed
     }
 
     /// Adds a prescribed inflow `flux` (m/s, positive into the body) on outward triangles `faces`
@@ -455,6 +458,13 @@ impl Seepage {
         self.balance.boundary += boundary;
         self.scratch = old;
         self.implicit = Some(im);
+        Ok(())
+    }
+
+    /// Factorises the implicit operator for step `dt` now (so that a later failure cannot surprise
+    /// a run in progress).
+    pub fn prefactor(&mut self, dt: f64) -> Result<(), PorousError> {
+        self.implicit = Some(self.factor(dt)?);
         Ok(())
     }
 

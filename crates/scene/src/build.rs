@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use hfdem_coupling::{JointsConfig, MechanicsConfig, ModelConfig, PreExisting};
+use hfdem_coupling::{JointsConfig, MechanicsConfig, ModelConfig, PreExisting, SeepageConfig};
 use hfdem_joint::JointLaw;
 use hfdem_mech::{Amplitude, Constraint, Damping, FaceLoad, FaceLoadKind, Material, StrainMeasure};
 use hfdem_mesh::generate::{BoxSpec, Focus, Grading, Layer, box_mesh};
@@ -10,7 +10,8 @@ use hfdem_mesh::{TetMesh, Topology};
 
 use crate::{
     AmplitudeSpec, Boundary, DampingSpec, GradingSpec, JointsSpec, MeshSource, OutputSpec,
-    PreExistingSpec, Scene, SceneError, Strain, locate,
+    PreExistingSpec, Scene, SceneError, SeepageBoundary, SeepageSolver, SeepageSpec, SolidMode,
+    Strain, locate,
 };
 
 /// A scene made ready to run.
@@ -242,6 +243,143 @@ fn joints_config(
         interfaces: js.interfaces,
         law,
         pre_existing,
+    })
+}
+
+/// The seepage module's configuration: media per tetrahedron (storage S = φ/K_f + (α−φ)/K_s),
+/// boundaries resolved to mesh vertices and faces.
+fn seepage_config(
+    sp: &SeepageSpec,
+    scene: &Scene,
+    mesh: &TetMesh,
+    topo: &Topology,
+    text: &str,
+    path: &Path,
+) -> Result<SeepageConfig, SceneError> {
+    for m in &sp.media {
+        if m.region != "*" && !mesh.regions.contains(&m.region) {
+            return Err(invalid(
+                path,
+                text,
+                &format!("\"{}\"", m.region),
+                format!(
+                    "seepage medium region {:?} is not in the mesh; regions: {}",
+                    m.region,
+                    mesh.regions.join(", ")
+                ),
+            ));
+        }
+    }
+    if sp.solid == SolidMode::Coupled {
+        return Err(invalid(
+            path,
+            text,
+            "Coupled",
+            "seepage coupled to the solid (Biot) is not implemented yet: use `solid: Rigid`".into(),
+        ));
+    }
+    let kf = sp.fluid.bulk_modulus.0;
+    let mut region_medium = Vec::with_capacity(mesh.regions.len());
+    for r in &mesh.regions {
+        let m = sp
+            .media
+            .iter()
+            .find(|m| &m.region == r)
+            .or_else(|| sp.media.iter().find(|m| m.region == "*"));
+        let Some(m) = m else {
+            return Err(invalid(
+                path,
+                text,
+                "media",
+                format!(
+                    "region {r:?} has no seepage medium: add Medium(region: {r:?}, …) or one for \"*\""
+                ),
+            ));
+        };
+        let phi = m.porosity.0;
+        if phi >= 1.0 {
+            return Err(invalid(
+                path,
+                text,
+                &format!("\"{}\"", m.region),
+                format!("porosity {phi} of region {r:?} must be below 1"),
+            ));
+        }
+        let alpha = m.biot.map_or(1.0, |a| a.0);
+        if !(alpha > phi && alpha <= 1.0) {
+            return Err(invalid(
+                path,
+                text,
+                &format!("\"{}\"", m.region),
+                format!("Biot coefficient {alpha} of region {r:?} must lie in (φ = {phi}, 1]"),
+            ));
+        }
+        let ks_term = m.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0);
+        let storage = phi / kf + ks_term;
+        let axes = m
+            .axes
+            .unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        let medium =
+            hfdem_porous::Medium::anisotropic(m.permeability, axes, sp.fluid.viscosity.0, storage)
+                .map_err(|e| {
+                    invalid(
+                        path,
+                        text,
+                        &format!("\"{}\"", m.region),
+                        format!("seepage medium of region {r:?}: {e}"),
+                    )
+                })?;
+        region_medium.push(medium);
+    }
+    let media = mesh
+        .tet_region
+        .iter()
+        .map(|&r| region_medium[r as usize])
+        .collect();
+    let (mut pressure, mut flux) = (Vec::new(), Vec::new());
+    for b in &sp.boundary {
+        let on = match b {
+            SeepageBoundary::Pressure { on, .. } | SeepageBoundary::Flux { on, .. } => on,
+        };
+        let faces = surface_faces(mesh, topo, on)
+            .filter(|f| !f.is_empty())
+            .ok_or_else(|| {
+                let mut names: Vec<String> = mesh.surfaces.clone();
+                names.extend(BOX_FACES.iter().map(|s| s.to_string()));
+                invalid(
+                    path,
+                    text,
+                    &format!("\"{on}\""),
+                    format!(
+                        "seepage boundary surface {on:?} is not in the mesh; surfaces: {}",
+                        names.join(", ")
+                    ),
+                )
+            })?;
+        match b {
+            SeepageBoundary::Pressure {
+                value,
+                amplitude: a,
+                ..
+            } => {
+                let mut v: Vec<u32> = faces.iter().flatten().copied().collect();
+                v.sort_unstable();
+                v.dedup();
+                pressure.push((on.clone(), v, *value, amplitude(a)));
+            }
+            SeepageBoundary::Flux { value, .. } => flux.push((faces, *value)),
+        }
+    }
+    let rho = sp.fluid.density.0;
+    Ok(SeepageConfig {
+        media,
+        gravity: scene.gravity.map(|g| [rho * g[0], rho * g[1], rho * g[2]]),
+        initial_pressure: sp.initial_pressure,
+        pressure,
+        flux,
+        implicit: sp.solver == SeepageSolver::Implicit,
+        rigid: sp.solid == SolidMode::Rigid,
+        dt: sp.dt.map(|d| d.0),
     })
 }
 
@@ -485,6 +623,10 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
         joints: match &scene.joints {
             None => None,
             Some(js) => Some(joints_config(js, &mesh, text, path)?),
+        },
+        seepage: match &scene.seepage {
+            None => None,
+            Some(sp) => Some(seepage_config(sp, scene, &mesh, &topo, text, path)?),
         },
     };
     Ok(Built {

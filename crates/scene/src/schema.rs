@@ -92,6 +92,9 @@ pub struct Scene {
     /// default: an elastic scene builds no joints.
     #[serde(default)]
     pub joints: Option<JointsSpec>,
+    /// Darcy flow in the rock matrix. None by default: a dry rock runs no seepage.
+    #[serde(default)]
+    pub seepage: Option<SeepageSpec>,
     /// Gravity acceleration (m/s²), e.g. (0, 0, -9.81); none by default.
     #[serde(default)]
     pub gravity: Option<[f64; 3]>,
@@ -374,6 +377,93 @@ impl Boundary {
             | Boundary::Pressure { on, .. } => on,
         }
     }
+}
+
+/// Matrix seepage (DESIGN §3.4).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Seepage")]
+pub struct SeepageSpec {
+    pub fluid: FluidSpec,
+    /// Hydraulic properties by region ("*" for every region not named elsewhere).
+    pub media: Vec<MediumSpec>,
+    /// Initial pore pressure (Pa), default 0.
+    #[serde(default)]
+    pub initial_pressure: f64,
+    #[serde(default)]
+    pub boundary: Vec<SeepageBoundary>,
+    /// `Implicit` (default) or `Explicit`.
+    #[serde(default)]
+    pub solver: SeepageSolver,
+    /// `Rigid` (default): the solid is not stepped and the model advances by the seepage step alone
+    /// (flow in a rigid rock). `Coupled` (Biot) is not available yet and is refused.
+    #[serde(default)]
+    pub solid: SolidMode,
+    /// Seepage step (s) for a rigid solid with the implicit solver; with the explicit solver the
+    /// step is `time.safety` × its computed stable step.
+    #[serde(default)]
+    pub dt: Option<Positive>,
+}
+
+/// The pore fluid.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Fluid")]
+pub struct FluidSpec {
+    /// Pa·s
+    pub viscosity: Positive,
+    /// kg/m³ (for gravity)
+    pub density: Positive,
+    /// Pa
+    pub bulk_modulus: Positive,
+}
+
+/// Porous medium of a region.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Medium")]
+pub struct MediumSpec {
+    pub region: String,
+    /// φ in (0, 1)
+    pub porosity: Positive,
+    /// Principal permeabilities (m²).
+    pub permeability: [f64; 3],
+    /// Principal axes (rows, orthonormal); default the coordinate axes.
+    #[serde(default)]
+    pub axes: Option<[[f64; 3]; 3]>,
+    /// Biot coefficient α in (φ, 1], default 1.
+    #[serde(default)]
+    pub biot: Option<Positive>,
+    /// Bulk modulus of the solid grains K_s (Pa); default infinite (incompressible grains).
+    #[serde(default)]
+    pub solid_bulk_modulus: Option<Positive>,
+}
+
+/// Seepage boundary conditions on named surfaces or box faces.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub enum SeepageBoundary {
+    /// Prescribed pore pressure (Pa), scaled by `amplitude`.
+    Pressure {
+        on: String,
+        value: f64,
+        #[serde(default)]
+        amplitude: AmplitudeSpec,
+    },
+    /// Prescribed inflow (m/s, positive into the body).
+    Flux { on: String, value: f64 },
+}
+
+/// Time integration of the seepage.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum SeepageSolver {
+    #[default]
+    Implicit,
+    Explicit,
+}
+
+/// Whether the solid moves with the seepage.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum SolidMode {
+    Coupled,
+    #[default]
+    Rigid,
 }
 
 /// How long to run and how big a step to take.
