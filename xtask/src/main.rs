@@ -68,6 +68,14 @@ enum Check {
     /// Transient seepage in a column 0 ≤ x ≤ `length` from a pressure step at x = 0 (no flow at
     /// the far end): L2 pressure error at the end time against the series solution.
     SeepColumn { length: f64 },
+    /// Steady radial flow between a borehole (pressure on `well`, radius `well_radius`) and an
+    /// outer boundary (`outer`, `outer_radius`): L2 pressure error against Thiem's profile.
+    Thiem {
+        well: String,
+        outer: String,
+        well_radius: f64,
+        outer_radius: f64,
+    },
     /// A Brazilian disc under a pressure ramp on two opposite rim strips of half-angle
     /// `half_angle` (degrees): the tensile strength from the pressure at which the centre cracks.
     Brazilian {
@@ -284,7 +292,8 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         | Check::Tension { .. }
         | Check::ShearSlide { .. }
         | Check::Brazilian { .. }
-        | Check::SeepColumn { .. } => {}
+        | Check::SeepColumn { .. }
+        | Check::Thiem { .. } => {}
         Check::Patch => {
             for _ in 0..steps {
                 model.step();
@@ -671,6 +680,37 @@ fn joint_check(
             }
             metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
             metrics.insert("mass_balance_rel".into(), s.solver.balance.relative_error());
+        }
+        Check::Thiem {
+            well,
+            outer,
+            well_radius,
+            outer_radius,
+        } => {
+            let sp = scene.seepage.as_ref().context("thiem needs seepage")?;
+            let held = |on: &str| {
+                sp.boundary.iter().find_map(|b| match b {
+                    hfdem::scene::SeepageBoundary::Pressure { on: o, value, .. } if o == on => {
+                        Some(*value)
+                    }
+                    _ => None,
+                })
+            };
+            let pw = held(well).with_context(|| format!("{name}: no pressure on {well:?}"))?;
+            let po = held(outer).with_context(|| format!("{name}: no pressure on {outer:?}"))?;
+            for _ in 0..steps {
+                model.step();
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let s = model.seepage.as_ref().context("seepage module")?;
+            let (mut e2, mut r2) = (0.0, 0.0);
+            for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
+                let r = (x[0] * x[0] + x[1] * x[1]).sqrt();
+                let exact = hfdem::analytic::thiem_pressure(r, *well_radius, *outer_radius, pw, po);
+                e2 += (p - exact).powi(2);
+                r2 += (exact - po).powi(2);
+            }
+            metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
         }
         Check::Tension { top } => {
             let c = top_of(model, top)?;

@@ -115,6 +115,13 @@ pub fn seepage_column(x: f64, t: f64, length: f64, diffusivity: f64, p0: f64) ->
     p0 * (1.0 - 4.0 / PI * sum)
 }
 
+/// Steady radial (Thiem) flow between a well of radius `rw` held at `pw` and a circle of radius
+/// `ro` held at `po`: p(r) = pw + (po − pw) ln(r/rw)/ln(ro/rw) (Thiem, 1906; e.g. Bear, Dynamics of
+/// Fluids in Porous Media, §8.2).
+pub fn thiem_pressure(r: f64, rw: f64, ro: f64, pw: f64, po: f64) -> f64 {
+    pw + (po - pw) * (r / rw).ln() / (ro / rw).ln()
+}
+
 /// Uniaxial stress test: Young's modulus E = σ_axial/ε_axial and Poisson's ratio
 /// ν = −ε_lateral/ε_axial from measured axial stress and strains (Hooke's law in uniaxial stress).
 pub fn uniaxial_moduli(axial_stress: f64, axial_strain: f64, lateral_strain: f64) -> (f64, f64) {
