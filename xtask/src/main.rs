@@ -76,6 +76,10 @@ enum Check {
         well_radius: f64,
         outer_radius: f64,
     },
+    /// Steady flow around a small spherical cavity at the centre of a box, its wall and the
+    /// box's faces held at the closed form of a point source of `rate` (m³/s) at the centre: L2
+    /// pressure error over the vertices.
+    Aniso { rate: f64 },
     /// A Brazilian disc under a pressure ramp on two opposite rim strips of half-angle
     /// `half_angle` (degrees): the tensile strength from the pressure at which the centre cracks.
     Brazilian {
@@ -293,7 +297,8 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         | Check::ShearSlide { .. }
         | Check::Brazilian { .. }
         | Check::SeepColumn { .. }
-        | Check::Thiem { .. } => {}
+        | Check::Thiem { .. }
+        | Check::Aniso { .. } => {}
         Check::Patch => {
             for _ in 0..steps {
                 model.step();
@@ -709,6 +714,49 @@ fn joint_check(
                 let exact = hfdem::analytic::thiem_pressure(r, *well_radius, *outer_radius, pw, po);
                 e2 += (p - exact).powi(2);
                 r2 += (exact - po).powi(2);
+            }
+            metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
+        }
+        Check::Aniso { rate } => {
+            let sp = scene.seepage.as_ref().context("aniso needs seepage")?;
+            let mu = sp.fluid.viscosity.0;
+            let s = model.seepage.as_mut().context("seepage module")?;
+            let kv = s.config.media[0].permeability;
+            let k = [
+                [kv[0], kv[5], kv[4]],
+                [kv[5], kv[1], kv[3]],
+                [kv[4], kv[3], kv[2]],
+            ];
+            let (lo, hi) = model.mesh.bounding_box();
+            let centre: [f64; 3] = std::array::from_fn(|i| 0.5 * (lo[i] + hi[i]));
+            let rel = |x: &[f64; 3]| -> [f64; 3] { std::array::from_fn(|i| x[i] - centre[i]) };
+            // the cavity wall and the outer faces held at the closed form (the test's data)
+            let mut held = vec![false; model.mesh.vertices.len()];
+            for (_, verts, _, _) in &s.config.pressure {
+                for &v in verts {
+                    held[v as usize] = true;
+                }
+            }
+            for (v, x) in model.mesh.vertices.iter().enumerate() {
+                if held[v] {
+                    s.solver.set_pressure_boundary(
+                        &[v as u32],
+                        hfdem::analytic::anisotropic_point_source(rel(x), k, mu, *rate),
+                    );
+                }
+            }
+            // the scene's placeholder values must not come back at each step
+            s.config.pressure.clear();
+            for _ in 0..steps {
+                model.step();
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let s = model.seepage.as_ref().context("seepage module")?;
+            let (mut e2, mut r2) = (0.0, 0.0);
+            for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
+                let exact = hfdem::analytic::anisotropic_point_source(rel(x), k, mu, *rate);
+                e2 += (p - exact).powi(2);
+                r2 += exact * exact;
             }
             metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
         }

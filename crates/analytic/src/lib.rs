@@ -122,6 +122,29 @@ pub fn thiem_pressure(r: f64, rw: f64, ro: f64, pw: f64, po: f64) -> f64 {
     pw + (po - pw) * (r / rw).ln() / (ro / rw).ln()
 }
 
+/// Steady pressure of a point source Q (m³/s) at the origin of an unbounded anisotropic medium with
+/// permeability tensor k (m², symmetric positive definite, rows) and viscosity μ:
+/// p(x) = μQ / (4π √det k · √(xᵀ k⁻¹ x)). (The change of variables x = k^½ y turns
+/// ∇·(k∇p) = −μQδ into the isotropic Laplace problem; e.g. Bear, §7.7.)
+pub fn anisotropic_point_source(x: [f64; 3], k: [[f64; 3]; 3], viscosity: f64, q: f64) -> f64 {
+    let det = k[0][0] * (k[1][1] * k[2][2] - k[1][2] * k[2][1])
+        - k[0][1] * (k[1][0] * k[2][2] - k[1][2] * k[2][0])
+        + k[0][2] * (k[1][0] * k[2][1] - k[1][1] * k[2][0]);
+    // k⁻¹ by cofactors
+    let c = |i: usize, j: usize| {
+        let (a, b) = ((i + 1) % 3, (i + 2) % 3);
+        let (d, e) = ((j + 1) % 3, (j + 2) % 3);
+        k[a][d] * k[b][e] - k[a][e] * k[b][d]
+    };
+    let mut quad = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            quad += x[i] * c(j, i) / det * x[j];
+        }
+    }
+    viscosity * q / (4.0 * std::f64::consts::PI * det.sqrt() * quad.sqrt())
+}
+
 /// Uniaxial stress test: Young's modulus E = σ_axial/ε_axial and Poisson's ratio
 /// ν = −ε_lateral/ε_axial from measured axial stress and strains (Hooke's law in uniaxial stress).
 pub fn uniaxial_moduli(axial_stress: f64, axial_strain: f64, lateral_strain: f64) -> (f64, f64) {
@@ -173,6 +196,18 @@ mod tests {
         assert!(slope.abs() < 1e-3 * p0 / l);
         // late times: uniform p0
         assert!((seepage_column(1.0, 1e7, l, c, p0) - p0).abs() < 1e-6 * p0);
+    }
+
+    #[test]
+    fn anisotropic_point_source_reduces_to_the_isotropic_one() {
+        let k = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]];
+        let p = anisotropic_point_source([0.0, 3.0, 4.0], k, 1.5, 0.7);
+        // isotropic: μQ/(4π k r)
+        assert!((p - 1.5 * 0.7 / (4.0 * std::f64::consts::PI * 2.0 * 5.0)).abs() < 1e-15);
+        // anisotropic: along a principal axis the distance scales by 1/√k_i
+        let ka = [[1.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 16.0]];
+        let py = anisotropic_point_source([0.0, 2.0, 0.0], ka, 1.0, 1.0);
+        assert!((py - 1.0 / (4.0 * std::f64::consts::PI * 8.0 * 1.0)).abs() < 1e-15);
     }
 
     #[test]
