@@ -104,6 +104,8 @@ struct Record {
     case: String,
     resolution: String,
     elements: usize,
+    /// Mean shortest edge of the tetrahedra (m).
+    element_size: f64,
     joints: usize,
     steps: u64,
     wall_s: f64,
@@ -212,6 +214,30 @@ fn verify(args: &[String]) -> Result<()> {
                 if rec.pass { "yes" } else { "**NO**" }
             ));
             records.push(rec);
+        }
+        // Observed convergence order of each error metric between successive resolutions, from
+        // the mean shortest edge of the elements (round-off-level metrics left out).
+        let mine: Vec<&Record> = records.iter().filter(|r| r.case == name).collect();
+        if mine.len() > 1 {
+            let mut lines = Vec::new();
+            for metric in mine[0].metrics.keys().filter(|k| k.ends_with("_rel")) {
+                let orders: Vec<String> = mine
+                    .windows(2)
+                    .map(|w| {
+                        let (e0, e1) = (w[0].metrics[metric], w[1].metrics[metric]);
+                        let ratio = w[0].element_size / w[1].element_size;
+                        if e0 > 1e-9 && e1 > 1e-9 && ratio > 1.0 {
+                            format!("{:.2}", (e0 / e1).ln() / ratio.ln())
+                        } else {
+                            "–".into()
+                        }
+                    })
+                    .collect();
+                lines.push(format!("{metric}: {}", orders.join(", ")));
+            }
+            if !lines.is_empty() {
+                report.push_str(&format!("\nObserved order (log of the error ratio over log of the element-size ratio) between successive resolutions: {}\n", lines.join("; ")));
+            }
         }
         if let (Some(metric), false) = (&case.decreasing, quick) {
             let values: Vec<f64> = records
@@ -464,6 +490,7 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         resolution: res.name.clone(),
         elements: model.tets.len(),
         joints: model.joints.as_ref().map_or(0, |j| j.len()),
+        element_size: mean_shortest_edge(&model.mesh),
         steps: model.integrator.steps,
         wall_s,
         threads: hfdem::mech::threads(),
@@ -866,4 +893,26 @@ fn fragments(model: &Model) -> usize {
         }
     }
     (0..n).filter(|&i| find(&mut parent, i) == i).count()
+}
+
+/// Mean over the tetrahedra of their shortest edge (m): the element size of a resolution.
+fn mean_shortest_edge(mesh: &hfdem::mesh::TetMesh) -> f64 {
+    let total: f64 = (0..mesh.tets.len())
+        .map(|t| {
+            let x = mesh.tet_vertices(t);
+            let mut h = f64::INFINITY;
+            for a in 0..4 {
+                for b in a + 1..4 {
+                    h = h.min(
+                        (0..3)
+                            .map(|k| (x[a][k] - x[b][k]).powi(2))
+                            .sum::<f64>()
+                            .sqrt(),
+                    );
+                }
+            }
+            h
+        })
+        .sum();
+    total / mesh.tets.len().max(1) as f64
 }
