@@ -98,3 +98,92 @@ fn bad_seepage_input_is_refused_with_its_place() {
         .to_string();
     assert!(e.contains("needs `seepage.dt`"), "{e}");
 }
+
+/// A two-layer column (lower half `low`, upper half `high` along x) with permeabilities k and
+/// k·contrast.
+fn layered(contrast: f64, solver: &str, kf: &str, porosity: &str, dt: &str) -> String {
+    format!(
+        "Scene(
+        mesh: Box(max: (1.0, 0.1, 0.1), cells: (20, 1, 1), layer: Layer(axis: \"x\", at: 0.5, below: \"low\", above: \"high\")),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        seepage: Seepage(
+            fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: {kf}),
+            media: [Medium(region: \"low\", porosity: {porosity}, permeability: (1e-18, 1e-18, 1e-18)),
+                    Medium(region: \"high\", porosity: {porosity}, permeability: ({k}, {k}, {k}))],
+            boundary: [Pressure(on: \"xmin\", value: 1e6)],
+            solver: {solver},
+            {dt}
+        ),
+        time: Time(end: 1000),
+    )",
+        k = 1e-18 * contrast
+    )
+}
+
+fn run_to_end(text: &str) -> hfdem::coupling::Model {
+    let (built, mut model) = prepare(text, Path::new("hard.ron")).unwrap();
+    for _ in 0..hfdem::run::planned_steps(&built, model.dt()) {
+        model.step();
+    }
+    model.check().unwrap();
+    model
+}
+
+#[test]
+fn permeability_contrast_of_a_million_is_stable_both_ways() {
+    // explicit: the stable step follows the permeable layer; the model subcycles with a warning
+    let text = layered(1e6, "Explicit", "1e8", "0.1", "dt: 10.0,");
+    let (_, model) = prepare(&text, Path::new("hard.ron")).unwrap();
+    assert!(
+        model
+            .warnings
+            .iter()
+            .any(|w| w.contains("explicit substeps")),
+        "{:?}",
+        model.warnings
+    );
+    let m = run_to_end(&text);
+    let s = m.seepage.as_ref().unwrap();
+    // the discrete maximum principle holds within the positivity step: 0 ≤ p ≤ p0
+    assert!(
+        s.solver
+            .pressure
+            .iter()
+            .all(|&p| (-1e-6..=1e6 * (1.0 + 1e-12)).contains(&p))
+    );
+    assert!(s.solver.balance.relative_error() < 1e-9);
+    // implicit: one factor, any step
+    let m = run_to_end(&layered(1e6, "Implicit", "1e8", "0.1", "dt: 10.0,"));
+    let si = m.seepage.as_ref().unwrap();
+    assert!(si.solver.balance.relative_error() < 1e-9);
+    // both reach the same state to within the time-integration error of backward Euler
+    let diff = s
+        .solver
+        .pressure
+        .iter()
+        .zip(&si.solver.pressure)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        diff < 0.05 * 1e6,
+        "explicit and implicit differ by {diff} Pa"
+    );
+}
+
+#[test]
+fn stiff_water_in_a_tight_rock_runs_implicitly_and_explicitly() {
+    // K_f = 2.2 GPa with φ = 0.01: storage 4.5e-12 1/Pa; with k up to 1e-15 m² the explicit step
+    // falls to about a millisecond
+    let text = layered(1e3, "Explicit", "2.2e9", "0.01", "dt: 1.0,");
+    let (_, model) = prepare(&text, Path::new("hard.ron")).unwrap();
+    let s = model.seepage.as_ref().unwrap();
+    assert!(s.stable_dt < 1e-2, "explicit stable step {}", s.stable_dt);
+    let m = run_to_end(&text.replace("time: Time(end: 1000)", "time: Time(end: 20)"));
+    assert!(m.seepage.as_ref().unwrap().solver.balance.relative_error() < 1e-9);
+    let m = run_to_end(&layered(1e3, "Implicit", "2.2e9", "0.01", "dt: 1.0,"));
+    let p = &m.seepage.as_ref().unwrap().solver.pressure;
+    assert!(
+        p.iter()
+            .all(|v| v.is_finite() && *v >= -1e-6 && *v <= 1e6 * (1.0 + 1e-9))
+    );
+}

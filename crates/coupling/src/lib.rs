@@ -384,11 +384,29 @@ impl Model {
         if let Some(s) = seepage.as_ref().filter(|s| s.config.rigid) {
             // the solid is not stepped: the model's step is the seepage step
             modules.retain(|m| *m != "mechanics");
-            integrator.dt = if s.config.implicit {
-                s.config.dt.unwrap_or(s.stable_dt)
-            } else {
-                m.dt_factor * s.stable_dt
+            integrator.dt = match (s.config.implicit, s.config.dt) {
+                (true, dt) => dt.unwrap_or(s.stable_dt),
+                (false, Some(dt)) => {
+                    if dt > s.stable_dt {
+                        warnings.push(format!(
+                            "seepage dt {dt:.4e} s exceeds the explicit stable step {:.4e} s: each step is taken in {} explicit substeps (the implicit solver needs none)",
+                            s.stable_dt,
+                            (dt / s.stable_dt).ceil()
+                        ));
+                    }
+                    dt
+                }
+                (false, None) => m.dt_factor * s.stable_dt,
             };
+        }
+        if let Some(s) = seepage
+            .as_ref()
+            .filter(|s| !s.config.rigid && !s.config.implicit && s.stable_dt < integrator.dt)
+        {
+            warnings.push(format!(
+                "the explicit seepage step {:.4e} s is below the mechanical step: it is subcycled",
+                s.stable_dt
+            ));
         }
         let mut seepage = seepage;
         if let Some(s) = seepage.as_mut().filter(|s| s.config.implicit) {

@@ -398,8 +398,9 @@ pub struct SeepageSpec {
     /// (flow in a rigid rock). `Coupled` (Biot) is not available yet and is refused.
     #[serde(default)]
     pub solid: SolidMode,
-    /// Seepage step (s) for a rigid solid with the implicit solver; with the explicit solver the
-    /// step is `time.safety` × its computed stable step.
+    /// Seepage step (s) for a rigid solid: required with the implicit solver; with the explicit
+    /// solver optional (default `time.safety` × its computed stable step), and subcycled when it
+    /// exceeds the stable step.
     #[serde(default)]
     pub dt: Option<Positive>,
 }
