@@ -4,9 +4,10 @@
 //! order in which they act in one explicit step. It is the only crate that knows the physics
 //! modules work together. Today a model holds the mechanical module (`hfdem-mech`) and, when the
 //! scene has fracturable regions, region interfaces or pre-existing fractures, the joints
-//! (`hfdem-joint`) over the FDEM split of the mesh; contact, matrix and fracture flow join here as
-//! their crates land, each built only when the scene asks for it ([`Model::modules`] lists what was
-//! built).
+//! (`hfdem-joint`) over the FDEM split of the mesh, and matrix seepage (`hfdem-porous`) when the
+//! scene has a pore fluid (for now in a rigid rock: the solid is then not stepped); contact and
+//! fracture flow join here as their crates land, each built only when the scene asks for it
+//! ([`Model::modules`] lists what was built).
 //!
 //! It does not parse scenes (`hfdem-scene` builds a [`ModelConfig`]) and does not write files
 //! (`hfdem-io`); the run driver in the `hfdem` crate connects the three.
@@ -15,7 +16,9 @@
 //! 1. clear the nodal forces;
 //! 2. add the tetrahedron forces (elastic + prestress), the joint forces (damage, breaks and their
 //!    events), then face loads and gravity;
-//! 3. central-difference update of velocities and positions with damping and constraints.
+//! 3. central-difference update of velocities and positions with damping and constraints;
+//! 4. seepage: the held pressures at the new time, then one implicit step (factorised once in
+//!    [`Model::new`]) or explicit substeps.
 //!
 //! ```
 //! use hfdem_coupling::{MechanicsConfig, Model, ModelConfig};

@@ -7,9 +7,12 @@
 //! binary and 2.2 ASCII with physical groups by name; generators for structured, jittered and graded
 //! boxes ([`generate`]); and a [`quality`] report that names sliver elements.
 //!
+//! It also owns the FDEM split ([`fdem::split`]): fracturable regions get their own nodes per
+//! tetrahedron and a paired 6-node joint on every internal face, and joints can be selected on a
+//! disc, a polygon or a named surface (pre-existing fractures); it is pure topology.
+//!
 //! It does not own any physics: nodal state, materials and fields live in the physics crates, which
-//! take a `TetMesh` (or plain slices of it) as input. The FDEM split of fracturable regions into
-//! per-tetrahedron nodes and joint elements will live here too (it is pure topology).
+//! take a `TetMesh` (or plain slices of it) as input.
 //!
 //! Units: coordinates in metres.
 //!

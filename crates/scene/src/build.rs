@@ -39,6 +39,14 @@ fn invalid(path: &Path, text: &str, needle: &str, message: String) -> SceneError
     }
 }
 
+/// The entry for `region`: the one naming it, else the one for `"*"`.
+fn for_region<'a, T>(items: &'a [T], region: &str, name: impl Fn(&T) -> &str) -> Option<&'a T> {
+    items
+        .iter()
+        .find(|m| name(m) == region)
+        .or_else(|| items.iter().find(|m| name(m) == "*"))
+}
+
 /// Loads or generates the mesh of a scene; a mesh file is relative to the scene file's folder.
 pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, SceneError> {
     let mesh_err = |source| SceneError::Mesh {
@@ -281,12 +289,7 @@ fn seepage_config(
     let kf = sp.fluid.bulk_modulus.0;
     let mut region_medium = Vec::with_capacity(mesh.regions.len());
     for r in &mesh.regions {
-        let m = sp
-            .media
-            .iter()
-            .find(|m| &m.region == r)
-            .or_else(|| sp.media.iter().find(|m| m.region == "*"));
-        let Some(m) = m else {
+        let Some(m) = for_region(&sp.media, r, |m| &m.region) else {
             return Err(invalid(
                 path,
                 text,
@@ -414,12 +417,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
     }
     let mut region_material = Vec::with_capacity(regions.len());
     for r in regions {
-        let spec = scene
-            .materials
-            .iter()
-            .find(|m| &m.region == r)
-            .or_else(|| scene.materials.iter().find(|m| m.region == "*"));
-        let Some(spec) = spec else {
+        let Some(spec) = for_region(&scene.materials, r, |m| &m.region) else {
             return Err(invalid(
                 path,
                 text,
