@@ -170,6 +170,8 @@ impl Integrator {
             let f = state.force[i];
             let v_old = state.velocity[i];
             let mut v_new = [0.0; 3];
+            // the prescribed velocity, evaluated once per node and constraint
+            let mut held: Option<(u32, [f64; 3])> = None;
             for k in 0..3 {
                 let c = self.prescribed[i][k];
                 if c == FREE {
@@ -177,8 +179,16 @@ impl Integrator {
                         / (1.0 + 0.5 * alpha * dt);
                     ext_power += self.external[i][k] * 0.5 * (v_old[k] + v_new[k]);
                 } else {
-                    v_new[k] =
-                        self.constraints[c as usize].velocity_at(state.reference[i], t_mid)[k];
+                    let v = match held {
+                        Some((hc, v)) if hc == c => v,
+                        _ => {
+                            let v =
+                                self.constraints[c as usize].velocity_at(state.reference[i], t_mid);
+                            held = Some((c, v));
+                            v
+                        }
+                    };
+                    v_new[k] = v[k];
                     // reaction R from m a + α m v = F + R
                     let r = m * (v_new[k] - v_old[k]) / dt
                         + alpha * m * 0.5 * (v_new[k] + v_old[k])
