@@ -62,13 +62,10 @@ fn a_rigid_column_writes_pore_pressure_and_the_fluid_balance() {
 
 #[test]
 fn bad_seepage_input_is_refused_with_its_place() {
-    let e = prepare(&scene("", "solid: Coupled,"), Path::new("c.ron"))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("c.ron:") && e.contains("Biot) is not implemented yet: use `solid: Rigid`"),
-        "{e}"
-    );
+    // coupled to the solid (Biot), the model steps both, at the mechanical step
+    let (_, model) = prepare(&scene("", "solid: Coupled,"), Path::new("c.ron")).unwrap();
+    assert_eq!(model.modules(), &["mechanics", "seepage"]);
+    assert!(model.dt() < 1e-3);
     let e = prepare(&scene(", biot: 0.05", ""), Path::new("b.ron"))
         .unwrap_err()
         .to_string();

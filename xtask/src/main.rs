@@ -80,6 +80,15 @@ enum Check {
     /// box's faces held at the closed form of a point source of `rate` (m³/s) at the centre: L2
     /// pressure error over the vertices.
     Aniso { rate: f64 },
+    /// Terzaghi consolidation of a column under `load` (Pa) on `top` (drained, z = H; the base
+    /// impermeable and fixed): pore pressure and settlement at `times` (s, measured from the middle
+    /// of the load's smooth ramp of `ramp` s) against the series.
+    Terzaghi {
+        top: String,
+        load: f64,
+        ramp: f64,
+        times: Vec<f64>,
+    },
     /// A Brazilian disc under a pressure ramp on two opposite rim strips of half-angle
     /// `half_angle` (degrees): the tensile strength from the pressure at which the centre cracks.
     Brazilian {
@@ -324,7 +333,8 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         | Check::Brazilian { .. }
         | Check::SeepColumn { .. }
         | Check::Thiem { .. }
-        | Check::Aniso { .. } => {}
+        | Check::Aniso { .. }
+        | Check::Terzaghi { .. } => {}
         Check::Patch => {
             for _ in 0..steps {
                 model.step();
@@ -786,6 +796,68 @@ fn joint_check(
                 r2 += exact * exact;
             }
             metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
+        }
+        Check::Terzaghi {
+            top,
+            load,
+            ramp,
+            times,
+        } => {
+            let sp = scene.seepage.as_ref().context("terzaghi needs seepage")?;
+            let md = &sp.media[0];
+            let phi = md.porosity.0;
+            let alpha = md.biot.map_or(1.0, |a| a.0);
+            let storage = phi / sp.fluid.bulk_modulus.0
+                + md.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0);
+            let mat = &scene.materials[0];
+            let (lame_l, lame_g) = hfdem::analytic::lame(mat.young.0, mat.poisson.0);
+            let kv = lame_l + 2.0 * lame_g; // oedometric modulus
+            let p0 = alpha * load / (alpha * alpha + storage * kv);
+            let cv =
+                md.permeability[0] * kv / (sp.fluid.viscosity.0 * (alpha * alpha + storage * kv));
+            let (lo, hi) = model.mesh.bounding_box();
+            let h = hi[2] - lo[2];
+            let top_nodes: Vec<u32> = {
+                let c = model
+                    .integrator
+                    .constraints
+                    .iter()
+                    .position(|c| &c.name == top);
+                match c {
+                    Some(c) => model.integrator.constraints[c].nodes.clone(),
+                    None => (0..model.state.len() as u32)
+                        .filter(|&i| {
+                            (model.state.reference[i as usize][2] - hi[2]).abs() < 1e-9 * h
+                        })
+                        .collect(),
+                }
+            };
+            let (mut worst_p, mut worst_s): (f64, f64) = (0.0, 0.0);
+            for &t_obs in times {
+                while model.time() < t_obs + 0.5 * ramp {
+                    model.step();
+                }
+                model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+                let t = model.time() - 0.5 * ramp;
+                let s = model.seepage.as_ref().context("seepage module")?;
+                let (mut e2, mut r2) = (0.0, 0.0);
+                for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
+                    let exact = hfdem::analytic::terzaghi_pressure(hi[2] - x[2], t, h, cv, p0);
+                    e2 += (p - exact).powi(2);
+                    r2 += exact * exact;
+                }
+                worst_p = worst_p.max((e2 / r2).sqrt());
+                let pm = hfdem::analytic::terzaghi_mean_pressure(t, h, cv, p0);
+                let settle_exact = -(load - alpha * pm) * h / kv;
+                let settle = top_nodes
+                    .iter()
+                    .map(|&i| model.state.displacement(i as usize)[2])
+                    .sum::<f64>()
+                    / top_nodes.len() as f64;
+                worst_s = worst_s.max((settle - settle_exact).abs() / settle_exact.abs());
+            }
+            metrics.insert("pressure_l2_rel".into(), worst_p);
+            metrics.insert("settlement_rel".into(), worst_s);
         }
         Check::Tension { top } => {
             let c = top_of(model, top)?;

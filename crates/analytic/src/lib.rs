@@ -115,6 +115,32 @@ pub fn seepage_column(x: f64, t: f64, length: f64, diffusivity: f64, p0: f64) ->
     p0 * (1.0 - 4.0 / PI * sum)
 }
 
+/// Terzaghi's 1D consolidation: excess pore pressure at distance `zeta` from the drained boundary
+/// of a layer of thickness `h` (the other boundary impermeable), time `t` after a sudden load that
+/// raised it to `p0`, consolidation coefficient c_v (m²/s):
+/// p = (4p₀/π) Σ (2m+1)⁻¹ sin((2m+1)πζ/2H) exp(−(2m+1)²π² c_v t/4H²) (Terzaghi 1925; DESIGN §4).
+pub fn terzaghi_pressure(zeta: f64, t: f64, h: f64, cv: f64, p0: f64) -> f64 {
+    p0 - seepage_column(zeta, t, h, cv, p0)
+}
+
+/// The depth average of [`terzaghi_pressure`]: p̄ = p₀ Σ 8/((2m+1)²π²) exp(−(2m+1)²π² c_v t/4H²).
+pub fn terzaghi_mean_pressure(t: f64, h: f64, cv: f64, p0: f64) -> f64 {
+    use std::f64::consts::PI;
+    if t <= 0.0 {
+        return p0; // Σ 8/((2m+1)²π²) = 1
+    }
+    let mut sum = 0.0;
+    for m in 0..100_000 {
+        let n = (2 * m + 1) as f64;
+        let term = 8.0 / (n * n * PI * PI) * (-n * n * PI * PI * cv * t / (4.0 * h * h)).exp();
+        sum += term;
+        if term < 1e-16 {
+            break;
+        }
+    }
+    p0 * sum
+}
+
 /// Steady radial (Thiem) flow between a well of radius `rw` held at `pw` and a circle of radius
 /// `ro` held at `po`: p(r) = pw + (po − pw) ln(r/rw)/ln(ro/rw) (Thiem, 1906; e.g. Bear, Dynamics of
 /// Fluids in Porous Media, §8.2).
@@ -208,6 +234,23 @@ mod tests {
         let ka = [[1.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 16.0]];
         let py = anisotropic_point_source([0.0, 2.0, 0.0], ka, 1.0, 1.0);
         assert!((py - 1.0 / (4.0 * std::f64::consts::PI * 8.0 * 1.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn terzaghi_starts_at_p0_and_drains() {
+        let (h, cv, p0) = (1.0, 1.0, 1e5);
+        assert_eq!(terzaghi_mean_pressure(0.0, h, cv, p0), p0);
+        // early: the series still sums to nearly p0
+        assert!((terzaghi_mean_pressure(1e-6, h, cv, p0) / p0 - 1.0).abs() < 2e-3);
+        assert!(terzaghi_pressure(0.0, 0.1, h, cv, p0).abs() < 1e-9 * p0);
+        assert!(terzaghi_mean_pressure(10.0, h, cv, p0) < 1e-9 * p0);
+        // the mean is the average of the profile
+        let n = 2000;
+        let avg: f64 = (0..n)
+            .map(|i| terzaghi_pressure((i as f64 + 0.5) / n as f64, 0.2, h, cv, p0))
+            .sum::<f64>()
+            / n as f64;
+        assert!((avg - terzaghi_mean_pressure(0.2, h, cv, p0)).abs() < 1e-5 * p0);
     }
 
     #[test]

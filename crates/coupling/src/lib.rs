@@ -148,6 +148,8 @@ pub struct SeepageConfig {
     pub rigid: bool,
     /// The seepage step for a rigid solid with the implicit solver (s).
     pub dt: Option<f64>,
+    /// Biot coefficient α per tetrahedron (used when the solid is coupled).
+    pub biot: Vec<f64>,
 }
 
 /// The matrix-seepage module of a model.
@@ -161,6 +163,10 @@ pub struct SeepageModule {
     pub substeps: u64,
     /// The first failure of the implicit solve, if any (reported by `Model::check`).
     pub failure: Option<String>,
+    /// The sources of the boundary fluxes (m³/s); the Biot source is added to them each step.
+    base_source: Vec<f64>,
+    /// Volumetric strain of each tetrahedron at the last step.
+    strain_v: Vec<f64>,
 }
 
 /// Everything a model is built from.
@@ -332,7 +338,27 @@ impl Model {
         let damping = m.damping.nodal_rates(&tets, &state.mass, omega_fundamental);
         let alpha_max = damping.iter().cloned().fold(0.0, f64::max);
         // λ_max(M⁻¹(K_t + K_j)) ≤ λ_max(M⁻¹K_t) + λ_max(M⁻¹K_j): both bounds are rigorous.
-        let w_tets = tets.element_max_frequency().into_iter().fold(0.0, f64::max);
+        // A pore fluid coupled to the solid stiffens it by the undrained α²M = α²/S, which the
+        // explicit step must resolve.
+        let undrained: Option<Vec<f64>> = match &cfg.seepage {
+            Some(sc) if !sc.rigid => {
+                let mut extra = Vec::with_capacity(sc.media.len());
+                for (e, (md, a)) in sc.media.iter().zip(&sc.biot).enumerate() {
+                    if md.storage.is_nan() || md.storage <= 0.0 {
+                        return Err(CouplingError::Boundary(format!(
+                            "tetrahedron {e}: seepage coupled to the solid needs a storage > 0 (finite fluid bulk modulus)"
+                        )));
+                    }
+                    extra.push(a * a / md.storage);
+                }
+                Some(extra)
+            }
+            _ => None,
+        };
+        let w_tets = tets
+            .element_max_frequency_with_bulk(undrained.as_deref())
+            .into_iter()
+            .fold(0.0, f64::max);
         let w2_joints = joints.as_ref().map_or(0.0, |j| {
             j.max_frequency_squared(&state.reference, &state.mass)
         });
@@ -374,12 +400,15 @@ impl Model {
                     ));
                 }
                 modules.push("seepage");
+                let base_source = solver.source.clone();
                 Some(SeepageModule {
                     solver,
                     config: sc,
                     stable_dt: stable,
                     substeps: 0,
                     failure: None,
+                    base_source,
+                    strain_v: vec![0.0; mesh.tets.len()],
                 })
             }
         };
@@ -469,6 +498,15 @@ impl Model {
                     self.integrator.time,
                 );
             }
+            if let Some(s) = &self.seepage {
+                add_biot_forces(
+                    &self.tets,
+                    &self.mesh.tets,
+                    &s.config.biot,
+                    &s.solver.pressure,
+                    &mut self.state.force,
+                );
+            }
             self.integrator.add_external_forces(&mut self.state);
             self.integrator.advance(&mut self.state);
         } else {
@@ -480,6 +518,20 @@ impl Model {
             let t = self.integrator.time;
             for (_, vertices, value, amp) in &s.config.pressure {
                 s.solver.set_pressure_boundary(vertices, value * amp.at(t));
+            }
+            if !rigid {
+                // Biot source: −α ∂ε_v/∂t over each tetrahedron, a quarter to each vertex
+                s.solver.source.copy_from_slice(&s.base_source);
+                for e in 0..self.tets.len() {
+                    let f = self.tets.deformation_gradient(&self.state.position, e);
+                    let ev = f[0][0] + f[1][1] + f[2][2] - 3.0;
+                    let rate = (ev - s.strain_v[e]) / dt;
+                    s.strain_v[e] = ev;
+                    let q = -s.config.biot[e] * rate * self.tets.volume[e] / 4.0;
+                    for &v in &self.mesh.tets[e] {
+                        s.solver.source[v as usize] += q;
+                    }
+                }
             }
             if s.config.implicit {
                 // factorised in `Model::new` for this step: a failure here is kept for `check`
@@ -548,6 +600,38 @@ impl Model {
         self.joints
             .as_ref()
             .map_or(0.0, |j| j.work(&self.state.position))
+    }
+}
+
+/// Biot's total stress σ = σ' − αpI: each tetrahedron adds α V p̄ ∇N_a to its nodes, p̄ the mean
+/// pore pressure of its four vertices (P1 pressure, constant-strain element; DESIGN §3.4).
+fn add_biot_forces(
+    tets: &ElasticTets,
+    vertices_of: &[[u32; 4]],
+    biot: &[f64],
+    pressure: &[f64],
+    force: &mut [[f64; 3]],
+) {
+    for e in 0..tets.len() {
+        let pbar = vertices_of[e]
+            .iter()
+            .map(|&v| pressure[v as usize])
+            .sum::<f64>()
+            / 4.0;
+        let w = biot[e] * tets.volume[e] * pbar;
+        if w == 0.0 {
+            continue;
+        }
+        let d = &tets.dm_inv[e];
+        let n = tets.nodes[e];
+        for k in 0..3 {
+            // ∇N_1..3 are the rows of D_m⁻¹; ∇N_0 = −Σ
+            let g = [d[0][k], d[1][k], d[2][k]];
+            force[n[0] as usize][k] -= w * (g[0] + g[1] + g[2]);
+            force[n[1] as usize][k] += w * g[0];
+            force[n[2] as usize][k] += w * g[1];
+            force[n[3] as usize][k] += w * g[2];
+        }
     }
 }
 

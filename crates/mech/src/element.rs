@@ -397,9 +397,16 @@ impl ElasticTets {
     /// bound below is rigorous for the small-strain stiffness. The nonzero eigenvalues of the
     /// 12×12 BᵀDB equal those of the 6×6 Lᵀ(BBᵀ)L with D = LLᵀ.
     pub fn element_max_frequency(&self) -> Vec<f64> {
+        self.element_max_frequency_with_bulk(None)
+    }
+
+    /// [`ElasticTets::element_max_frequency`] with an extra bulk stiffness per element added to λ
+    /// (Pa), e.g. the undrained α²M of a pore fluid coupled explicitly.
+    pub fn element_max_frequency_with_bulk(&self, extra_lambda: Option<&[f64]>) -> Vec<f64> {
         (0..self.len())
             .map(|e| {
                 let [lam, g] = self.lame[e];
+                let lam = lam + extra_lambda.map_or(0.0, |x| x[e]);
                 let mut d = nalgebra::Matrix6::<f64>::zeros();
                 for i in 0..3 {
                     for j in 0..3 {

@@ -278,14 +278,6 @@ fn seepage_config(
             ));
         }
     }
-    if sp.solid == SolidMode::Coupled {
-        return Err(invalid(
-            path,
-            text,
-            "Coupled",
-            "seepage coupled to the solid (Biot) is not implemented yet: use `solid: Rigid`".into(),
-        ));
-    }
     let kf = sp.fluid.bulk_modulus.0;
     let mut region_medium = Vec::with_capacity(mesh.regions.len());
     for r in &mesh.regions {
@@ -332,12 +324,17 @@ fn seepage_config(
                         format!("seepage medium of region {r:?}: {e}"),
                     )
                 })?;
-        region_medium.push(medium);
+        region_medium.push((medium, alpha));
     }
     let media = mesh
         .tet_region
         .iter()
-        .map(|&r| region_medium[r as usize])
+        .map(|&r| region_medium[r as usize].0)
+        .collect();
+    let biot = mesh
+        .tet_region
+        .iter()
+        .map(|&r| region_medium[r as usize].1)
         .collect();
     let (mut pressure, mut flux) = (Vec::new(), Vec::new());
     for b in &sp.boundary {
@@ -383,6 +380,7 @@ fn seepage_config(
         implicit: sp.solver == SeepageSolver::Implicit,
         rigid: sp.solid == SolidMode::Rigid,
         dt: sp.dt.map(|d| d.0),
+        biot,
     })
 }
 

@@ -395,7 +395,8 @@ pub struct SeepageSpec {
     #[serde(default)]
     pub solver: SeepageSolver,
     /// `Rigid` (default): the solid is not stepped and the model advances by the seepage step alone
-    /// (flow in a rigid rock). `Coupled` (Biot) is not available yet and is refused.
+    /// (flow in a rigid rock). `Coupled`: Biot coupling, seepage advances with every mechanical step
+    /// (pore pressure loads the tetrahedra, their volumetric strain rate is a source).
     #[serde(default)]
     pub solid: SolidMode,
     /// Seepage step (s) for a rigid solid: required with the implicit solver; with the explicit
