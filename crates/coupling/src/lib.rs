@@ -5,7 +5,7 @@
 //! modules work together. Today a model holds the mechanical module (`hfdem-mech`) and, when the
 //! scene has fracturable regions, region interfaces or pre-existing fractures, the joints
 //! (`hfdem-joint`) over the FDEM split of the mesh, and matrix seepage (`hfdem-porous`) when the
-//! scene has a pore fluid (for now in a rigid rock: the solid is then not stepped); contact and
+//! scene has a pore fluid (in a rigid rock, or coupled to the solid by Biot's terms); contact and
 //! fracture flow join here as their crates land, each built only when the scene asks for it
 //! ([`Model::modules`] lists what was built).
 //!

@@ -12,8 +12,8 @@
 //! volumetric strain rate as a source) and the leak-off exchange are wired by `hfdem-coupling`, which
 //! passes them in as nodal sources. Verified on its own (steady P1 patch test, transient 1D
 //! seepage against the series solution, explicit against implicit, mass balance, rotated
-//! anisotropy) and through `cargo xtask verify` (seep-1d, thiem, aniso); in the model today for a
-//! rigid rock, the Biot coupling comes next.
+//! anisotropy) and through `cargo xtask verify` (seep-1d, thiem, aniso, and terzaghi with the Biot
+//! terms that `hfdem-coupling` adds).
 //!
 //! Units: SI. Pressure in Pa (compression positive), permeability in m², viscosity in Pa·s, storage
 //! in 1/Pa, sources in m³/s.
