@@ -319,3 +319,35 @@ fn self_weight_reaction_equals_the_weight_with_seed_damping() {
     );
     assert!(-uz > 0.95 * lo && -uz < 1.05 * hi, "settlement {uz}");
 }
+
+#[test]
+fn a_force_controlled_rigid_platen_compresses_a_block_uniformly() {
+    // 1 MN on a 1 m² top through a frictionless rigid platen, lateral faces free: uniaxial stress,
+    // the platen settles by F H/(E A) and the top stays flat.
+    let text = "Scene(
+        mesh: Box(cells: (3, 3, 3), jitter: 0.2),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        strain: Small,
+        damping: Critical(1.0),
+        boundary: [Fixed(on: \"xmin\", axes: \"x\"), Fixed(on: \"ymin\", axes: \"y\"), Fixed(on: \"zmin\", axes: \"z\"),
+                   Platen(on: \"zmax\", axis: \"z\", force: -1e6, amplitude: SmoothRamp(duration: 1e-3))],
+        time: Time(end: 1e-2, safety: 0.9),
+    )";
+    let (built, mut model) = hfdem::run::prepare(text, Path::new("platen.ron")).unwrap();
+    for _ in 0..hfdem::run::planned_steps(&built, model.dt()) {
+        model.step();
+    }
+    let expect = -1e6 / 20e9;
+    let got = model.integrator.platen_displacement[0];
+    assert!(
+        (got - expect).abs() < 1e-4 * expect.abs(),
+        "platen {got} vs {expect}"
+    );
+    for &i in &model.integrator.platens[0].nodes {
+        let uz = model.state.displacement(i as usize)[2];
+        assert!(
+            (uz - got).abs() < 1e-12,
+            "top node {i} at {uz}, platen at {got}"
+        );
+    }
+}

@@ -89,6 +89,15 @@ enum Check {
         ramp: f64,
         times: Vec<f64>,
     },
+    /// Mandel's problem on a quarter specimen (x from the centre to the drained edge at `a`): a
+    /// force `force` per unit length on the half-width through a rigid platen; pore pressure at
+    /// `times` (s, from the middle of the load ramp of `ramp` s) against the series.
+    Mandel {
+        a: f64,
+        force: f64,
+        ramp: f64,
+        times: Vec<f64>,
+    },
     /// A Brazilian disc under a pressure ramp on two opposite rim strips of half-angle
     /// `half_angle` (degrees): the tensile strength from the pressure at which the centre cracks.
     Brazilian {
@@ -334,7 +343,8 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         | Check::SeepColumn { .. }
         | Check::Thiem { .. }
         | Check::Aniso { .. }
-        | Check::Terzaghi { .. } => {}
+        | Check::Terzaghi { .. }
+        | Check::Mandel { .. } => {}
         Check::Patch => {
             for _ in 0..steps {
                 model.step();
@@ -858,6 +868,60 @@ fn joint_check(
             }
             metrics.insert("pressure_l2_rel".into(), worst_p);
             metrics.insert("settlement_rel".into(), worst_s);
+        }
+        Check::Mandel {
+            a,
+            force,
+            ramp,
+            times,
+        } => {
+            let sp = scene.seepage.as_ref().context("mandel needs seepage")?;
+            let md = &sp.media[0];
+            let phi = md.porosity.0;
+            let alpha = md.biot.map_or(1.0, |a| a.0);
+            let storage = phi / sp.fluid.bulk_modulus.0
+                + md.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0);
+            let mat = &scene.materials[0];
+            let (lam, g) = hfdem::analytic::lame(mat.young.0, mat.poisson.0);
+            let kd = lam + 2.0 * g / 3.0;
+            let mobility = md.permeability[0] / sp.fluid.viscosity.0;
+            let (b, nu, nu_u, c) =
+                hfdem::analytic::mandel_constants(kd, g, alpha, 1.0 / storage, mobility);
+            let roots = hfdem::analytic::mandel_roots(nu, nu_u, 400);
+            let p0 = force * b * (1.0 + nu_u) / (3.0 * a);
+            let centre = (0..model.mesh.vertices.len())
+                .min_by(|&i, &j| {
+                    let d = |v: usize| {
+                        model.mesh.vertices[v][0].powi(2) + model.mesh.vertices[v][2].powi(2)
+                    };
+                    d(i).total_cmp(&d(j))
+                })
+                .context("empty mesh")?;
+            let mut cryer = None;
+            let mut worst: f64 = 0.0;
+            for &t_obs in times {
+                while model.time() < t_obs + 0.5 * ramp {
+                    model.step();
+                }
+                model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+                let t = model.time() - 0.5 * ramp;
+                let s = model.seepage.as_ref().context("seepage module")?;
+                let (mut e2, mut r2) = (0.0, 0.0);
+                for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
+                    let exact =
+                        hfdem::analytic::mandel_pressure(x[0], t, *a, *force, b, nu_u, c, &roots);
+                    e2 += (p - exact).powi(2);
+                    r2 += exact * exact;
+                }
+                worst = worst.max((e2 / r2).sqrt());
+                // the Mandel–Cryer effect: at the first time the centre is above p₀
+                cryer.get_or_insert(s.solver.pressure[centre] > p0);
+            }
+            metrics.insert("pressure_l2_rel".into(), worst);
+            metrics.insert(
+                "cryer_miss".into(),
+                if cryer == Some(true) { 0.0 } else { 1.0 },
+            );
         }
         Check::Tension { top } => {
             let c = top_of(model, top)?;

@@ -141,6 +141,68 @@ pub fn terzaghi_mean_pressure(t: f64, h: f64, cv: f64, p0: f64) -> f64 {
     p0 * sum
 }
 
+/// Mandel's problem (plane strain): the constants of a poroelastic specimen from its drained
+/// moduli (K, G, Pa), Biot coefficient α, Biot modulus M = 1/S (Pa) and mobility κ = k/μ:
+/// Skempton's B = αM/K_u, the undrained Poisson ratio ν_u and the consolidation coefficient
+/// c = κM(K + 4G/3)/(K_u + 4G/3), with K_u = K + α²M (Detournay & Cheng 1993, §5).
+pub fn mandel_constants(
+    k_drained: f64,
+    g: f64,
+    alpha: f64,
+    m: f64,
+    mobility: f64,
+) -> (f64, f64, f64, f64) {
+    let ku = k_drained + alpha * alpha * m;
+    let b = alpha * m / ku;
+    let nu = (3.0 * k_drained - 2.0 * g) / (2.0 * (3.0 * k_drained + g));
+    let nu_u = (3.0 * ku - 2.0 * g) / (2.0 * (3.0 * ku + g));
+    let c = mobility * m * (k_drained + 4.0 * g / 3.0) / (ku + 4.0 * g / 3.0);
+    (b, nu, nu_u, c)
+}
+
+/// The first `n` positive roots of tan α = ((1 − ν)/(ν_u − ν)) α, one in each (jπ, jπ + π/2).
+pub fn mandel_roots(nu: f64, nu_u: f64, n: usize) -> Vec<f64> {
+    use std::f64::consts::PI;
+    let c = (1.0 - nu) / (nu_u - nu);
+    (0..n)
+        .map(|j| {
+            let (mut lo, mut hi) = (j as f64 * PI + 1e-12, j as f64 * PI + PI / 2.0 - 1e-12);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid.tan() - c * mid < 0.0 {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            0.5 * (lo + hi)
+        })
+        .filter(|&a| a > 1e-6)
+        .collect()
+}
+
+/// Pore pressure of Mandel's problem at distance x from the centre of a specimen of half-width a
+/// under a force F per unit length on its half-width (2F in all), time t after the sudden load:
+/// p = (2FB(1+ν_u)/3a) Σ sin α_n/(α_n − sin α_n cos α_n) (cos(α_n x/a) − cos α_n) exp(−α_n² c t/a²)
+/// (Mandel 1953; Abousleiman et al. 1996, eq. 21). `roots` from [`mandel_roots`].
+pub fn mandel_pressure(
+    x: f64,
+    t: f64,
+    a: f64,
+    force: f64,
+    b: f64,
+    nu_u: f64,
+    c: f64,
+    roots: &[f64],
+) -> f64 {
+    let mut sum = 0.0;
+    for &r in roots {
+        let (s, co) = (r.sin(), r.cos());
+        sum += s / (r - s * co) * ((r * x / a).cos() - co) * (-r * r * c * t / (a * a)).exp();
+    }
+    2.0 * force * b * (1.0 + nu_u) / (3.0 * a) * sum
+}
+
 /// Steady radial (Thiem) flow between a well of radius `rw` held at `pw` and a circle of radius
 /// `ro` held at `po`: p(r) = pw + (po − pw) ln(r/rw)/ln(ro/rw) (Thiem, 1906; e.g. Bear, Dynamics of
 /// Fluids in Porous Media, §8.2).
@@ -251,6 +313,25 @@ mod tests {
             .sum::<f64>()
             / n as f64;
         assert!((avg - terzaghi_mean_pressure(0.2, h, cv, p0)).abs() < 1e-5 * p0);
+    }
+
+    #[test]
+    fn mandel_starts_uniform_and_shows_the_mandel_cryer_rise() {
+        let (k, g) = (5.556e7, 4.167e7);
+        let (b, nu, nu_u, c) = mandel_constants(k, g, 1.0, 1.0 / 3e-9, 6e-8);
+        assert!((nu - 0.2).abs() < 1e-3 && nu_u > nu && b > 0.0 && b < 1.0);
+        // the classical form of c agrees: 2κB²G(1−ν)(1+ν_u)²/(9(1−ν_u)(ν_u−ν))
+        let c2 = 2.0 * 6e-8 * b * b * g * (1.0 - nu) * (1.0 + nu_u).powi(2)
+            / (9.0 * (1.0 - nu_u) * (nu_u - nu));
+        assert!((c / c2 - 1.0).abs() < 1e-9, "{c} vs {c2}");
+        let roots = mandel_roots(nu, nu_u, 400);
+        let p0 = 1e5 * b * (1.0 + nu_u) / 3.0;
+        // just after loading: uniform p0 away from the drained edge
+        let early = mandel_pressure(0.3, 1e-7, 1.0, 1e5, b, nu_u, c, &roots);
+        assert!((early / p0 - 1.0).abs() < 1e-2, "{early} vs {p0}");
+        // Mandel–Cryer: the centre pressure first rises above p0
+        let centre = mandel_pressure(0.0, 0.01, 1.0, 1e5, b, nu_u, c, &roots);
+        assert!(centre > p0, "{centre} vs {p0}");
     }
 
     #[test]

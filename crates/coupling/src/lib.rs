@@ -108,6 +108,8 @@ pub struct MechanicsConfig {
     /// Constraints on every node of a region (index into `TetMesh::regions`), e.g. a block driven
     /// as a rigid platen; their `nodes` are filled in by the model.
     pub region_constraints: Vec<(u32, Constraint)>,
+    /// Force-controlled rigid platens (on mesh vertices, carried to split nodes like constraints).
+    pub platens: Vec<hfdem_mech::Platen>,
     pub face_loads: Vec<FaceLoad>,
     pub gravity: Option<[f64; 3]>,
     /// Safety factor on the computed stable step, in (0, 1].
@@ -124,6 +126,7 @@ impl MechanicsConfig {
             damping: Damping::None,
             constraints: Vec::new(),
             region_constraints: Vec::new(),
+            platens: Vec::new(),
             face_loads: Vec::new(),
             gravity: None,
             dt_factor: 0.5,
@@ -227,6 +230,7 @@ impl Model {
         }
         let mut modules = vec!["mechanics"];
         let mut overstressed = 0usize;
+        let mut platens = m.platens;
         let (nodes, tet_nodes, fdem, joints, constraints, face_loads) = match &cfg.joints {
             None => (
                 mesh.vertices.clone(),
@@ -299,6 +303,23 @@ impl Model {
                 }
                 let (constraints, face_loads) =
                     carry_boundaries(&mesh, &topo, &fdem, m.constraints, m.face_loads)?;
+                // platens hold every split node of their vertices, like constraints
+                let as_constraints = platens
+                    .iter()
+                    .map(|p| Constraint {
+                        name: p.name.clone(),
+                        nodes: p.nodes.clone(),
+                        axes: [false; 3],
+                        velocity: [0.0; 3],
+                        gradient: None,
+                        amplitude: p.amplitude.clone(),
+                    })
+                    .collect();
+                let (carried, _) =
+                    carry_boundaries(&mesh, &topo, &fdem, as_constraints, Vec::new())?;
+                for (p, c) in platens.iter_mut().zip(carried) {
+                    p.nodes = c.nodes;
+                }
                 modules.push("joints");
                 (
                     fdem.nodes.clone(),
@@ -371,7 +392,8 @@ impl Model {
             constraints,
             face_loads,
             m.gravity,
-        );
+        )
+        .with_platens(platens);
         let mut warnings = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
         if overstressed > 0 {
             warnings.push(format!(

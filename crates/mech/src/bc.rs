@@ -100,6 +100,18 @@ impl Constraint {
     }
 }
 
+/// A rigid frictionless platen: the nodes of a surface move together along `axis` (and freely
+/// across it), pushed by a total `force` (N, along +axis) scaled by `amplitude`. The platen's own
+/// motion follows from the nodal forces and masses (a force-controlled rigid plate).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Platen {
+    pub name: String,
+    pub nodes: Vec<u32>,
+    pub axis: usize,
+    pub force: f64,
+    pub amplitude: Amplitude,
+}
+
 /// What a face load applies.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FaceLoadKind {

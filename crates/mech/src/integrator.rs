@@ -1,6 +1,6 @@
 //! Damping and the central-difference integrator (seed eq. 1: M ẍ + C ẋ = F).
 
-use crate::{Constraint, ElasticTets, FaceLoad, NodalState};
+use crate::{Constraint, ElasticTets, FaceLoad, NodalState, Platen};
 
 /// Damping C = diag(c_i) with c_i = α_i m_i (mass proportional; seed eq. 2, C = μI per node).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -90,8 +90,14 @@ pub struct Integrator {
     /// Reaction force of each constraint in the last step (N), summed over its nodes.
     pub reactions: Vec<[f64; 3]>,
     external: Vec<[f64; 3]>,
-    /// Per node, per axis: index of the constraint that prescribes it.
+    /// Per node, per axis: index of the constraint that prescribes it (constraints first, then
+    /// platens).
     prescribed: Vec<[u32; 3]>,
+    /// Force-controlled rigid platens and their velocity along their axis (m/s).
+    pub platens: Vec<Platen>,
+    platen_velocity: Vec<f64>,
+    /// Position of each platen along its axis relative to the start (m).
+    pub platen_displacement: Vec<f64>,
 }
 
 const FREE: u32 = u32::MAX;
@@ -128,7 +134,25 @@ impl Integrator {
             energy: EnergyLedger::default(),
             external: vec![[0.0; 3]; nodes],
             prescribed,
+            platens: Vec::new(),
+            platen_velocity: Vec::new(),
+            platen_displacement: Vec::new(),
         }
+    }
+
+    /// Adds force-controlled rigid platens (after the constraints; a node held by both follows the
+    /// platen on its axis).
+    pub fn with_platens(mut self, platens: Vec<Platen>) -> Integrator {
+        let base = self.constraints.len() as u32;
+        for (p, pl) in platens.iter().enumerate() {
+            for &i in &pl.nodes {
+                self.prescribed[i as usize][pl.axis] = base + p as u32;
+            }
+        }
+        self.platen_velocity = vec![0.0; platens.len()];
+        self.platen_displacement = vec![0.0; platens.len()];
+        self.platens = platens;
+        self
     }
 
     /// Adds face loads and gravity at the current time into `state.force` (and keeps them for the
@@ -161,6 +185,26 @@ impl Integrator {
     pub fn advance(&mut self, state: &mut NodalState) {
         let dt = self.dt;
         let t_mid = self.time + 0.5 * dt;
+        // Rigid platens: M_p v̇ + α M_p v = Σ f + F(t), one velocity along the axis for all nodes.
+        let mut platen_power = 0.0;
+        for (p, pl) in self.platens.iter().enumerate() {
+            let (mut mass, mut force, mut damp) = (0.0, 0.0, 0.0);
+            for &i in &pl.nodes {
+                let i = i as usize;
+                mass += state.mass[i];
+                force += state.force[i][pl.axis];
+                damp += self.damping[i] * state.mass[i];
+            }
+            let applied = pl.force * pl.amplitude.at(self.time);
+            let alpha = if mass > 0.0 { damp / mass } else { 0.0 };
+            let v_old = self.platen_velocity[p];
+            let v_new = ((1.0 - 0.5 * alpha * dt) * v_old + dt * (force + applied) / mass)
+                / (1.0 + 0.5 * alpha * dt);
+            platen_power += applied * 0.5 * (v_old + v_new);
+            self.platen_velocity[p] = v_new;
+            self.platen_displacement[p] += dt * v_new;
+        }
+        let n_constraints = self.constraints.len() as u32;
         self.reactions.iter_mut().for_each(|r| *r = [0.0; 3]);
         let mut ext_power = 0.0;
         let mut damp_power = 0.0;
@@ -179,6 +223,13 @@ impl Integrator {
                         / (1.0 + 0.5 * alpha * dt);
                     ext_power += self.external[i][k] * 0.5 * (v_old[k] + v_new[k]);
                 } else {
+                    if c >= n_constraints {
+                        // on a platen: its velocity along the axis (the platen does the work)
+                        v_new[k] = self.platen_velocity[(c - n_constraints) as usize];
+                        let vm = 0.5 * (v_old[k] + v_new[k]);
+                        damp_power += alpha * m * vm * vm;
+                        continue;
+                    }
                     let v = match held {
                         Some((hc, v)) if hc == c => v,
                         _ => {
@@ -205,7 +256,7 @@ impl Integrator {
                 x[k] += dt * v_new[k];
             }
         }
-        self.energy.external_work += dt * ext_power;
+        self.energy.external_work += dt * (ext_power + platen_power);
         self.energy.damping_dissipation += dt * damp_power;
         self.time += dt;
         self.steps += 1;

@@ -36,7 +36,7 @@ mod integrator;
 mod material;
 mod state;
 
-pub use bc::{Amplitude, Constraint, FaceLoad, FaceLoadKind};
+pub use bc::{Amplitude, Constraint, FaceLoad, FaceLoadKind, Platen};
 pub use element::{ElasticTets, StrainMeasure, stable_time_step};
 pub use integrator::{Damping, EnergyLedger, Integrator};
 pub use material::Material;

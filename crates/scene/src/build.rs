@@ -4,7 +4,9 @@ use std::path::Path;
 
 use hfdem_coupling::{JointsConfig, MechanicsConfig, ModelConfig, PreExisting, SeepageConfig};
 use hfdem_joint::JointLaw;
-use hfdem_mech::{Amplitude, Constraint, Damping, FaceLoad, FaceLoadKind, Material, StrainMeasure};
+use hfdem_mech::{
+    Amplitude, Constraint, Damping, FaceLoad, FaceLoadKind, Material, Platen, StrainMeasure,
+};
 use hfdem_mesh::generate::{BoxSpec, Focus, Grading, Layer, box_mesh};
 use hfdem_mesh::{TetMesh, Topology};
 
@@ -480,6 +482,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
     let mut constraints = Vec::new();
     let mut face_loads = Vec::new();
     let mut region_constraints = Vec::new();
+    let mut platens = Vec::new();
     for b in &scene.boundary {
         let on = b.on();
         let unknown = || {
@@ -552,6 +555,29 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                 gradient: *gradient,
                 amplitude: amplitude(a),
             }),
+            Boundary::Platen {
+                axis,
+                force,
+                amplitude: a,
+                ..
+            } => {
+                if region.is_some() {
+                    return Err(invalid(
+                        path,
+                        text,
+                        &format!("\"{on}\""),
+                        format!("{on:?} is a region: a platen acts on a surface"),
+                    ));
+                }
+                platens.push(Platen {
+                    name: on.to_string(),
+                    nodes: nodes.clone(),
+                    axis: axis.index(),
+                    force: *force,
+                    amplitude: amplitude(a),
+                });
+                None
+            }
             Boundary::Traction { .. } | Boundary::Pressure { .. } if region.is_some() => {
                 return Err(invalid(
                     path,
@@ -612,6 +638,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             damping,
             constraints,
             region_constraints,
+            platens,
             face_loads,
             gravity: scene.gravity,
             dt_factor: scene.time.safety.0,

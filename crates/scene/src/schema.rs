@@ -359,6 +359,15 @@ pub enum Boundary {
         #[serde(default)]
         amplitude: AmplitudeSpec,
     },
+    /// A rigid frictionless platen on the surface: its nodes move together along `axis` ("x", "y"
+    /// or "z"), pushed by the total `force` (N, along +axis), free across it.
+    Platen {
+        on: String,
+        axis: Axis,
+        force: f64,
+        #[serde(default)]
+        amplitude: AmplitudeSpec,
+    },
     /// A normal pressure (Pa, positive pushes into the body), following the deformed surface.
     Pressure {
         on: String,
@@ -374,6 +383,7 @@ impl Boundary {
             Boundary::Fixed { on, .. }
             | Boundary::Velocity { on, .. }
             | Boundary::Traction { on, .. }
+            | Boundary::Platen { on, .. }
             | Boundary::Pressure { on, .. } => on,
         }
     }
