@@ -887,8 +887,15 @@ fn joint_check(
             let mobility = md.permeability[0] / sp.fluid.viscosity.0;
             let (b, nu, nu_u, c) =
                 hfdem::analytic::mandel_constants(kd, g, alpha, 1.0 / storage, mobility);
-            let roots = hfdem::analytic::mandel_roots(nu, nu_u, 400);
-            let p0 = force * b * (1.0 + nu_u) / (3.0 * a);
+            let mandel = hfdem::analytic::Mandel {
+                a: *a,
+                force: *force,
+                b,
+                nu_u,
+                c,
+                roots: hfdem::analytic::mandel_roots(nu, nu_u, 400),
+            };
+            let p0 = mandel.initial_pressure();
             let centre = (0..model.mesh.vertices.len())
                 .min_by(|&i, &j| {
                     let d = |v: usize| {
@@ -908,8 +915,7 @@ fn joint_check(
                 let s = model.seepage.as_ref().context("seepage module")?;
                 let (mut e2, mut r2) = (0.0, 0.0);
                 for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
-                    let exact =
-                        hfdem::analytic::mandel_pressure(x[0], t, *a, *force, b, nu_u, c, &roots);
+                    let exact = mandel.pressure(x[0], t);
                     e2 += (p - exact).powi(2);
                     r2 += exact * exact;
                 }

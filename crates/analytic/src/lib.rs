@@ -181,26 +181,38 @@ pub fn mandel_roots(nu: f64, nu_u: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Pore pressure of Mandel's problem at distance x from the centre of a specimen of half-width a
-/// under a force F per unit length on its half-width (2F in all), time t after the sudden load:
-/// p = (2FB(1+ν_u)/3a) Σ sin α_n/(α_n − sin α_n cos α_n) (cos(α_n x/a) − cos α_n) exp(−α_n² c t/a²)
-/// (Mandel 1953; Abousleiman et al. 1996, eq. 21). `roots` from [`mandel_roots`].
-pub fn mandel_pressure(
-    x: f64,
-    t: f64,
-    a: f64,
-    force: f64,
-    b: f64,
-    nu_u: f64,
-    c: f64,
-    roots: &[f64],
-) -> f64 {
-    let mut sum = 0.0;
-    for &r in roots {
-        let (s, co) = (r.sin(), r.cos());
-        sum += s / (r - s * co) * ((r * x / a).cos() - co) * (-r * r * c * t / (a * a)).exp();
+/// Mandel's problem for a specimen of half-width `a` (m) under a force `force` per unit length on
+/// its half-width (2F in all, N/m), with Skempton's `b`, the undrained Poisson ratio `nu_u`, the
+/// consolidation coefficient `c` (m²/s) and the roots of [`mandel_roots`].
+#[derive(Clone, Debug)]
+pub struct Mandel {
+    pub a: f64,
+    pub force: f64,
+    pub b: f64,
+    pub nu_u: f64,
+    pub c: f64,
+    pub roots: Vec<f64>,
+}
+
+impl Mandel {
+    /// The initial (undrained) pore pressure p₀ = FB(1+ν_u)/(3a).
+    pub fn initial_pressure(&self) -> f64 {
+        self.force * self.b * (1.0 + self.nu_u) / (3.0 * self.a)
     }
-    2.0 * force * b * (1.0 + nu_u) / (3.0 * a) * sum
+
+    /// Pore pressure at distance x from the centre, time t after the sudden load:
+    /// p = (2FB(1+ν_u)/3a) Σ sin α_n/(α_n − sin α_n cos α_n) (cos(α_n x/a) − cos α_n)
+    /// exp(−α_n² c t/a²) (Mandel 1953; Abousleiman et al. 1996, eq. 21).
+    pub fn pressure(&self, x: f64, t: f64) -> f64 {
+        let mut sum = 0.0;
+        for &r in &self.roots {
+            let (s, co) = (r.sin(), r.cos());
+            sum += s / (r - s * co)
+                * ((r * x / self.a).cos() - co)
+                * (-r * r * self.c * t / (self.a * self.a)).exp();
+        }
+        2.0 * self.initial_pressure() * sum
+    }
 }
 
 /// Steady radial (Thiem) flow between a well of radius `rw` held at `pw` and a circle of radius
@@ -324,13 +336,20 @@ mod tests {
         let c2 = 2.0 * 6e-8 * b * b * g * (1.0 - nu) * (1.0 + nu_u).powi(2)
             / (9.0 * (1.0 - nu_u) * (nu_u - nu));
         assert!((c / c2 - 1.0).abs() < 1e-9, "{c} vs {c2}");
-        let roots = mandel_roots(nu, nu_u, 400);
-        let p0 = 1e5 * b * (1.0 + nu_u) / 3.0;
+        let m = Mandel {
+            a: 1.0,
+            force: 1e5,
+            b,
+            nu_u,
+            c,
+            roots: mandel_roots(nu, nu_u, 400),
+        };
+        let p0 = m.initial_pressure();
         // just after loading: uniform p0 away from the drained edge
-        let early = mandel_pressure(0.3, 1e-7, 1.0, 1e5, b, nu_u, c, &roots);
+        let early = m.pressure(0.3, 1e-7);
         assert!((early / p0 - 1.0).abs() < 1e-2, "{early} vs {p0}");
         // Mandel–Cryer: the centre pressure first rises above p0
-        let centre = mandel_pressure(0.0, 0.01, 1.0, 1e5, b, nu_u, c, &roots);
+        let centre = m.pressure(0.0, 0.01);
         assert!(centre > p0, "{centre} vs {p0}");
     }
 
