@@ -184,3 +184,34 @@ fn stiff_water_in_a_tight_rock_runs_implicitly_and_explicitly() {
             .all(|v| v.is_finite() && *v >= -1e-6 && *v <= 1e6 * (1.0 + 1e-9))
     );
 }
+
+#[test]
+fn a_point_source_fills_a_closed_box_at_its_rate() {
+    let text = "Scene(
+        mesh: Box(cells: (4, 4, 4)),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        seepage: Seepage(
+            fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 1e8),
+            media: [Medium(region: \"*\", porosity: 0.1, permeability: (1e-15, 1e-15, 1e-15))],
+            boundary: [Source(at: (0.5, 0.5, 0.5), rate: 1e-9)],
+            dt: 10.0,
+        ),
+        time: Time(end: 1000),
+    )";
+    let m = run_to_end(text);
+    let b = m.seepage.as_ref().unwrap().solver.balance;
+    // closed box: everything injected is stored, 1e-9 m³/s × 1000 s
+    assert!(
+        (b.injected - 1e-6).abs() < 1e-12 * 1e-6,
+        "injected {}",
+        b.injected
+    );
+    assert!((b.stored - b.injected).abs() < 1e-10 * b.injected);
+    let e = prepare(
+        &text.replace("(0.5, 0.5, 0.5)", "(2.0, 0.5, 0.5)"),
+        Path::new("s.ron"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("outside the mesh"), "{e}");
+}

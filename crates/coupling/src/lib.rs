@@ -153,6 +153,8 @@ pub struct SeepageConfig {
     pub dt: Option<f64>,
     /// Biot coefficient α per tetrahedron (used when the solid is coupled).
     pub biot: Vec<f64>,
+    /// Point sources: (mesh vertex, m³/s; negative for a sink).
+    pub sources: Vec<(u32, f64)>,
 }
 
 /// The matrix-seepage module of a model.
@@ -414,6 +416,9 @@ impl Model {
                 }
                 for (faces, flux) in &sc.flux {
                     solver.add_flux_boundary(&mesh.vertices, faces, *flux);
+                }
+                for &(v, rate) in &sc.sources {
+                    solver.source[v as usize] += rate;
                 }
                 let stable = solver.stable_step();
                 if sc.rigid && sc.implicit && sc.dt.is_none() {

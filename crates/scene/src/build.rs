@@ -339,9 +339,29 @@ fn seepage_config(
         .map(|&r| region_medium[r as usize].1)
         .collect();
     let (mut pressure, mut flux) = (Vec::new(), Vec::new());
+    let mut sources = Vec::new();
     for b in &sp.boundary {
         let on = match b {
             SeepageBoundary::Pressure { on, .. } | SeepageBoundary::Flux { on, .. } => on,
+            SeepageBoundary::Source { at, rate } => {
+                let d = |v: &[f64; 3]| (0..3).map(|k| (v[k] - at[k]).powi(2)).sum::<f64>();
+                let (lo, hi) = mesh.bounding_box();
+                if (0..3).any(|k| at[k] < lo[k] || at[k] > hi[k]) {
+                    return Err(invalid(
+                        path,
+                        text,
+                        "Source",
+                        format!(
+                            "seepage source at {at:?} is outside the mesh (bounds {lo:?} .. {hi:?})"
+                        ),
+                    ));
+                }
+                let v = (0..mesh.vertices.len())
+                    .min_by(|&i, &j| d(&mesh.vertices[i]).total_cmp(&d(&mesh.vertices[j])))
+                    .unwrap_or(0);
+                sources.push((v as u32, *rate));
+                continue;
+            }
         };
         let faces = surface_faces(mesh, topo, on)
             .filter(|f| !f.is_empty())
@@ -370,6 +390,7 @@ fn seepage_config(
                 pressure.push((on.clone(), v, *value, amplitude(a)));
             }
             SeepageBoundary::Flux { value, .. } => flux.push((faces, *value)),
+            SeepageBoundary::Source { .. } => {}
         }
     }
     let rho = sp.fluid.density.0;
@@ -383,6 +404,7 @@ fn seepage_config(
         rigid: sp.solid == SolidMode::Rigid,
         dt: sp.dt.map(|d| d.0),
         biot,
+        sources,
     })
 }
 

@@ -460,6 +460,8 @@ pub enum SeepageBoundary {
     },
     /// Prescribed inflow (m/s, positive into the body).
     Flux { on: String, value: f64 },
+    /// A point source (m³/s, positive injects; negative is a sink) at the vertex nearest `at` (m).
+    Source { at: [f64; 3], rate: f64 },
 }
 
 /// Time integration of the seepage.
