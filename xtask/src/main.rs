@@ -597,30 +597,22 @@ fn joint_check(
                     .max_by(|&a, &b| h[a][k].total_cmp(&h[b][k]))
                     .unwrap_or(0)
             };
-            match mode {
-                DriveMode::Opening => {
-                    let peak = argmax(2);
-                    metrics.insert(
-                        "energy_rel".into(),
-                        (work(peak) - law.g_i()).abs() / law.g_i(),
-                    );
-                    metrics.insert(
-                        "peak_rel".into(),
-                        (h[peak][2] - law.tensile_strength()).abs() / law.tensile_strength(),
-                    );
-                }
-                DriveMode::Slip => {
-                    let peak = argmax(3);
-                    metrics.insert(
-                        "energy_rel".into(),
-                        (work(peak) - law.g_ii()).abs() / law.g_ii(),
-                    );
+            // pure modes: the softening branch from the peak dissipates G, the peak is the strength
+            let pure = match mode {
+                DriveMode::Opening => Some((2, law.g_i(), law.tensile_strength())),
+                DriveMode::Slip => Some((3, law.g_ii(), law.cohesion())),
+                DriveMode::Mixed => None,
+            };
+            match pure {
+                Some((column, energy, strength)) => {
+                    let peak = argmax(column);
+                    metrics.insert("energy_rel".into(), (work(peak) - energy).abs() / energy);
                     metrics.insert(
                         "peak_rel".into(),
-                        (h[peak][3] - law.cohesion()).abs() / law.cohesion(),
+                        (h[peak][column] - strength).abs() / strength,
                     );
                 }
-                DriveMode::Mixed => {
+                None => {
                     // The law's own work along the measured path, from an undamaged point.
                     let mut st = hfdem::joint::PointState::default();
                     let hj = model.joints.as_ref().map(|j| j.joints[0].h).unwrap_or(1.0);
@@ -706,10 +698,7 @@ fn joint_check(
         Check::SeepColumn { length } => {
             let sp = scene.seepage.as_ref().context("seep case needs seepage")?;
             let m = &sp.media[0];
-            let phi = m.porosity.0;
-            let alpha = m.biot.map_or(1.0, |a| a.0);
-            let storage = phi / sp.fluid.bulk_modulus.0
-                + m.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0);
+            let (_, storage) = biot_storage(sp);
             let c = m.permeability[0] / (sp.fluid.viscosity.0 * storage);
             let p0 = sp
                 .boundary
@@ -815,10 +804,7 @@ fn joint_check(
         } => {
             let sp = scene.seepage.as_ref().context("terzaghi needs seepage")?;
             let md = &sp.media[0];
-            let phi = md.porosity.0;
-            let alpha = md.biot.map_or(1.0, |a| a.0);
-            let storage = phi / sp.fluid.bulk_modulus.0
-                + md.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0);
+            let (alpha, storage) = biot_storage(sp);
             let mat = &scene.materials[0];
             let (lame_l, lame_g) = hfdem::analytic::lame(mat.young.0, mat.poisson.0);
             let kv = lame_l + 2.0 * lame_g; // oedometric modulus
@@ -877,10 +863,7 @@ fn joint_check(
         } => {
             let sp = scene.seepage.as_ref().context("mandel needs seepage")?;
             let md = &sp.media[0];
-            let phi = md.porosity.0;
-            let alpha = md.biot.map_or(1.0, |a| a.0);
-            let storage = phi / sp.fluid.bulk_modulus.0
-                + md.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0);
+            let (alpha, storage) = biot_storage(sp);
             let mat = &scene.materials[0];
             let (lam, g) = hfdem::analytic::lame(mat.young.0, mat.poisson.0);
             let kd = lam + 2.0 * g / 3.0;
@@ -1057,4 +1040,16 @@ fn mean_shortest_edge(mesh: &hfdem::mesh::TetMesh) -> f64 {
         })
         .sum();
     total / mesh.tets.len().max(1) as f64
+}
+
+/// The Biot coefficient and the storage S = φ/K_f + (α − φ)/K_s of the first medium of a scene,
+/// computed from the scene itself (independently of the model) for the closed forms.
+fn biot_storage(sp: &hfdem::scene::SeepageSpec) -> (f64, f64) {
+    let m = &sp.media[0];
+    let phi = m.porosity.0;
+    let alpha = m.biot.map_or(1.0, |a| a.0);
+    (
+        alpha,
+        phi / sp.fluid.bulk_modulus.0 + m.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0),
+    )
 }
