@@ -43,6 +43,8 @@ pub struct RunSummary {
     pub broken_joints: usize,
     pub break_events: usize,
     pub joint_work: f64,
+    /// Fluid mass balance of the seepage, when the model has it.
+    pub fluid: Option<hfdem_porous::MassBalance>,
     pub kinetic_energy: f64,
     pub strain_energy: f64,
     pub external_work: f64,
@@ -70,6 +72,16 @@ impl std::fmt::Display for RunSummary {
             self.joint_work,
             self.external_work
         )?;
+        if let Some(b) = &self.fluid {
+            writeln!(
+                f,
+                "fluid:    stored {:.4e} m³, injected {:.4e} m³, through held boundaries {:.4e} m³ (balance error {:.1e})",
+                b.stored,
+                b.injected,
+                b.boundary,
+                b.relative_error()
+            )?;
+        }
         if self.joints > 0 {
             writeln!(
                 f,
@@ -305,6 +317,7 @@ impl Runner {
             broken_joints: m.joints.as_ref().map_or(0, |j| j.broken_count()),
             break_events: m.joints.as_ref().map_or(0, |j| j.events.len()),
             joint_work: m.joint_work(),
+            fluid: m.seepage.as_ref().map(|s| s.solver.balance),
             nodes: m.state.len(),
             kinetic_energy: m.kinetic_energy(),
             strain_energy: m.strain_energy(),
