@@ -713,13 +713,11 @@ fn joint_check(
             }
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let s = model.seepage.as_ref().context("seepage module")?;
-            let (mut e2, mut r2) = (0.0, 0.0);
-            for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
-                let exact = hfdem::analytic::seepage_column(x[0], model.time(), *length, c, p0);
-                e2 += (p - exact).powi(2);
-                r2 += exact * exact;
-            }
-            metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
+            let t = model.time();
+            let err = pressure_l2_rel(&model.mesh.vertices, &s.solver.pressure, 0.0, |x| {
+                hfdem::analytic::seepage_column(x[0], t, *length, c, p0)
+            });
+            metrics.insert("pressure_l2_rel".into(), err);
             metrics.insert("mass_balance_rel".into(), s.solver.balance.relative_error());
         }
         Check::Thiem {
@@ -744,14 +742,11 @@ fn joint_check(
             }
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let s = model.seepage.as_ref().context("seepage module")?;
-            let (mut e2, mut r2) = (0.0, 0.0);
-            for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
+            let err = pressure_l2_rel(&model.mesh.vertices, &s.solver.pressure, po, |x| {
                 let r = (x[0] * x[0] + x[1] * x[1]).sqrt();
-                let exact = hfdem::analytic::thiem_pressure(r, *well_radius, *outer_radius, pw, po);
-                e2 += (p - exact).powi(2);
-                r2 += (exact - po).powi(2);
-            }
-            metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
+                hfdem::analytic::thiem_pressure(r, *well_radius, *outer_radius, pw, po)
+            });
+            metrics.insert("pressure_l2_rel".into(), err);
         }
         Check::Aniso { rate } => {
             let sp = scene.seepage.as_ref().context("aniso needs seepage")?;
@@ -788,13 +783,10 @@ fn joint_check(
             }
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let s = model.seepage.as_ref().context("seepage module")?;
-            let (mut e2, mut r2) = (0.0, 0.0);
-            for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
-                let exact = hfdem::analytic::anisotropic_point_source(rel(x), k, mu, *rate);
-                e2 += (p - exact).powi(2);
-                r2 += exact * exact;
-            }
-            metrics.insert("pressure_l2_rel".into(), (e2 / r2).sqrt());
+            let err = pressure_l2_rel(&model.mesh.vertices, &s.solver.pressure, 0.0, |x| {
+                hfdem::analytic::anisotropic_point_source(rel(x), k, mu, *rate)
+            });
+            metrics.insert("pressure_l2_rel".into(), err);
         }
         Check::Terzaghi {
             top,
@@ -836,13 +828,10 @@ fn joint_check(
                 model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
                 let t = model.time() - 0.5 * ramp;
                 let s = model.seepage.as_ref().context("seepage module")?;
-                let (mut e2, mut r2) = (0.0, 0.0);
-                for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
-                    let exact = hfdem::analytic::terzaghi_pressure(hi[2] - x[2], t, h, cv, p0);
-                    e2 += (p - exact).powi(2);
-                    r2 += exact * exact;
-                }
-                worst_p = worst_p.max((e2 / r2).sqrt());
+                let err = pressure_l2_rel(&model.mesh.vertices, &s.solver.pressure, 0.0, |x| {
+                    hfdem::analytic::terzaghi_pressure(hi[2] - x[2], t, h, cv, p0)
+                });
+                worst_p = worst_p.max(err);
                 let pm = hfdem::analytic::terzaghi_mean_pressure(t, h, cv, p0);
                 let settle_exact = -(load - alpha * pm) * h / kv;
                 let settle = top_nodes
@@ -896,13 +885,10 @@ fn joint_check(
                 model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
                 let t = model.time() - 0.5 * ramp;
                 let s = model.seepage.as_ref().context("seepage module")?;
-                let (mut e2, mut r2) = (0.0, 0.0);
-                for (x, p) in model.mesh.vertices.iter().zip(&s.solver.pressure) {
-                    let exact = mandel.pressure(x[0], t);
-                    e2 += (p - exact).powi(2);
-                    r2 += exact * exact;
-                }
-                worst = worst.max((e2 / r2).sqrt());
+                let err = pressure_l2_rel(&model.mesh.vertices, &s.solver.pressure, 0.0, |x| {
+                    mandel.pressure(x[0], t)
+                });
+                worst = worst.max(err);
                 // the Mandel–Cryer effect: at the first time the centre is above p₀
                 cryer.get_or_insert(s.solver.pressure[centre] > p0);
             }
@@ -1052,4 +1038,22 @@ fn biot_storage(sp: &hfdem::scene::SeepageSpec) -> (f64, f64) {
         alpha,
         phi / sp.fluid.bulk_modulus.0 + m.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0),
     )
+}
+
+/// Relative L2 error over the vertices of a pressure field against a closed form:
+/// ‖p − p_exact‖ / ‖p_exact − reference‖ (`reference` the level the norm is taken from, e.g. a
+/// held outer pressure).
+fn pressure_l2_rel(
+    vertices: &[[f64; 3]],
+    pressure: &[f64],
+    reference: f64,
+    exact: impl Fn(&[f64; 3]) -> f64,
+) -> f64 {
+    let (mut e2, mut r2) = (0.0, 0.0);
+    for (x, p) in vertices.iter().zip(pressure) {
+        let q = exact(x);
+        e2 += (p - q).powi(2);
+        r2 += (q - reference).powi(2);
+    }
+    (e2 / r2).sqrt()
 }
