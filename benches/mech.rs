@@ -59,6 +59,7 @@ fn build(jointed: bool) -> Model {
             mechanics: mech,
             joints,
             seepage: None,
+            fracture: None,
         },
     )
     .expect("model")

@@ -45,6 +45,11 @@ pub struct RunSummary {
     pub joint_work: f64,
     /// Fluid mass balance of the seepage, when the model has it.
     pub fluid: Option<hfdem_porous::MassBalance>,
+    /// The fracture fluid: (injected m³, fracture volume m³, wetted area m², leak-off m³, network
+    /// faces), when the model has fracture flow.
+    pub fracture: Option<(f64, f64, f64, f64, usize)>,
+    /// The fluid balance of the whole model (fracture and matrix), when it has a fluid.
+    pub fluid_total: Option<hfdem_coupling::FluidBalance>,
     pub kinetic_energy: f64,
     pub strain_energy: f64,
     pub external_work: f64,
@@ -79,6 +84,19 @@ impl std::fmt::Display for RunSummary {
                 b.stored,
                 b.injected,
                 b.boundary,
+                b.relative_error()
+            )?;
+        }
+        if let Some((inj, vol, area, leak, faces)) = self.fracture {
+            writeln!(
+                f,
+                "fracture: {faces} faces in the network, injected {inj:.4e} m³, fracture volume {vol:.4e} m³, wetted area {area:.4e} m², leak-off {leak:.4e} m³"
+            )?;
+        }
+        if let Some(b) = &self.fluid_total {
+            writeln!(
+                f,
+                "balance:  fluid of the whole model conserved to {:.1e} (relative)",
                 b.relative_error()
             )?;
         }
@@ -184,6 +202,14 @@ impl Runner {
             "fluid_injected",
             "fluid_boundary_inflow",
             "fluid_balance_rel",
+            "injection_pressure",
+            "injected_volume",
+            "fracture_volume",
+            "wetted_area",
+            "leakoff_volume",
+            "leakoff_rate",
+            "network_faces",
+            "total_balance_rel",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -235,6 +261,19 @@ impl Runner {
                 .map(|s| s.solver.balance)
                 .unwrap_or_default();
             row.extend_from_slice(&[b.stored, b.injected, b.boundary, b.relative_error()]);
+            match &m.fracture {
+                Some(f) => row.extend_from_slice(&[
+                    f.injection_pressure(),
+                    f.injected_volume(),
+                    f.flow.fracture_volume(),
+                    f.flow.wetted_area(),
+                    f.flow.balance.leaked,
+                    f.leak_rate,
+                    f.flow.face_count() as f64,
+                ]),
+                None => row.extend_from_slice(&[f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            }
+            row.push(m.fluid_balance().map_or(0.0, |b| b.relative_error()));
             for r in &m.integrator.reactions {
                 row.extend_from_slice(r);
             }
@@ -318,6 +357,16 @@ impl Runner {
             break_events: m.joints.as_ref().map_or(0, |j| j.events.len()),
             joint_work: m.joint_work(),
             fluid: m.seepage.as_ref().map(|s| s.solver.balance),
+            fracture: m.fracture.as_ref().map(|f| {
+                (
+                    f.injected_volume(),
+                    f.flow.fracture_volume(),
+                    f.flow.wetted_area(),
+                    f.flow.balance.leaked,
+                    f.flow.face_count(),
+                )
+            }),
+            fluid_total: m.fluid_balance(),
             nodes: m.state.len(),
             kinetic_energy: m.kinetic_energy(),
             strain_energy: m.strain_energy(),
@@ -405,7 +454,8 @@ pub fn events_csv(events: &[hfdem_joint::BreakEvent]) -> String {
 /// The crack surfaces of a model: every joint that is damaged or broken, as a triangle on its
 /// mid-surface (reference points with the mid-surface displacement), with damage, broken flag,
 /// mean normal opening and slip, mode (0 intact, 1 I, 2 II, 3 mixed), break time and initial
-/// aperture per cell. Returns the points and triangles the grid borrows, and the grid's arrays.
+/// aperture per cell; with fracture flow also the fluid pressure and saturation per point and the
+/// hydraulic aperture and fluid flux (m²/s, volume per time per width) per cell. Returns the points and triangles the grid borrows, and the grid's arrays.
 pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
     let empty = || Grid {
         points: &[],
@@ -419,6 +469,29 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
     let (mut points, mut tris, mut disp) = (Vec::new(), Vec::new(), Vec::new());
     let (mut damage, mut broken, mut opening, mut slip, mut mode, mut time, mut aperture) =
         (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    // fracture-flow fields of the network faces, by joint
+    let flow_of: std::collections::HashMap<u32, (f64, [f64; 3])> = m
+        .fracture
+        .as_ref()
+        .map(|f| {
+            f.flow
+                .face_fields(|j| {
+                    let jt = &set.joints[j as usize];
+                    std::array::from_fn(|i| {
+                        let (a, b) = (
+                            m.state.position[jt.a[i] as usize],
+                            m.state.position[jt.b[i] as usize],
+                        );
+                        std::array::from_fn(|k| 0.5 * (a[k] + b[k]))
+                    })
+                })
+                .into_iter()
+                .map(|(j, _, a, q)| (j, (a, q)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let saturation = m.fracture.as_ref().map(|f| f.flow.saturation());
+    let (mut fluid_p, mut fluid_s, mut hyd, mut flux) = (vec![], vec![], vec![], vec![]);
     let mode_of: std::collections::HashMap<u32, i32> = set
         .events
         .iter()
@@ -447,6 +520,24 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
             ]);
         }
         tris.push([base, base + 1, base + 2]);
+        if let (Some(f), Some(fd), Some(sat)) = (&m.fracture, &m.fdem, &saturation) {
+            for i in 0..3 {
+                let v = fd.node_vertex[joint.a[i] as usize];
+                match f.flow.dof(v) {
+                    Some(dof) => {
+                        fluid_p.push(f.flow.pressure[dof as usize]);
+                        fluid_s.push(sat[dof as usize]);
+                    }
+                    None => {
+                        fluid_p.push(0.0);
+                        fluid_s.push(0.0);
+                    }
+                }
+            }
+            let (a, q) = flow_of.get(&(j as u32)).copied().unwrap_or((0.0, [0.0; 3]));
+            hyd.push(a);
+            flux.extend_from_slice(&q);
+        }
         damage.push(d);
         broken.push(i32::from(set.broken[j]));
         opening.push(pts.iter().map(|p| p.opening).sum::<f64>() / 3.0);
@@ -462,17 +553,27 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
         time.push(set.break_time[j]);
         aperture.push(set.aperture0[j]);
     }
+    let mut point_data = vec![DataArray::f64("displacement", 3, disp)];
+    let mut flow_cells = Vec::new();
+    if m.fracture.is_some() {
+        point_data.push(DataArray::f64("fluid_pressure", 1, fluid_p));
+        point_data.push(DataArray::f64("saturation", 1, fluid_s));
+        flow_cells.push(DataArray::f64("hydraulic_aperture", 1, hyd));
+        flow_cells.push(DataArray::f64("fluid_flux", 3, flux));
+    }
+    let mut cell_data = vec![
+        DataArray::f64("damage", 1, damage),
+        DataArray::i32("broken", 1, broken),
+        DataArray::f64("opening", 1, opening),
+        DataArray::f64("slip", 1, slip),
+        DataArray::i32("mode", 1, mode),
+        DataArray::f64("break_time", 1, time),
+        DataArray::f64("initial_aperture", 1, aperture),
+    ];
+    cell_data.extend(flow_cells);
     let grid = Grid {
-        point_data: vec![DataArray::f64("displacement", 3, disp)],
-        cell_data: vec![
-            DataArray::f64("damage", 1, damage),
-            DataArray::i32("broken", 1, broken),
-            DataArray::f64("opening", 1, opening),
-            DataArray::f64("slip", 1, slip),
-            DataArray::i32("mode", 1, mode),
-            DataArray::f64("break_time", 1, time),
-            DataArray::f64("initial_aperture", 1, aperture),
-        ],
+        point_data,
+        cell_data,
         ..empty()
     };
     (points, tris, grid)

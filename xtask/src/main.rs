@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use hfdem::coupling::Model;
-use hfdem::scene::{AmplitudeSpec, Boundary, MeshSource, Scene, Strain};
+use hfdem::scene::{AmplitudeSpec, Boundary, MeshSource, PreExistingSpec, Scene, Strain};
 use serde::{Deserialize, Serialize};
 
 /// A verification case file.
@@ -108,6 +108,15 @@ enum Check {
     /// A pre-broken interface under a normal pressure, sheared along x; the friction is the force
     /// of the joints on the `held` block.
     ShearSlide { held: String, normal_stress: f64 },
+    /// Steady flow in a rigid fracture of `length` × `width` between held edges at x = 0 and
+    /// x = `length`: the inflow against the cubic law and the pressure against the linear profile.
+    Plates { length: f64, width: f64 },
+    /// A pressure step at x = 0 of a rigid fracture of `length` (no flow at the far end): L2
+    /// pressure error against the series solution.
+    PlatesTransient { length: f64 },
+    /// A fracture held at a pressure leaking into the matrix on both faces: the leak-off rate of
+    /// each step against the half-space solution, from time `from` (s) to the end.
+    Leakoff { from: f64 },
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -345,6 +354,91 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         | Check::Aniso { .. }
         | Check::Terzaghi { .. }
         | Check::Mandel { .. } => {}
+        Check::Plates { length, width } => {
+            let ff = scene
+                .fracture_flow
+                .as_ref()
+                .context("plates needs fracture_flow")?;
+            let fluid = ff.fluid.as_ref().context("plates needs a fracture fluid")?;
+            let (dp, a0) = (held_fracture_pressure(ff, "xmin")?, pre_aperture(&scene)?);
+            for _ in 0..steps {
+                model.step();
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let f = model.fracture.as_ref().context("fracture module")?;
+            let inlet: Vec<u32> = (0..model.mesh.vertices.len() as u32)
+                .filter(|&v| model.mesh.vertices[v as usize][0].abs() < 1e-9)
+                .collect();
+            let q = f.flow.held_inflow(&inlet);
+            let exact = hfdem::analytic::cubic_law_flux(a0, fluid.viscosity.0, dp, *length) * width;
+            metrics.insert("flux_rel".into(), (q / exact - 1.0).abs());
+            let (pv, xv) = fracture_profile(&model)?;
+            let err = pressure_l2_rel(&xv, &pv, 0.0, |x| dp * (1.0 - x[0] / length));
+            metrics.insert("pressure_l2_rel".into(), err);
+            metrics.insert("mass_balance_rel".into(), fluid_balance_rel(&model));
+        }
+        Check::PlatesTransient { length } => {
+            let ff = scene
+                .fracture_flow
+                .as_ref()
+                .context("plates needs fracture_flow")?;
+            let fluid = ff.fluid.as_ref().context("plates needs a fracture fluid")?;
+            let (p0, a0) = (held_fracture_pressure(ff, "xmin")?, pre_aperture(&scene)?);
+            let d =
+                hfdem::analytic::fracture_diffusivity(a0, fluid.bulk_modulus.0, fluid.viscosity.0);
+            for _ in 0..steps {
+                model.step();
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let t = model.time();
+            let (pv, xv) = fracture_profile(&model)?;
+            let err = pressure_l2_rel(&xv, &pv, 0.0, |x| {
+                hfdem::analytic::seepage_column(x[0], t, *length, d, p0)
+            });
+            metrics.insert("pressure_l2_rel".into(), err);
+            metrics.insert("mass_balance_rel".into(), fluid_balance_rel(&model));
+            let f = model.fracture.as_ref().context("fracture module")?;
+            metrics.insert("substeps_per_step".into(), f.substeps as f64 / steps as f64);
+        }
+        Check::Leakoff { from } => {
+            let ff = scene
+                .fracture_flow
+                .as_ref()
+                .context("leakoff needs fracture_flow")?;
+            let sp = scene.seepage.as_ref().context("leakoff needs seepage")?;
+            let dp = held_fracture_pressure(ff, "fractures")?;
+            let m = &sp.media[0];
+            let (_, storage) = biot_storage(sp);
+            let (k, mu) = (m.permeability[2], sp.fluid.viscosity.0);
+            let c = k / (mu * storage);
+            let area = {
+                let f = model.fracture.as_ref().context("fracture module")?;
+                f.flow.dof_area().iter().sum::<f64>()
+            };
+            let dt = model.dt();
+            let mut worst: f64 = 0.0;
+            let mut worst_balance: f64 = 0.0;
+            for _ in 0..steps {
+                model.step();
+                let t = model.time();
+                worst_balance = worst_balance.max(fluid_balance_rel(&model));
+                if t < *from - 1e-12 {
+                    continue;
+                }
+                let f = model.fracture.as_ref().context("fracture module")?;
+                // the closed form averaged over the step: ∫ q dt / Δt, q ∝ t^(-1/2)
+                let avg = 2.0
+                    * area
+                    * hfdem::analytic::step_leakoff_flux(k, mu, dp, c, 1.0)
+                    * 2.0
+                    * (t.sqrt() - (t - dt).max(0.0).sqrt())
+                    / dt;
+                worst = worst.max((f.leak_rate / avg - 1.0).abs());
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            metrics.insert("leakoff_rel".into(), worst);
+            metrics.insert("mass_balance_rel".into(), worst_balance);
+        }
         Check::Patch => {
             for _ in 0..steps {
                 model.step();
@@ -1043,6 +1137,45 @@ fn biot_storage(sp: &hfdem::scene::SeepageSpec) -> (f64, f64) {
 /// Relative L2 error over the vertices of a pressure field against a closed form:
 /// ‖p − p_exact‖ / ‖p_exact − reference‖ (`reference` the level the norm is taken from, e.g. a
 /// held outer pressure).
+/// The held pressure of a fracture-flow boundary on `on`.
+fn held_fracture_pressure(ff: &hfdem::scene::FractureFlowSpec, on: &str) -> Result<f64> {
+    ff.boundary
+        .iter()
+        .map(|b| match b {
+            hfdem::scene::FractureBoundary::Pressure { on: o, value, .. } => (o, *value),
+        })
+        .find(|(o, _)| *o == on)
+        .map(|(_, v)| v)
+        .with_context(|| format!("no fracture pressure held on {on:?}"))
+}
+
+/// The initial aperture of the first pre-existing fracture of a scene.
+fn pre_aperture(scene: &Scene) -> Result<f64> {
+    let j = scene.joints.as_ref().context("no joints")?;
+    match j.pre_existing.first().context("no pre-existing fracture")? {
+        PreExistingSpec::Disc { aperture, .. }
+        | PreExistingSpec::Polygon { aperture, .. }
+        | PreExistingSpec::Surface { aperture, .. } => Ok(aperture.0),
+    }
+}
+
+/// Fracture pressure and position of every network degree of freedom.
+fn fracture_profile(model: &Model) -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
+    let f = model.fracture.as_ref().context("fracture module")?;
+    let x = f
+        .flow
+        .dof_vertex
+        .iter()
+        .map(|&v| model.mesh.vertices[v as usize])
+        .collect();
+    Ok((f.flow.pressure.clone(), x))
+}
+
+/// The relative fluid-mass error of the whole model (fracture and matrix).
+fn fluid_balance_rel(model: &Model) -> f64 {
+    model.fluid_balance().map_or(0.0, |b| b.relative_error())
+}
+
 fn pressure_l2_rel(
     vertices: &[[f64; 3]],
     pressure: &[f64],

@@ -2,9 +2,10 @@
 //!
 //! This crate owns the exact and closed-form solutions that verify hfdem: elastic stress for a
 //! uniform deformation (linear and St Venant–Kirchhoff), elastic wave speeds and the uniaxial
-//! relations between modulus, Poisson's ratio and the measured stress and strains. Later issues add
-//! seepage (erfc, Thiem, Terzaghi), fracture (Sneddon) and propagation (Savitski & Detournay)
-//! solutions here. Each function cites its source.
+//! relations between modulus, Poisson's ratio and the measured stress and strains; seepage (the
+//! pressure-step series, Thiem, the anisotropic point source, Terzaghi, Mandel); fracture flow (the
+//! cubic law, the fracture diffusivity, step leak-off into a half-space) and the pressurised
+//! penny crack (Sneddon). Each function cites its source.
 //!
 //! It depends on no other hfdem crate, so tests and `cargo xtask verify` compare against it
 //! independently of the solver.
@@ -249,6 +250,40 @@ pub fn anisotropic_point_source(x: [f64; 3], k: [[f64; 3]; 3], viscosity: f64, q
 /// ν = −ε_lateral/ε_axial from measured axial stress and strains (Hooke's law in uniaxial stress).
 pub fn uniaxial_moduli(axial_stress: f64, axial_strain: f64, lateral_strain: f64) -> (f64, f64) {
     (axial_stress / axial_strain, -lateral_strain / axial_strain)
+}
+
+/// Flow per unit width between parallel plates (the cubic law): q = a³Δp/(12μL) (m²/s), for
+/// aperture `a` (m), viscosity `mu` (Pa·s), pressure drop `dp` (Pa) over length `l` (m)
+/// (Boussinesq 1868; Witherspoon et al. 1980, Water Resour. Res. 16(6)).
+pub fn cubic_law_flux(a: f64, mu: f64, dp: f64, l: f64) -> f64 {
+    a * a * a * dp / (12.0 * mu * l)
+}
+
+/// Pressure diffusivity of a rigid fracture of aperture `a` filled with a fluid of bulk modulus
+/// `kf` and viscosity `mu`: D = (a³/12μ)/(a/K_f) = a² K_f/(12μ) (m²/s).
+pub fn fracture_diffusivity(a: f64, kf: f64, mu: f64) -> f64 {
+    a * a * kf / (12.0 * mu)
+}
+
+/// Leak-off flux (m/s, per unit area of one face) into a half-space of matrix held at a pressure
+/// step `dp` (Pa) at its face from t = 0: q = kΔp/(μ√(π c t)), with permeability `k` (m²),
+/// viscosity `mu`, diffusivity c = k/(μS) (m²/s) and time `t` (s) — the flux of the 1D diffusion
+/// solution p = Δp erfc(x/2√(ct)) (Carslaw & Jaeger 1959, §2.5; Carter's leak-off, Howard & Fast
+/// 1957).
+pub fn step_leakoff_flux(k: f64, mu: f64, dp: f64, c: f64, t: f64) -> f64 {
+    k * dp / (mu * (std::f64::consts::PI * c * t).sqrt())
+}
+
+/// Opening (both faces together, m) of a penny-shaped crack of radius `r_crack` under a uniform
+/// internal pressure `p` in an infinite elastic solid (E, ν), at distance `r` from its centre:
+/// w = 8(1−ν²)pR/(πE) √(1 − r²/R²) (Sneddon 1946, Proc. R. Soc. A 187); 0 outside the crack.
+pub fn sneddon_opening(r: f64, r_crack: f64, p: f64, young: f64, poisson: f64) -> f64 {
+    let rho = r / r_crack;
+    if rho >= 1.0 {
+        return 0.0;
+    }
+    8.0 * (1.0 - poisson * poisson) * p * r_crack / (std::f64::consts::PI * young)
+        * (1.0 - rho * rho).sqrt()
 }
 
 #[cfg(test)]

@@ -30,6 +30,7 @@
 //!     mechanics: MechanicsConfig::elastic(vec![rock; mesh.tets.len()]),
 //!     joints: None,  // an elastic scene builds no joints
 //!     seepage: None, // and a dry one no seepage
+//!     fracture: None, // nor fracture flow
 //! };
 //! let mut model = Model::new(mesh, cfg).unwrap();
 //! model.step();
@@ -37,6 +38,10 @@
 //! assert!(model.dt() > 0.0 && model.dt() <= model.stable_dt());
 //! ```
 
+mod fracture;
+
+pub use fracture::{Control, FractureFlowConfig, FractureModule, Injection, LeakOff, Site};
+pub use hfdem_fracflow::FlowParams;
 use hfdem_joint::{Joint, JointError, JointLaw, JointSet};
 use hfdem_mech::{
     Constraint, Damping, ElasticTets, FaceLoad, Integrator, Material, MechError, NodalState,
@@ -170,8 +175,46 @@ pub struct SeepageModule {
     pub failure: Option<String>,
     /// The sources of the boundary fluxes (m³/s); the Biot source is added to them each step.
     base_source: Vec<f64>,
+    /// Leak-off from the fracture into each vertex for the coming step (m³/s), cleared by it.
+    pub(crate) leak_source: Vec<f64>,
+    /// Vertices the scene holds at a pressure (the fracture does not take them over).
+    user_held: Vec<bool>,
+    /// The sources while a step runs with the leak-off added.
+    stash: Vec<f64>,
     /// Volumetric strain of each tetrahedron at the last step.
     strain_v: Vec<f64>,
+}
+
+impl SeepageModule {
+    /// Advances the matrix by `dt` (implicit, or explicit substeps) with the leak-off of the
+    /// fracture added to the sources for this step.
+    pub(crate) fn advance(&mut self, dt: f64) {
+        let leak = self.leak_source.iter().any(|&q| q != 0.0);
+        if leak {
+            self.stash.clone_from(&self.solver.source);
+            for (s, q) in self.solver.source.iter_mut().zip(&self.leak_source) {
+                *s += q;
+            }
+        }
+        if self.config.implicit {
+            // factorised in `Model::new` for this step (again when the held vertices change): a
+            // failure here is kept for `check`
+            if let Err(e) = self.solver.step_implicit(dt) {
+                self.failure.get_or_insert_with(|| e.to_string());
+            }
+        } else {
+            self.substeps += self.solver.advance_explicit(dt, 1.0) as u64;
+        }
+        if leak {
+            std::mem::swap(&mut self.solver.source, &mut self.stash);
+            self.leak_source.iter_mut().for_each(|q| *q = 0.0);
+        }
+    }
+
+    /// Whether the scene holds vertex `v` at a pressure.
+    pub(crate) fn user_held(&self, v: u32) -> bool {
+        self.user_held[v as usize]
+    }
 }
 
 /// Everything a model is built from.
@@ -182,6 +225,8 @@ pub struct ModelConfig {
     pub joints: Option<JointsConfig>,
     /// Matrix seepage, when the scene has a pore fluid.
     pub seepage: Option<SeepageConfig>,
+    /// Flow in the fracture network, when the scene has a fracture fluid (needs joints).
+    pub fracture: Option<FractureFlowConfig>,
 }
 
 /// The assembled model: mesh, modules, state, time stepping.
@@ -192,6 +237,7 @@ pub struct Model {
     pub fdem: Option<FdemMesh>,
     pub joints: Option<JointSet>,
     pub seepage: Option<SeepageModule>,
+    pub fracture: Option<FractureModule>,
     pub tets: ElasticTets,
     pub state: NodalState,
     pub integrator: Integrator,
@@ -200,6 +246,39 @@ pub struct Model {
     modules: Vec<&'static str>,
     /// Things the user should know that do not stop the run (e.g. a joint law that snaps back).
     pub warnings: Vec<String>,
+}
+
+/// The fluid account of a model (m³ at the reference density): what the fracture and the matrix
+/// gained, against what entered through sources and boundaries. Leak-off moves fluid between them
+/// and cancels (it is reported for the time series).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidBalance {
+    /// Fluid gained by the fracture network since the start.
+    pub fracture_stored: f64,
+    /// Fluid gained by the matrix since the start.
+    pub matrix_stored: f64,
+    /// Entered by injection, sources and held pressures (fracture and matrix), less what left the
+    /// model.
+    pub entered: f64,
+    /// Moved from the fracture into the matrix (leak-off).
+    pub leaked: f64,
+}
+
+impl FluidBalance {
+    /// |stored − entered| / the largest of them: 0 when mass is conserved.
+    pub fn relative_error(&self) -> f64 {
+        let stored = self.fracture_stored + self.matrix_stored;
+        let scale = stored
+            .abs()
+            .max(self.entered.abs())
+            .max(self.fracture_stored.abs())
+            .max(self.leaked.abs());
+        if scale == 0.0 {
+            0.0
+        } else {
+            (stored - self.entered).abs() / scale
+        }
+    }
 }
 
 /// A one-line description of a state that cannot be continued.
@@ -428,6 +507,12 @@ impl Model {
                 }
                 modules.push("seepage");
                 let base_source = solver.source.clone();
+                let mut user_held = vec![false; mesh.vertices.len()];
+                for (_, vertices, _, _) in &sc.pressure {
+                    for &v in vertices {
+                        user_held[v as usize] = true;
+                    }
+                }
                 Some(SeepageModule {
                     solver,
                     config: sc,
@@ -435,12 +520,64 @@ impl Model {
                     substeps: 0,
                     failure: None,
                     base_source,
+                    leak_source: vec![0.0; mesh.vertices.len()],
+                    user_held,
+                    stash: Vec::new(),
                     strain_v: vec![0.0; mesh.tets.len()],
                 })
             }
         };
+        let fracture = match cfg.fracture {
+            None => None,
+            Some(fc) => {
+                let (Some(fd), Some(js)) = (fdem.as_ref(), joints.as_ref()) else {
+                    return Err(CouplingError::Boundary(
+                        "fracture flow needs joints: add a `joints` section with pre-existing fractures or fracturable regions".into(),
+                    ));
+                };
+                if let Some(s) = &seepage
+                    && s.config.rigid != fc.rigid
+                {
+                    return Err(CouplingError::Boundary(format!(
+                        "seepage.solid and fracture_flow.solid disagree ({} and {}): the solid is either stepped or not",
+                        if s.config.rigid { "Rigid" } else { "Coupled" },
+                        if fc.rigid { "Rigid" } else { "Coupled" }
+                    )));
+                }
+                if fc.rigid && fc.implicit && fc.dt.is_none() {
+                    return Err(CouplingError::Boundary(
+                        "a rigid solid with the implicit fracture-flow solver needs `fracture_flow.dt`".into(),
+                    ));
+                }
+                let module = FractureModule::new(
+                    fc,
+                    fd,
+                    js,
+                    &state.position,
+                    &mesh.vertices,
+                    seepage.is_some(),
+                )?;
+                modules.push("fracture-flow");
+                Some(module)
+            }
+        };
         let mut integrator = integrator;
-        if let Some(s) = seepage.as_ref().filter(|s| s.config.rigid) {
+        if let Some(f) = fracture.as_ref().filter(|f| f.config.rigid) {
+            // the solid is not stepped: the model's step is the fluid step
+            modules.retain(|m| *m != "mechanics");
+            let stable = f.flow.stable_step();
+            integrator.dt = match (f.config.implicit, f.config.dt) {
+                (true, dt) => dt.unwrap_or(stable),
+                (false, Some(dt)) => dt,
+                (false, None) => m.dt_factor * stable,
+            };
+            if !integrator.dt.is_finite() {
+                return Err(CouplingError::Boundary(
+                    "the fracture network has no flow to set a step by: give `fracture_flow.dt`"
+                        .into(),
+                ));
+            }
+        } else if let Some(s) = seepage.as_ref().filter(|s| s.config.rigid) {
             // the solid is not stepped: the model's step is the seepage step
             modules.retain(|m| *m != "mechanics");
             integrator.dt = match (s.config.implicit, s.config.dt) {
@@ -457,6 +594,16 @@ impl Model {
                 }
                 (false, None) => m.dt_factor * s.stable_dt,
             };
+        }
+        if let Some(f) = fracture.as_ref().filter(|f| !f.config.implicit) {
+            let limit = f.flow.stable_step();
+            if limit < integrator.dt {
+                warnings.push(format!(
+                    "the explicit fracture-flow step {limit:.4e} s is below the model step {:.4e} s: it is subcycled about {} times per step (the implicit solver needs none)",
+                    integrator.dt,
+                    (integrator.dt / limit).ceil()
+                ));
+            }
         }
         if let Some(s) = seepage
             .as_ref()
@@ -476,6 +623,7 @@ impl Model {
             fdem,
             joints,
             seepage,
+            fracture,
             tets,
             state,
             integrator,
@@ -511,9 +659,15 @@ impl Model {
         self.integrator.time
     }
 
-    /// One explicit step.
+    /// Whether the solid is held still (flow in a rigid rock).
+    pub fn rigid(&self) -> bool {
+        self.seepage.as_ref().is_some_and(|s| s.config.rigid)
+            || self.fracture.as_ref().is_some_and(|f| f.config.rigid)
+    }
+
+    /// One explicit step (DESIGN §3.6).
     pub fn step(&mut self) {
-        let rigid = self.seepage.as_ref().is_some_and(|s| s.config.rigid);
+        let rigid = self.rigid();
         if !rigid {
             self.state.clear_forces();
             self.tets
@@ -524,6 +678,9 @@ impl Model {
                     &mut self.state.force,
                     self.integrator.time,
                 );
+                if let Some(f) = &self.fracture {
+                    f.add_pressure_forces(j, &self.state.position, &mut self.state.force);
+                }
             }
             if let Some(s) = &self.seepage {
                 add_biot_forces(
@@ -540,9 +697,9 @@ impl Model {
             self.integrator.time += self.integrator.dt;
             self.integrator.steps += 1;
         }
+        let dt = self.integrator.dt;
+        let t = self.integrator.time;
         if let Some(s) = &mut self.seepage {
-            let dt = self.integrator.dt;
-            let t = self.integrator.time;
             for (_, vertices, value, amp) in &s.config.pressure {
                 s.solver.set_pressure_boundary(vertices, value * amp.at(t));
             }
@@ -560,15 +717,42 @@ impl Model {
                     }
                 }
             }
-            if s.config.implicit {
-                // factorised in `Model::new` for this step: a failure here is kept for `check`
-                if let Err(e) = s.solver.step_implicit(dt) {
-                    s.failure.get_or_insert_with(|| e.to_string());
+        }
+        match (&mut self.fracture, &self.joints, &self.fdem) {
+            (Some(f), Some(j), Some(fd)) => {
+                // new fracture faces join, then fracture flow and matrix flow with the leak-off
+                f.grow(fd, j, &self.state.position);
+                f.step(j, &self.state.position, t, dt, self.seepage.as_mut());
+            }
+            _ => {
+                if let Some(s) = &mut self.seepage {
+                    s.advance(dt);
                 }
-            } else {
-                s.substeps += s.solver.advance_explicit(dt, 1.0) as u64;
             }
         }
+    }
+
+    /// The fluid account of the whole model (fracture and matrix together), when it has a fluid.
+    pub fn fluid_balance(&self) -> Option<FluidBalance> {
+        if self.seepage.is_none() && self.fracture.is_none() {
+            return None;
+        }
+        let mut b = FluidBalance::default();
+        if let Some(s) = &self.seepage {
+            let m = s.solver.balance;
+            b.matrix_stored = m.stored;
+            b.entered += m.injected + m.boundary;
+        }
+        if let Some(f) = &self.fracture {
+            let fb = f.flow.balance;
+            b.fracture_stored = fb.stored - fb.initial;
+            b.entered += fb.injected + fb.held;
+            b.leaked = fb.leaked;
+            // what leaks off enters the matrix (counted there as a source or a held-vertex
+            // inflow) or leaves the model: either way it is not an external inflow
+            b.entered -= fb.leaked;
+        }
+        Some(b)
     }
 
     /// Checks the state for what cannot be continued: non-finite positions or velocities and
@@ -581,6 +765,17 @@ impl Model {
         };
         if let Some(f) = self.seepage.as_ref().and_then(|s| s.failure.as_ref()) {
             return Err(bad(format!("the implicit seepage solve failed: {f}")));
+        }
+        if let Some(f) = self.fracture.as_ref().and_then(|s| s.failure.as_ref()) {
+            return Err(bad(format!("the implicit fracture-flow solve failed: {f}")));
+        }
+        if let Some(f) = &self.fracture
+            && let Some(d) = f.flow.pressure.iter().position(|p| !p.is_finite())
+        {
+            return Err(bad(format!(
+                "fracture vertex {} has a non-finite pressure (likely cause: an explicit fracture-flow step above its limit)",
+                f.flow.dof_vertex[d]
+            )));
         }
         if let Some(s) = &self.seepage
             && let Some(i) = s.solver.pressure.iter().position(|p| !p.is_finite())

@@ -1,9 +1,848 @@
-//! # hfdem-fracflow — cubic-law flow in the fracture network (not yet built)
+//! # hfdem-fracflow — cubic-law flow in the fracture network
 //!
-//! This crate will own fluid flow in broken joints (DESIGN §3.5): the fracture network as it grows,
-//! hydraulic apertures, the cubic law q = −(a³/12μ)∇p on the joint triangles, compressible storage,
-//! fluid lag and cavitation, rate- or pressure-controlled injection, leak-off to the matrix, and
-//! the pressure loads on the crack faces.
+//! This crate owns fluid flow in the fracture network (DESIGN §3.5): the network of fracture faces
+//! (broken and pre-existing joints) as it grows, the hydraulic aperture a = clamp(a₀ + o, a_min,
+//! a_max), the cubic law q = −(a³/12μ)∇p with P1 (linear) pressure on the fracture vertices and a
+//! constant transmissivity per triangle, compressible storage (bulk modulus K_f) together with the
+//! volume change of the opening, fluid lag (new faces are dry; a partly filled vertex carries the
+//! cavitation pressure and a saturation until it is full), rate- or pressure-controlled injection,
+//! an exchange sink for leak-off, and the fluid mass balance. Two integrators: explicit (forward
+//! Euler with its computed stable step, subcycled) and implicit (backward Euler with an active set
+//! for the filled vertices, sparse Cholesky from faer).
 //!
-//! It will not own matrix flow (`hfdem-porous`) or the joint law (`hfdem-joint`). Nothing is
-//! implemented yet: see the project's fracture-seepage issue.
+//! It does not own the solid, the joints or the matrix flow: `hfdem-coupling` tells it which joint
+//! faces belong to the network and their current geometry ([`FaceGeometry`]), reads the pressures
+//! back to load the crack faces, and moves leak-off to and from `hfdem-porous`.
+//!
+//! Main types: [`FractureFlow`] (network and state), [`FlowParams`], [`FaceGeometry`],
+//! [`FlowBalance`].
+//!
+//! The state is the fluid volume v_i of each degree of freedom (at the reference density,
+//! linearised: ρ = ρ₀(1 + p/K_f)), so mass is conserved to round-off by construction:
+//! - full (v ≥ V(1 + p_c/K_f)): p = K_f (v/V − 1), saturation 1;
+//! - partly filled: p = p_c (the cavitation pressure), saturation v / (V(1 + p_c/K_f)).
+//!
+//! A degree of freedom is a mesh vertex, or a cavity: several vertices lumped into one pressure with
+//! an extra volume (a borehole section). Units: SI (Pa, m, m³/s, Pa·s).
+//!
+//! ```
+//! use hfdem_fracflow::{FaceGeometry, FlowParams, FractureFlow};
+//! // one square of two triangles, a = 0.1 mm, held at 1 MPa on the left and 0 on the right
+//! let x = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+//! let mut flow = FractureFlow::new(FlowParams::water()).unwrap();
+//! for (tag, t) in [[0u32, 1, 2], [0, 2, 3]].iter().enumerate() {
+//!     let g = FaceGeometry { corners: t.map(|v| x[v as usize]), aperture: [1e-4; 3] };
+//!     flow.add_face(tag as u32, *t, g);
+//! }
+//! flow.fill(0.0);
+//! flow.hold(&[0, 3], 1e6);
+//! flow.hold(&[1, 2], 0.0);
+//! flow.step_implicit(1.0).unwrap();
+//! // cubic law: Q = a³/(12 μ) Δp/L · W
+//! let q = 1e-12 / (12.0 * 1e-3) * 1e6;
+//! assert!((flow.held_inflow(&[0, 3]) - q).abs() < 1e-9 * q);
+//! ```
+
+use std::collections::HashMap;
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMat, Triplet};
+
+/// Errors of the fracture-flow module.
+#[derive(Debug, thiserror::Error)]
+pub enum FlowError {
+    #[error("invalid fracture-flow parameter: {0}")]
+    Params(String),
+    #[error(
+        "sparse Cholesky of the fracture-flow system failed: {0} (every degree of freedom needs a volume > 0: keep a_min > 0)"
+    )]
+    Factor(String),
+    #[error("vertex {0} is not part of the fracture network")]
+    NotInNetwork(u32),
+}
+
+/// Fluid and aperture parameters of the fracture flow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowParams {
+    /// Dynamic viscosity μ (Pa·s).
+    pub viscosity: f64,
+    /// Fluid bulk modulus K_f (Pa).
+    pub bulk_modulus: f64,
+    /// Smallest hydraulic aperture a_min (m): closed faces keep this aperture (and storage).
+    pub aperture_min: f64,
+    /// Largest hydraulic aperture a_max (m).
+    pub aperture_max: f64,
+    /// Cavitation pressure p_c (Pa): the pressure never falls below it; a partly filled vertex
+    /// carries it.
+    pub cavitation: f64,
+}
+
+impl FlowParams {
+    /// Water at 20 °C (μ = 1 mPa·s, K_f = 2.2 GPa), a_min = 1 µm, a_max = 10 mm, p_c = 0.
+    pub fn water() -> FlowParams {
+        FlowParams {
+            viscosity: 1e-3,
+            bulk_modulus: 2.2e9,
+            aperture_min: 1e-6,
+            aperture_max: 1e-2,
+            cavitation: 0.0,
+        }
+    }
+
+    fn validate(&self) -> Result<(), FlowError> {
+        let pos = |v: f64| v > 0.0 && v.is_finite();
+        if !pos(self.viscosity) {
+            return Err(FlowError::Params(format!(
+                "viscosity {} Pa·s must be > 0",
+                self.viscosity
+            )));
+        }
+        if !pos(self.bulk_modulus) {
+            return Err(FlowError::Params(format!(
+                "fluid bulk modulus {} Pa must be > 0",
+                self.bulk_modulus
+            )));
+        }
+        if !pos(self.aperture_min)
+            || self.aperture_max.is_nan()
+            || self.aperture_max < self.aperture_min
+        {
+            return Err(FlowError::Params(format!(
+                "apertures need 0 < a_min ({}) ≤ a_max ({}) m",
+                self.aperture_min, self.aperture_max
+            )));
+        }
+        if !self.cavitation.is_finite() || self.cavitation <= -self.bulk_modulus {
+            return Err(FlowError::Params(format!(
+                "cavitation pressure {} Pa must be finite and above −K_f",
+                self.cavitation
+            )));
+        }
+        Ok(())
+    }
+
+    /// Hydraulic aperture clamp(a, a_min, a_max).
+    pub fn clamp(&self, a: f64) -> f64 {
+        a.clamp(self.aperture_min, self.aperture_max)
+    }
+}
+
+/// The current geometry of one network face: the corners of the joint's mid-surface (m) and the
+/// mechanical aperture a₀ + o at each corner (m, before clamping).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaceGeometry {
+    pub corners: [[f64; 3]; 3],
+    pub aperture: [f64; 3],
+}
+
+/// One triangle of the network.
+#[derive(Clone, Copy, Debug)]
+struct Face {
+    /// The caller's tag (the joint index).
+    tag: u32,
+    /// The mesh vertices of the corners, in the caller's order.
+    vertices: [u32; 3],
+    dof: [u32; 3],
+    area: f64,
+    /// Clamped aperture at each corner (m), for storage.
+    aperture: [f64; 3],
+    /// Hydraulic aperture of the face (m): clamp of the mean corner aperture.
+    hydraulic: f64,
+    /// Transmissibilities of the edges (0,1), (1,2), (2,0) (m³/(Pa·s)): the flow from b to a is
+    /// t_ab (p_b − p_a). P1: t_ab = −c e_a·e_b/(4A) with c = a³/12μ and e_a the edge opposite a.
+    trans: [f64; 3],
+}
+
+const PAIRS: [(usize, usize); 3] = [(0, 1), (1, 2), (2, 0)];
+
+/// The fluid account of the network (m³ at the reference density).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlowBalance {
+    /// Σ v: the fluid in the network now.
+    pub stored: f64,
+    /// Σ v at the start (the initial fill).
+    pub initial: f64,
+    /// Injected by rate-controlled sources.
+    pub injected: f64,
+    /// Entered through pressure-held degrees of freedom (negative when leaving).
+    pub held: f64,
+    /// Left into the matrix (leak-off, exchange and withdrawn).
+    pub leaked: f64,
+}
+
+impl FlowBalance {
+    /// |stored − initial − injected − held + leaked| / the largest of the terms: 0 when conserved.
+    pub fn relative_error(&self) -> f64 {
+        let scale = self
+            .stored
+            .abs()
+            .max(self.initial.abs())
+            .max(self.injected.abs() + self.held.abs() + self.leaked.abs());
+        if scale == 0.0 {
+            0.0
+        } else {
+            (self.stored - self.initial - self.injected - self.held + self.leaked).abs() / scale
+        }
+    }
+}
+
+/// The fracture network and its fluid.
+#[derive(Debug)]
+pub struct FractureFlow {
+    pub params: FlowParams,
+    faces: Vec<Face>,
+    /// Mesh vertex → degree of freedom.
+    dof_of_vertex: HashMap<u32, u32>,
+    /// The first mesh vertex of each degree of freedom (for output).
+    pub dof_vertex: Vec<u32>,
+    /// Extra volume of each degree of freedom (a cavity; m³), 0 for plain vertices.
+    cavity: Vec<f64>,
+    /// Fracture volume per degree of freedom now and at the start of the step (m³).
+    volume: Vec<f64>,
+    volume_old: Vec<f64>,
+    /// Fluid volume per degree of freedom (m³ at the reference density).
+    fluid: Vec<f64>,
+    /// Pressure per degree of freedom (Pa).
+    pub pressure: Vec<f64>,
+    /// Held pressure per degree of freedom (NaN where free).
+    held: Vec<f64>,
+    /// Rate-controlled injection per degree of freedom (m³/s).
+    pub source: Vec<f64>,
+    /// Leak-off exchange: conductance G_i (m³/(Pa·s)) to a matrix at pressure `matrix_pressure`.
+    pub exchange: Vec<f64>,
+    pub matrix_pressure: Vec<f64>,
+    /// What left each degree of freedom through the exchange in the last step (m³).
+    pub exchanged: Vec<f64>,
+    /// What entered each held degree of freedom in the last step (m³).
+    held_last: Vec<f64>,
+    pub balance: FlowBalance,
+    /// Active-set iterations of the last implicit step.
+    pub last_iterations: usize,
+    /// Substeps of the last explicit advance.
+    pub last_substeps: usize,
+    /// The length of the last step (s).
+    pub last_dt: f64,
+    scratch: Vec<f64>,
+}
+
+/// Area and the P1 transmissibilities of a triangle with transmissivity `c`.
+fn triangle(corners: [[f64; 3]; 3], c: f64) -> (f64, [f64; 3]) {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    // edge opposite corner k
+    let e = [
+        sub(corners[2], corners[1]),
+        sub(corners[0], corners[2]),
+        sub(corners[1], corners[0]),
+    ];
+    let (u, v) = (e[2], sub(corners[2], corners[0]));
+    let cr = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
+    let area = 0.5 * dot(cr, cr).sqrt();
+    if area <= 0.0 || !area.is_finite() {
+        return (0.0, [0.0; 3]);
+    }
+    let t = PAIRS.map(|(a, b)| -c * dot(e[a], e[b]) / (4.0 * area));
+    (area, t)
+}
+
+impl FractureFlow {
+    /// An empty network.
+    pub fn new(params: FlowParams) -> Result<FractureFlow, FlowError> {
+        params.validate()?;
+        Ok(FractureFlow {
+            params,
+            faces: Vec::new(),
+            dof_of_vertex: HashMap::new(),
+            dof_vertex: Vec::new(),
+            cavity: Vec::new(),
+            volume: Vec::new(),
+            volume_old: Vec::new(),
+            fluid: Vec::new(),
+            pressure: Vec::new(),
+            held: Vec::new(),
+            source: Vec::new(),
+            exchange: Vec::new(),
+            matrix_pressure: Vec::new(),
+            exchanged: Vec::new(),
+            held_last: Vec::new(),
+            balance: FlowBalance::default(),
+            last_iterations: 0,
+            last_substeps: 0,
+            last_dt: f64::NAN,
+            scratch: Vec::new(),
+        })
+    }
+
+    fn push_dof(&mut self, vertex: u32, cavity: f64) -> u32 {
+        let d = self.dof_vertex.len() as u32;
+        self.dof_vertex.push(vertex);
+        self.cavity.push(cavity);
+        self.volume.push(cavity);
+        self.volume_old.push(cavity);
+        self.fluid.push(0.0);
+        self.pressure.push(self.params.cavitation);
+        self.held.push(f64::NAN);
+        self.source.push(0.0);
+        self.exchange.push(0.0);
+        self.matrix_pressure.push(0.0);
+        self.exchanged.push(0.0);
+        self.held_last.push(0.0);
+        self.scratch.push(0.0);
+        d
+    }
+
+    /// The degree of freedom of `vertex`, made (dry) when it has none.
+    fn dof_or_new(&mut self, vertex: u32) -> u32 {
+        if let Some(&d) = self.dof_of_vertex.get(&vertex) {
+            return d;
+        }
+        let d = self.push_dof(vertex, 0.0);
+        self.dof_of_vertex.insert(vertex, d);
+        d
+    }
+
+    /// Lumps `vertices` into one degree of freedom with an extra `volume` (m³; a borehole section
+    /// or an injection cavity) and returns it. Vertices already in the network keep their own.
+    pub fn add_cavity(&mut self, vertices: &[u32], volume: f64) -> u32 {
+        let d = self.push_dof(vertices.first().copied().unwrap_or(u32::MAX), volume);
+        for &v in vertices {
+            self.dof_of_vertex.entry(v).or_insert(d);
+        }
+        d
+    }
+
+    /// Adds face `tag` with mesh `vertices` and its geometry to the network. Vertices new to the
+    /// network join dry (no fluid: fluid lag); the face's volume is added to its vertices now.
+    pub fn add_face(&mut self, tag: u32, vertices: [u32; 3], geometry: FaceGeometry) {
+        let dof = vertices.map(|v| self.dof_or_new(v));
+        let mut face = Face {
+            tag,
+            vertices,
+            dof,
+            area: 0.0,
+            aperture: [0.0; 3],
+            hydraulic: 0.0,
+            trans: [0.0; 3],
+        };
+        self.shape_face(&mut face, &geometry);
+        for k in 0..3 {
+            let dv = face.area / 3.0 * face.aperture[k];
+            self.volume[dof[k] as usize] += dv;
+            self.volume_old[dof[k] as usize] += dv;
+        }
+        self.faces.push(face);
+        self.refresh_pressure();
+    }
+
+    fn shape_face(&self, face: &mut Face, g: &FaceGeometry) {
+        let p = &self.params;
+        face.aperture = g.aperture.map(|a| p.clamp(a));
+        face.hydraulic = p.clamp((g.aperture[0] + g.aperture[1] + g.aperture[2]) / 3.0);
+        let c = face.hydraulic.powi(3) / (12.0 * p.viscosity);
+        let (area, trans) = triangle(g.corners, c);
+        face.area = area;
+        face.trans = trans;
+    }
+
+    /// Number of degrees of freedom.
+    pub fn len(&self) -> usize {
+        self.dof_vertex.len()
+    }
+
+    /// Whether the network has no degree of freedom.
+    pub fn is_empty(&self) -> bool {
+        self.dof_vertex.is_empty()
+    }
+
+    /// Number of faces.
+    pub fn face_count(&self) -> usize {
+        self.faces.len()
+    }
+
+    /// The degree of freedom of mesh vertex `v`, if it is in the network.
+    pub fn dof(&self, v: u32) -> Option<u32> {
+        self.dof_of_vertex.get(&v).copied()
+    }
+
+    /// The tags (joint indices) of the faces, in network order.
+    pub fn face_tags(&self) -> impl Iterator<Item = u32> + '_ {
+        self.faces.iter().map(|f| f.tag)
+    }
+
+    /// Fills every degree of freedom with fluid at pressure `p` (Pa): the initial state of a
+    /// pre-existing, saturated network.
+    pub fn fill(&mut self, p: f64) {
+        let kf = self.params.bulk_modulus;
+        let p = p.max(self.params.cavitation);
+        for i in 0..self.len() {
+            self.fluid[i] = self.volume[i] * (1.0 + p / kf);
+        }
+        self.refresh_pressure();
+        self.balance.initial = self.fluid.iter().sum();
+        self.balance.stored = self.balance.initial;
+    }
+
+    /// Holds the degrees of freedom of mesh `vertices` at pressure `p` (Pa); vertices not in the
+    /// network are ignored. Returns how many were held.
+    pub fn hold(&mut self, vertices: &[u32], p: f64) -> usize {
+        let mut n = 0;
+        for v in vertices {
+            if let Some(&d) = self.dof_of_vertex.get(v) {
+                self.held[d as usize] = p;
+                n += 1;
+            }
+        }
+        self.settle_held();
+        n
+    }
+
+    /// Holds degree of freedom `d` at `p` (Pa).
+    pub fn hold_dof(&mut self, d: u32, p: f64) {
+        self.held[d as usize] = p;
+        self.settle_held();
+    }
+
+    /// Releases every held degree of freedom.
+    pub fn release_all(&mut self) {
+        self.held.iter_mut().for_each(|h| *h = f64::NAN);
+    }
+
+    /// Whether degree of freedom `d` is held.
+    pub fn is_held(&self, d: u32) -> bool {
+        !self.held[d as usize].is_nan()
+    }
+
+    /// The volume held degrees of freedom of `vertices` took in over the last step, as a rate over
+    /// the step that produced it: Σ inflow (m³/s) — see [`FractureFlow::last_dt`].
+    pub fn held_inflow(&self, vertices: &[u32]) -> f64 {
+        let mut seen: Vec<u32> = vertices.iter().filter_map(|v| self.dof(*v)).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        seen.iter()
+            .map(|&d| self.held_last[d as usize])
+            .sum::<f64>()
+            / self.last_dt
+    }
+
+    /// Brings held degrees of freedom to their pressure now (the fluid that takes counts as entered
+    /// through them).
+    fn settle_held(&mut self) {
+        let kf = self.params.bulk_modulus;
+        for i in 0..self.len() {
+            let h = self.held[i];
+            if h.is_nan() {
+                continue;
+            }
+            let target = self.volume[i] * (1.0 + h / kf);
+            self.balance.held += target - self.fluid[i];
+            self.fluid[i] = target;
+            self.pressure[i] = h;
+        }
+        self.balance.stored = self.fluid.iter().sum();
+    }
+
+    /// Pressure of fluid volume `v` in fracture volume `vol`.
+    #[inline]
+    fn pressure_of(&self, v: f64, vol: f64) -> f64 {
+        let p = &self.params;
+        if vol <= 0.0 {
+            return p.cavitation;
+        }
+        let full = vol * (1.0 + p.cavitation / p.bulk_modulus);
+        if v >= full {
+            p.bulk_modulus * (v / vol - 1.0)
+        } else {
+            p.cavitation
+        }
+    }
+
+    fn refresh_pressure(&mut self) {
+        for i in 0..self.len() {
+            if self.held[i].is_nan() {
+                self.pressure[i] = self.pressure_of(self.fluid[i], self.volume[i]);
+            }
+        }
+    }
+
+    /// Saturation of each degree of freedom in [0, 1].
+    pub fn saturation(&self) -> Vec<f64> {
+        let p = &self.params;
+        (0..self.len())
+            .map(|i| {
+                let full = self.volume[i] * (1.0 + p.cavitation / p.bulk_modulus);
+                if full > 0.0 {
+                    (self.fluid[i] / full).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// Fracture volume per degree of freedom (m³).
+    pub fn volumes(&self) -> &[f64] {
+        &self.volume
+    }
+
+    /// Fluid volume per degree of freedom (m³ at the reference density).
+    pub fn fluid(&self) -> &[f64] {
+        &self.fluid
+    }
+
+    /// Total fracture volume (m³), cavities included.
+    pub fn fracture_volume(&self) -> f64 {
+        self.volume.iter().sum()
+    }
+
+    /// Area of the faces whose three corners are full (m², one side).
+    pub fn wetted_area(&self) -> f64 {
+        let s = self.saturation();
+        self.faces
+            .iter()
+            .filter(|f| f.dof.iter().all(|&d| s[d as usize] >= 1.0))
+            .map(|f| f.area)
+            .sum()
+    }
+
+    /// Per face (network order): the corner pressures (Pa).
+    pub fn face_pressures(&self) -> impl Iterator<Item = (u32, [u32; 3], [f64; 3])> + '_ {
+        self.faces
+            .iter()
+            .map(|f| (f.tag, f.vertices, f.dof.map(|d| self.pressure[d as usize])))
+    }
+
+    /// Per face (network order): tag, area (m²), hydraulic aperture (m) and the Darcy flux q
+    /// (m²/s: volume per time per width, a vector in the face plane) = −(a³/12μ)∇p.
+    pub fn face_fields(
+        &self,
+        corners: impl Fn(u32) -> [[f64; 3]; 3],
+    ) -> Vec<(u32, f64, f64, [f64; 3])> {
+        let mu = self.params.viscosity;
+        self.faces
+            .iter()
+            .map(|f| {
+                let x = corners(f.tag);
+                let p = f.dof.map(|d| self.pressure[d as usize]);
+                let g = in_plane_gradient(x, p);
+                let c = f.hydraulic.powi(3) / (12.0 * mu);
+                (f.tag, f.area, f.hydraulic, g.map(|v| -c * v))
+            })
+            .collect()
+    }
+
+    /// The area attached to each degree of freedom (m², one side): Σ A/3 over its faces.
+    pub fn dof_area(&self) -> Vec<f64> {
+        let mut a = vec![0.0; self.len()];
+        for f in &self.faces {
+            for &d in &f.dof {
+                a[d as usize] += f.area / 3.0;
+            }
+        }
+        a
+    }
+
+    /// Starts a step: the current volumes become the start-of-step volumes, then each face's
+    /// geometry is updated by `geometry(tag)`. The volume change is spread over the step.
+    pub fn update_geometry(&mut self, geometry: impl Fn(u32) -> FaceGeometry) {
+        std::mem::swap(&mut self.volume, &mut self.volume_old);
+        self.volume.copy_from_slice(&self.cavity);
+        let mut faces = std::mem::take(&mut self.faces);
+        for f in &mut faces {
+            let g = geometry(f.tag);
+            self.shape_face(f, &g);
+            for k in 0..3 {
+                self.volume[f.dof[k] as usize] += f.area / 3.0 * f.aperture[k];
+            }
+        }
+        self.faces = faces;
+    }
+
+    /// The explicit stable step: min over free, filled degrees of freedom of
+    /// V_i / (K_f (Σ_j |t_ij| + G_i)) (s). Within it the update of a filled vertex is a convex
+    /// combination (no overshoot). Infinite for a network with no flow.
+    pub fn stable_step(&self) -> f64 {
+        let mut row = vec![0.0; self.len()];
+        for f in &self.faces {
+            for (k, &(a, b)) in PAIRS.iter().enumerate() {
+                row[f.dof[a] as usize] += f.trans[k].abs();
+                row[f.dof[b] as usize] += f.trans[k].abs();
+            }
+        }
+        let kf = self.params.bulk_modulus;
+        (0..self.len())
+            .filter(|&i| self.held[i].is_nan())
+            .map(|i| {
+                let r = row[i] + self.exchange[i];
+                if r > 0.0 {
+                    self.volume[i].min(self.volume_old[i]) / (kf * r)
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Net inflow into each degree of freedom from its neighbours at pressures `p` (m³/s).
+    fn inflow(&self, p: &[f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for f in &self.faces {
+            for (k, &(a, b)) in PAIRS.iter().enumerate() {
+                let (da, db) = (f.dof[a] as usize, f.dof[b] as usize);
+                let q = f.trans[k] * (p[db] - p[da]);
+                out[da] += q;
+                out[db] -= q;
+            }
+        }
+    }
+
+    /// Advances by `dt` in explicit substeps of at most `factor` × the stable step, with the
+    /// volume change of [`FractureFlow::update_geometry`] spread linearly over them. Returns the
+    /// number of substeps.
+    pub fn advance_explicit(&mut self, dt: f64, factor: f64) -> usize {
+        let h = factor.clamp(f64::MIN_POSITIVE, 1.0) * self.stable_step();
+        let n = if h.is_finite() {
+            (dt / h).ceil().max(1.0) as usize
+        } else {
+            1
+        };
+        let n_dof = self.len();
+        let target = std::mem::take(&mut self.volume);
+        let start = self.volume_old.clone();
+        let mut q = std::mem::take(&mut self.scratch);
+        self.exchanged.iter_mut().for_each(|e| *e = 0.0);
+        self.held_last.iter_mut().for_each(|e| *e = 0.0);
+        let sub = dt / n as f64;
+        let kf = self.params.bulk_modulus;
+        self.volume = start.clone();
+        for s in 1..=n {
+            // pressures at the start of the substep, volumes at its end
+            self.refresh_pressure();
+            let w = s as f64 / n as f64;
+            for i in 0..n_dof {
+                self.volume[i] = start[i] + w * (target[i] - start[i]);
+            }
+            self.inflow(&self.pressure, &mut q);
+            for i in 0..n_dof {
+                let ex = self.exchange[i] * (self.pressure[i] - self.matrix_pressure[i]);
+                let dv = sub * (q[i] + self.source[i] - ex);
+                self.balance.injected += sub * self.source[i];
+                self.balance.leaked += sub * ex;
+                self.exchanged[i] += sub * ex;
+                self.fluid[i] += dv;
+                let h = self.held[i];
+                if !h.is_nan() {
+                    let t = self.volume[i] * (1.0 + h / kf);
+                    self.balance.held += t - self.fluid[i];
+                    self.held_last[i] += t - self.fluid[i];
+                    self.fluid[i] = t;
+                }
+            }
+        }
+        self.volume = target;
+        self.refresh_pressure();
+        self.scratch = q;
+        self.balance.stored = self.fluid.iter().sum();
+        self.last_substeps = n;
+        self.last_dt = dt;
+        n
+    }
+
+    /// One backward-Euler step over `dt`: for the filled free degrees of freedom
+    /// (V_i/K_f + dt G_i) p_i + dt Σ_j K_ij p_j = v_i − V_i + dt (Q_i + G_i p_m,i), partly filled ones
+    /// at p_c, held ones at their pressure; the filled set is found by an active-set iteration
+    /// (a filled vertex whose pressure falls below p_c empties, a partly filled one whose fluid
+    /// exceeds its volume fills). The fluid is then updated from the fluxes at the new pressures,
+    /// so mass is conserved to round-off whatever the solver's accuracy.
+    pub fn step_implicit(&mut self, dt: f64) -> Result<(), FlowError> {
+        let n = self.len();
+        let kf = self.params.bulk_modulus;
+        let pc = self.params.cavitation;
+        let full = |i: usize, s: &FractureFlow| s.volume[i] * (1.0 + pc / kf);
+        let mut filled: Vec<bool> = (0..n).map(|i| self.fluid[i] >= full(i, self)).collect();
+        let mut p = self.pressure.clone();
+        let mut q = vec![0.0; n];
+        let mut iterations = 0;
+        loop {
+            iterations += 1;
+            for i in 0..n {
+                if !self.held[i].is_nan() {
+                    p[i] = self.held[i];
+                } else if !filled[i] {
+                    p[i] = pc;
+                }
+            }
+            self.solve_filled(dt, &filled, &mut p)?;
+            self.inflow(&p, &mut q);
+            let mut changed = false;
+            for i in 0..n {
+                if !self.held[i].is_nan() {
+                    continue;
+                }
+                if filled[i] && p[i] < pc {
+                    filled[i] = false;
+                    changed = true;
+                } else if !filled[i] {
+                    let ex = self.exchange[i] * (pc - self.matrix_pressure[i]);
+                    let v = self.fluid[i] + dt * (q[i] + self.source[i] - ex);
+                    if v > full(i, self) {
+                        filled[i] = true;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed || iterations >= 50 {
+                break;
+            }
+        }
+        self.last_iterations = iterations;
+        for i in 0..n {
+            if !self.held[i].is_nan() {
+                p[i] = self.held[i];
+            } else if !filled[i] {
+                p[i] = pc;
+            }
+        }
+        self.inflow(&p, &mut q);
+        for i in 0..n {
+            let ex = self.exchange[i] * (p[i] - self.matrix_pressure[i]);
+            self.exchanged[i] = dt * ex;
+            self.balance.injected += dt * self.source[i];
+            self.balance.leaked += dt * ex;
+            self.fluid[i] += dt * (q[i] + self.source[i] - ex);
+            let h = self.held[i];
+            self.held_last[i] = 0.0;
+            if !h.is_nan() {
+                let t = self.volume[i] * (1.0 + h / kf);
+                self.balance.held += t - self.fluid[i];
+                self.held_last[i] = t - self.fluid[i];
+                self.fluid[i] = t;
+            }
+        }
+        // the solved pressures (consistent with the fluid to the solver's round-off, which the
+        // recomputation K_f (v/V − 1) would amplify by K_f/V)
+        self.pressure.copy_from_slice(&p);
+        self.balance.stored = self.fluid.iter().sum();
+        self.last_dt = dt;
+        Ok(())
+    }
+
+    /// Solves the filled free degrees of freedom for the pressure, the others fixed in `p`.
+    fn solve_filled(&self, dt: f64, filled: &[bool], p: &mut [f64]) -> Result<(), FlowError> {
+        let n = self.len();
+        let kf = self.params.bulk_modulus;
+        let mut map = vec![u32::MAX; n];
+        let mut m = 0usize;
+        for i in 0..n {
+            if self.held[i].is_nan() && filled[i] {
+                map[i] = m as u32;
+                m += 1;
+            }
+        }
+        if m == 0 {
+            return Ok(());
+        }
+        let mut rhs = faer::Mat::<f64>::zeros(m, 1);
+        let mut entries: Vec<(usize, usize, f64)> = Vec::with_capacity(m + 6 * self.faces.len());
+        for i in 0..n {
+            let r = map[i];
+            if r == u32::MAX {
+                continue;
+            }
+            let r = r as usize;
+            let g = self.exchange[i];
+            entries.push((r, r, self.volume[i] / kf + dt * g));
+            rhs[(r, 0)] = self.fluid[i] - self.volume[i]
+                + dt * (self.source[i] + g * self.matrix_pressure[i]);
+        }
+        for f in &self.faces {
+            for (k, &(a, b)) in PAIRS.iter().enumerate() {
+                let t = dt * f.trans[k];
+                let (da, db) = (f.dof[a] as usize, f.dof[b] as usize);
+                if da == db {
+                    continue;
+                }
+                for (x, y) in [(da, db), (db, da)] {
+                    let rx = map[x];
+                    if rx == u32::MAX {
+                        continue;
+                    }
+                    entries.push((rx as usize, rx as usize, t));
+                    let ry = map[y];
+                    if ry == u32::MAX {
+                        rhs[(rx as usize, 0)] += t * p[y];
+                    } else if ry < rx {
+                        entries.push((rx as usize, ry as usize, -t));
+                    }
+                }
+            }
+        }
+        entries.sort_unstable_by_key(|&(r, c, _)| (c, r));
+        let mut trip: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(entries.len());
+        for (r, c, v) in entries {
+            match trip.last_mut() {
+                Some(t) if t.row == r && t.col == c => t.val += v,
+                _ => trip.push(Triplet::new(r, c, v)),
+            }
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &trip)
+            .map_err(|e| FlowError::Factor(format!("{e:?}")))?;
+        let symbolic = SymbolicLlt::try_new(a.symbolic(), faer::Side::Lower)
+            .map_err(|e| FlowError::Factor(format!("{e:?}")))?;
+        let llt = Llt::try_new_with_symbolic(symbolic, a.as_ref(), faer::Side::Lower)
+            .map_err(|e| FlowError::Factor(format!("{e:?}")))?;
+        llt.solve_in_place(rhs.as_mut());
+        for i in 0..n {
+            if map[i] != u32::MAX {
+                p[i] = rhs[(map[i] as usize, 0)];
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes `volume` (m³) of fluid out of degree of freedom `d` into the matrix (continuity
+    /// leak-off, moved by the caller after the matrix step).
+    pub fn withdraw(&mut self, d: u32, volume: f64) {
+        let i = d as usize;
+        self.fluid[i] -= volume;
+        self.balance.leaked += volume;
+        self.balance.stored -= volume;
+        if self.held[i].is_nan() {
+            self.pressure[i] = self.pressure_of(self.fluid[i], self.volume[i]);
+        }
+    }
+}
+
+/// Gradient of the linear interpolation of `p` over the triangle `x`, in its plane.
+fn in_plane_gradient(x: [[f64; 3]; 3], p: [f64; 3]) -> [f64; 3] {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let cross = |u: [f64; 3], v: [f64; 3]| {
+        [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ]
+    };
+    let n = cross(sub(x[1], x[0]), sub(x[2], x[0]));
+    let nn = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    if nn <= 0.0 {
+        return [0.0; 3];
+    }
+    // ∇N_k = n × e_k / |n|², e_k the edge opposite k (counter-clockwise about n)
+    let e = [sub(x[2], x[1]), sub(x[0], x[2]), sub(x[1], x[0])];
+    let mut g = [0.0; 3];
+    for k in 0..3 {
+        let gk = cross(n, e[k]);
+        for c in 0..3 {
+            g[c] += p[k] * gk[c] / nn;
+        }
+    }
+    g
+}
+
+#[cfg(test)]
+mod tests;

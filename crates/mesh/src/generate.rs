@@ -37,7 +37,8 @@ pub struct BoxSpec {
     pub max: [f64; 3],
     pub cells: [usize; 3],
     /// Random displacement of vertices as a fraction of the local cell size, in [0, 0.4].
-    /// Vertices on the box faces move only within their face, so the faces stay planar.
+    /// Vertices on the box faces move only within their face, so the faces stay planar; so do the
+    /// vertices on a layer interface.
     pub jitter: f64,
     /// Seed of the jitter (the same seed gives the same mesh on every machine).
     pub seed: u64,
@@ -225,7 +226,11 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
                     let idx = [(i, nx, ax), (j, ny, ay), (k, nz, az)];
                     for (c, &(ii, n, a)) in idx.iter().enumerate() {
                         let r = rng.next_f64() - 0.5;
-                        if ii > 0 && ii < n {
+                        // a node plane on the layer interface stays planar (its joints lie on it)
+                        let on_layer = spec.layer.as_ref().is_some_and(|l| {
+                            l.axis == c && (a[ii] - l.at).abs() <= 1e-12 * (a[n] - a[0]).abs()
+                        });
+                        if ii > 0 && ii < n && !on_layer {
                             p[c] += spec.jitter * r * local(a, ii);
                         }
                     }

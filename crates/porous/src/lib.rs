@@ -141,6 +141,9 @@ pub struct Seepage {
     fixed: Vec<f64>,
     /// Mass account (m³ of fluid at the reference density).
     pub balance: MassBalance,
+    /// Fluid that entered each held vertex to keep its pressure since the caller last cleared it
+    /// (m³; 0 where free): the leak-off from a fracture that holds the matrix at its pressure.
+    pub held_volume: Vec<f64>,
     implicit: Option<Implicit>,
     /// Reused per step (no allocation in the step).
     scratch: Vec<f64>,
@@ -290,6 +293,7 @@ impl Seepage {
             gravity: grav,
             fixed: vec![f64::NAN; n],
             balance: MassBalance::default(),
+            held_volume: vec![0.0; n],
             implicit: None,
             scratch: vec![0.0; n],
         })
@@ -315,6 +319,23 @@ impl Seepage {
             self.fixed[v as usize] = value;
             self.pressure[v as usize] = value;
         }
+    }
+
+    /// Frees `vertices` held by [`Seepage::set_pressure_boundary`] (they keep their pressure as
+    /// the initial value of the free problem).
+    pub fn release_pressure_boundary(&mut self, vertices: &[u32]) {
+        for &v in vertices {
+            if !self.fixed[v as usize].is_nan() {
+                self.implicit = None;
+                self.fixed[v as usize] = f64::NAN;
+                self.held_volume[v as usize] = 0.0;
+            }
+        }
+    }
+
+    /// Whether vertex `v` is held at a pressure.
+    pub fn is_held(&self, v: u32) -> bool {
+        !self.fixed[v as usize].is_nan()
     }
 
     /// Adds a prescribed inflow `flux` (m/s, positive into the body) on outward triangles `faces`
@@ -380,6 +401,7 @@ impl Seepage {
             } else {
                 // what enters through a held vertex to keep its pressure: −r (per unit time)
                 boundary -= dt * r;
+                self.held_volume[i] -= dt * r;
             }
         }
         self.balance.stored += stored;
@@ -444,7 +466,9 @@ impl Seepage {
         let mut boundary = 0.0;
         for i in 0..n {
             if im.map[i] == u32::MAX {
-                boundary -= dt * (self.source[i] + self.gravity[i] - self.kp(i, &self.pressure));
+                let r = self.source[i] + self.gravity[i] - self.kp(i, &self.pressure);
+                boundary -= dt * r;
+                self.held_volume[i] -= dt * r;
             }
         }
         self.balance.stored += (0..n)

@@ -2,7 +2,10 @@
 
 use std::path::Path;
 
-use hfdem_coupling::{JointsConfig, MechanicsConfig, ModelConfig, PreExisting, SeepageConfig};
+use hfdem_coupling::{
+    Control, FlowParams, FractureFlowConfig, Injection, JointsConfig, LeakOff, MechanicsConfig,
+    ModelConfig, PreExisting, SeepageConfig, Site,
+};
 use hfdem_joint::JointLaw;
 use hfdem_mech::{
     Amplitude, Constraint, Damping, FaceLoad, FaceLoadKind, Material, Platen, StrainMeasure,
@@ -11,9 +14,9 @@ use hfdem_mesh::generate::{BoxSpec, Focus, Grading, Layer, box_mesh};
 use hfdem_mesh::{TetMesh, Topology};
 
 use crate::{
-    AmplitudeSpec, Boundary, DampingSpec, GradingSpec, JointsSpec, MeshSource, OutputSpec,
-    PreExistingSpec, Scene, SceneError, SeepageBoundary, SeepageSolver, SeepageSpec, SolidMode,
-    Strain, locate,
+    AmplitudeSpec, Boundary, DampingSpec, FractureBoundary, FractureFlowSpec, GradingSpec,
+    JointsSpec, LeakOffSpec, MeshSource, OutputSpec, PreExistingSpec, Scene, SceneError,
+    SeepageBoundary, SeepageSolver, SeepageSpec, SiteSpec, SolidMode, Strain, locate,
 };
 
 /// A scene made ready to run.
@@ -408,6 +411,225 @@ fn seepage_config(
     })
 }
 
+/// The mesh vertices of a named surface (internal or boundary) or of a box face.
+fn surface_vertices(mesh: &TetMesh, topo: &Topology, name: &str) -> Option<Vec<u32>> {
+    let mut v: Vec<u32> = match mesh.surface_index(name) {
+        Some(s) => mesh
+            .faces
+            .iter()
+            .filter(|f| f.surface == s)
+            .flat_map(|f| f.vertices)
+            .collect(),
+        None => surface_faces(mesh, topo, name)?
+            .into_iter()
+            .flatten()
+            .collect(),
+    };
+    v.sort_unstable();
+    v.dedup();
+    Some(v)
+}
+
+/// The fracture-flow module's configuration: fluid, apertures, injections and held pressures on
+/// mesh vertices.
+fn fracture_config(
+    fs: &FractureFlowSpec,
+    scene: &Scene,
+    mesh: &TetMesh,
+    topo: &Topology,
+    text: &str,
+    path: &Path,
+) -> Result<FractureFlowConfig, SceneError> {
+    let fluid = fs
+        .fluid
+        .as_ref()
+        .or(scene.seepage.as_ref().map(|s| &s.fluid))
+        .ok_or_else(|| {
+            invalid(
+                path,
+                text,
+                "FractureFlow",
+                "fracture_flow needs a `fluid` (or a `seepage` section whose fluid it shares)"
+                    .into(),
+            )
+        })?;
+    if scene.joints.is_none() {
+        return Err(invalid(
+            path,
+            text,
+            "FractureFlow",
+            "fracture_flow needs a `joints` section: pre-existing fractures or fracturable regions make the network".into(),
+        ));
+    }
+    let params = FlowParams {
+        viscosity: fluid.viscosity.0,
+        bulk_modulus: fluid.bulk_modulus.0,
+        aperture_min: fs.aperture_min.0,
+        aperture_max: fs.aperture_max.0,
+        cavitation: fs.cavitation_pressure,
+    };
+    if params.aperture_max < params.aperture_min {
+        return Err(invalid(
+            path,
+            text,
+            "aperture_max",
+            format!(
+                "aperture_max {} m is below aperture_min {} m",
+                params.aperture_max, params.aperture_min
+            ),
+        ));
+    }
+    let unknown = |on: &str, what: &str| {
+        let mut names: Vec<String> = mesh.surfaces.clone();
+        names.extend(BOX_FACES.iter().map(|s| s.to_string()));
+        invalid(
+            path,
+            text,
+            &format!("\"{on}\""),
+            format!(
+                "{what} surface {on:?} is not in the mesh; surfaces: {}",
+                names.join(", ")
+            ),
+        )
+    };
+    let (lo, hi) = mesh.bounding_box();
+    let outside = |p: &[f64; 3]| (0..3).any(|k| p[k] < lo[k] || p[k] > hi[k]);
+    let mut injections = Vec::new();
+    for inj in &fs.injection {
+        let site = match &inj.at {
+            SiteSpec::Point(at) => {
+                if outside(at) {
+                    return Err(invalid(
+                        path,
+                        text,
+                        "Point",
+                        format!(
+                            "injection {:?} at {at:?} is outside the mesh (bounds {lo:?} .. {hi:?})",
+                            inj.name
+                        ),
+                    ));
+                }
+                Site::Point(*at)
+            }
+            SiteSpec::Borehole { from, to, radius } => {
+                if outside(from) || outside(to) {
+                    return Err(invalid(
+                        path,
+                        text,
+                        "Borehole",
+                        format!(
+                            "injection {:?}: the borehole {from:?} – {to:?} leaves the mesh (bounds {lo:?} .. {hi:?})",
+                            inj.name
+                        ),
+                    ));
+                }
+                let d = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
+                let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let near: Vec<u32> = (0..mesh.vertices.len() as u32)
+                    .filter(|&v| {
+                        let x = mesh.vertices[v as usize];
+                        let r = [x[0] - from[0], x[1] - from[1], x[2] - from[2]];
+                        let s = if dd > 0.0 {
+                            ((r[0] * d[0] + r[1] * d[1] + r[2] * d[2]) / dd).clamp(0.0, 1.0)
+                        } else {
+                            0.0
+                        };
+                        let q: [f64; 3] = std::array::from_fn(|k| r[k] - s * d[k]);
+                        q[0] * q[0] + q[1] * q[1] + q[2] * q[2] <= radius.0 * radius.0
+                    })
+                    .collect();
+                if near.is_empty() {
+                    return Err(invalid(
+                        path,
+                        text,
+                        "Borehole",
+                        format!(
+                            "injection {:?}: no mesh vertex lies within {} m of the borehole",
+                            inj.name, radius.0
+                        ),
+                    ));
+                }
+                Site::Vertices(near)
+            }
+            SiteSpec::Surface(on) => Site::Vertices(
+                surface_vertices(mesh, topo, on)
+                    .filter(|v| !v.is_empty())
+                    .ok_or_else(|| unknown(on, "injection"))?,
+            ),
+        };
+        let amp = amplitude(&inj.amplitude);
+        let control = match (inj.rate, inj.pressure) {
+            (Some(q), None) => Control::Rate {
+                value: q,
+                amplitude: amp,
+            },
+            (None, Some(p)) => Control::Pressure {
+                value: p,
+                amplitude: amp,
+            },
+            _ => {
+                return Err(invalid(
+                    path,
+                    text,
+                    &format!("\"{}\"", inj.name),
+                    format!(
+                        "injection {:?} needs exactly one of `rate` (m³/s) or `pressure` (Pa)",
+                        inj.name
+                    ),
+                ));
+            }
+        };
+        injections.push(Injection {
+            name: inj.name.clone(),
+            site,
+            cavity: inj.cavity.0,
+            control,
+        });
+    }
+    let mut pressure = Vec::new();
+    for b in &fs.boundary {
+        let FractureBoundary::Pressure {
+            on,
+            value,
+            amplitude: a,
+        } = b;
+        let vertices = if on == "fractures" {
+            (0..mesh.vertices.len() as u32).collect()
+        } else {
+            surface_vertices(mesh, topo, on)
+                .filter(|v| !v.is_empty())
+                .ok_or_else(|| unknown(on, "fracture-flow boundary"))?
+        };
+        pressure.push((on.clone(), vertices, *value, amplitude(a)));
+    }
+    let leak_off = match fs.leak_off {
+        None if scene.seepage.is_some() => LeakOff::Continuity,
+        None | Some(LeakOffSpec::None) => LeakOff::None,
+        Some(LeakOffSpec::Continuity) => {
+            if scene.seepage.is_none() {
+                return Err(invalid(
+                    path,
+                    text,
+                    "Continuity",
+                    "leak_off: Continuity needs a `seepage` section (the matrix the fluid leaks into)".into(),
+                ));
+            }
+            LeakOff::Continuity
+        }
+        Some(LeakOffSpec::Exchange(l)) => LeakOff::Exchange(l.0),
+    };
+    Ok(FractureFlowConfig {
+        params,
+        initial_pressure: fs.initial_pressure,
+        injections,
+        pressure,
+        leak_off,
+        implicit: fs.solver == SeepageSolver::Implicit,
+        rigid: fs.solid == SolidMode::Rigid,
+        dt: fs.dt.map(|d| d.0),
+    })
+}
+
 /// Builds the mesh and the model configuration of `scene`. `text` is the scene's source (for the
 /// line and column of errors) and `path` its file (for errors and relative mesh paths).
 pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError> {
@@ -672,6 +894,10 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
         seepage: match &scene.seepage {
             None => None,
             Some(sp) => Some(seepage_config(sp, scene, &mesh, &topo, text, path)?),
+        },
+        fracture: match &scene.fracture_flow {
+            None => None,
+            Some(fs) => Some(fracture_config(fs, scene, &mesh, &topo, text, path)?),
         },
     };
     Ok(Built {

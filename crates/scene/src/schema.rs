@@ -95,6 +95,10 @@ pub struct Scene {
     /// Darcy flow in the rock matrix. None by default: a dry rock runs no seepage.
     #[serde(default)]
     pub seepage: Option<SeepageSpec>,
+    /// Cubic-law flow in the fracture network (broken and pre-existing joints), injection and
+    /// leak-off. None by default.
+    #[serde(default)]
+    pub fracture_flow: Option<FractureFlowSpec>,
     /// Gravity acceleration (m/s²), e.g. (0, 0, -9.81); none by default.
     #[serde(default)]
     pub gravity: Option<[f64; 3]>,
@@ -526,4 +530,116 @@ impl Default for OutputSpec {
             series: true,
         }
     }
+}
+
+fn coupled() -> SolidMode {
+    SolidMode::Coupled
+}
+fn default_a_min() -> Positive {
+    Positive(1e-6)
+}
+fn default_a_max() -> Positive {
+    Positive(1e-2)
+}
+fn well() -> String {
+    "well".into()
+}
+fn zero_volume() -> NonNegative {
+    NonNegative(0.0)
+}
+
+/// Flow in the fracture network (DESIGN §3.5).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "FractureFlow")]
+pub struct FractureFlowSpec {
+    /// The fracture fluid; default the `seepage` fluid.
+    #[serde(default)]
+    pub fluid: Option<FluidSpec>,
+    /// Smallest hydraulic aperture (m), default 1e-6: closed faces keep it.
+    #[serde(default = "default_a_min")]
+    pub aperture_min: Positive,
+    /// Largest hydraulic aperture (m), default 1e-2.
+    #[serde(default = "default_a_max")]
+    pub aperture_max: Positive,
+    /// The pressure never falls below this (Pa), default 0; partly filled fracture carries it.
+    #[serde(default)]
+    pub cavitation_pressure: f64,
+    /// The pre-existing fractures start full at this pressure (Pa); default: they start dry.
+    #[serde(default)]
+    pub initial_pressure: Option<f64>,
+    #[serde(default)]
+    pub injection: Vec<InjectionSpec>,
+    #[serde(default)]
+    pub boundary: Vec<FractureBoundary>,
+    /// `Continuity` (default with `seepage`), `Exchange(λ)` (m/(Pa·s)) or `None` (default without).
+    #[serde(default)]
+    pub leak_off: Option<LeakOffSpec>,
+    /// `Implicit` (default) or `Explicit` (subcycled to its stable step).
+    #[serde(default)]
+    pub solver: SeepageSolver,
+    /// `Coupled` (default): apertures from the moving solid, pressure loads the crack faces.
+    /// `Rigid`: the solid is not stepped, apertures stay at their initial values.
+    #[serde(default = "coupled")]
+    pub solid: SolidMode,
+    /// Fluid step (s) for a rigid solid (required with the implicit solver).
+    #[serde(default)]
+    pub dt: Option<Positive>,
+}
+
+/// Leak-off from the fracture into the matrix.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(rename = "LeakOff")]
+pub enum LeakOffSpec {
+    None,
+    /// The matrix takes the fracture pressure where the fracture is full.
+    Continuity,
+    /// q = λ (p_f − p_m) per unit area of each face, λ in m/(Pa·s).
+    Exchange(Positive),
+}
+
+/// An injection: `rate` (m³/s) or `pressure` (Pa), times `amplitude`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Injection")]
+pub struct InjectionSpec {
+    #[serde(default = "well")]
+    pub name: String,
+    pub at: SiteSpec,
+    /// Extra volume of the injection point (m³): a cavity or the wellbore; default 0.
+    #[serde(default = "zero_volume")]
+    pub cavity: NonNegative,
+    #[serde(default)]
+    pub rate: Option<f64>,
+    #[serde(default)]
+    pub pressure: Option<f64>,
+    #[serde(default)]
+    pub amplitude: AmplitudeSpec,
+}
+
+/// Where an injection enters the fracture network.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename = "Site")]
+pub enum SiteSpec {
+    /// The network vertex nearest the point (m).
+    Point([f64; 3]),
+    /// Every mesh vertex within `radius` (m) of the segment `from`–`to`, lumped into one pressure.
+    Borehole {
+        from: [f64; 3],
+        to: [f64; 3],
+        radius: Positive,
+    },
+    /// The vertices of a named surface (or a box face), lumped into one pressure.
+    Surface(String),
+}
+
+/// A boundary condition of the fracture flow.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub enum FractureBoundary {
+    /// Holds the fracture vertices on a named surface or box face (or `"fractures"`: every
+    /// fracture vertex) at `value` (Pa) times `amplitude`.
+    Pressure {
+        on: String,
+        value: f64,
+        #[serde(default)]
+        amplitude: AmplitudeSpec,
+    },
 }

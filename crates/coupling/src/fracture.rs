@@ -1,0 +1,413 @@
+//! The fracture-flow module of a model: the network over the joints, injection, leak-off to the
+//! matrix and the fluid pressure on the crack faces (DESIGN §3.5, §3.6 steps 4–5).
+
+use hfdem_fracflow::{FaceGeometry, FlowParams, FractureFlow};
+use hfdem_joint::{JointSet, kinematics};
+use hfdem_mech::Amplitude;
+use hfdem_mesh::fdem::FdemMesh;
+
+use crate::{CouplingError, SeepageModule};
+
+/// How fluid leaves the fracture into the matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LeakOff {
+    /// No exchange (an impermeable matrix, or no matrix flow in the model).
+    None,
+    /// Pressure continuity: where the fracture is full, the matrix vertex is held at the fracture
+    /// pressure and what enters it leaves the fracture (needs matrix seepage).
+    Continuity,
+    /// A finite exchange q = λ (p_f − p_m) per unit area of each face (λ in m/(Pa·s), both faces).
+    Exchange(f64),
+}
+
+/// What drives an injection.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Control {
+    /// Injection rate value·a(t) (m³/s).
+    Rate { value: f64, amplitude: Amplitude },
+    /// Pressure value·a(t) (Pa) held at the injection point.
+    Pressure { value: f64, amplitude: Amplitude },
+}
+
+/// Where fluid is injected.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Site {
+    /// The network vertex nearest this point (m).
+    Point([f64; 3]),
+    /// These mesh vertices, lumped into one pressure (a borehole section or a set of faces).
+    Vertices(Vec<u32>),
+}
+
+/// One injection.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Injection {
+    pub name: String,
+    pub site: Site,
+    /// Extra volume of the injection point (m³; a cavity or the wellbore), 0 for none.
+    pub cavity: f64,
+    pub control: Control,
+}
+
+/// What the fracture-flow module needs.
+#[derive(Clone, Debug)]
+pub struct FractureFlowConfig {
+    pub params: FlowParams,
+    /// The pre-existing fractures start full at this pressure (Pa); `None`: they start dry.
+    pub initial_pressure: Option<f64>,
+    pub injections: Vec<Injection>,
+    /// Held fracture pressures: (name, mesh vertices, value in Pa, amplitude). Vertices not in the
+    /// network are ignored.
+    pub pressure: Vec<(String, Vec<u32>, f64, Amplitude)>,
+    pub leak_off: LeakOff,
+    pub implicit: bool,
+    /// The solid is not stepped: apertures stay at a₀ and the model advances by the fluid step.
+    pub rigid: bool,
+    /// The fluid step for a rigid solid (s).
+    pub dt: Option<f64>,
+}
+
+/// The fracture-flow module of a model.
+#[derive(Debug)]
+pub struct FractureModule {
+    pub flow: FractureFlow,
+    pub config: FractureFlowConfig,
+    /// The degree of freedom of each injection.
+    pub injection_dof: Vec<u32>,
+    /// Explicit substeps taken so far.
+    pub substeps: u64,
+    /// The first failure of the implicit solve, if any.
+    pub failure: Option<String>,
+    /// Per joint: whether it is in the network.
+    in_network: Vec<bool>,
+    /// Mesh vertices of each cavity degree of freedom (plain vertices are `flow.dof_vertex`).
+    cavity_vertices: Vec<(u32, Vec<u32>)>,
+    /// Matrix vertices this module holds at the fracture pressure (continuity leak-off).
+    held_matrix: Vec<u32>,
+    /// Leak-off rate of the last step (m³/s) and the volume so far (m³).
+    pub leak_rate: f64,
+    /// Faces added by joints that broke during the run.
+    pub grown: u64,
+    /// Break events already looked at.
+    events_seen: usize,
+}
+
+/// The geometry of joint `j`'s face at positions `x`: mid-surface corners, a₀ + opening per corner.
+pub(crate) fn face_geometry(joints: &JointSet, j: usize, x: &[[f64; 3]]) -> FaceGeometry {
+    let jt = &joints.joints[j];
+    let (_, _, _, pts) = kinematics(jt, x);
+    let a0 = joints.aperture0[j];
+    FaceGeometry {
+        corners: std::array::from_fn(|i| {
+            let (a, b) = (x[jt.a[i] as usize], x[jt.b[i] as usize]);
+            std::array::from_fn(|k| 0.5 * (a[k] + b[k]))
+        }),
+        aperture: pts.map(|p| a0 + p.opening),
+    }
+}
+
+fn vertices_of(fdem: &FdemMesh, joints: &JointSet, j: usize) -> [u32; 3] {
+    joints.joints[j].a.map(|n| fdem.node_vertex[n as usize])
+}
+
+impl FractureModule {
+    /// Builds the network of the joints broken now (the pre-existing fractures), the injection
+    /// points and the initial fill.
+    pub(crate) fn new(
+        config: FractureFlowConfig,
+        fdem: &FdemMesh,
+        joints: &JointSet,
+        x: &[[f64; 3]],
+        vertices: &[[f64; 3]],
+        has_matrix: bool,
+    ) -> Result<FractureModule, CouplingError> {
+        let mut flow =
+            FractureFlow::new(config.params).map_err(|e| CouplingError::Boundary(e.to_string()))?;
+        if config.leak_off == LeakOff::Continuity && !has_matrix {
+            return Err(CouplingError::Boundary(
+                "fracture leak-off by pressure continuity needs matrix seepage: add a `seepage` section or set `leak_off: None`".into(),
+            ));
+        }
+        let network: Vec<usize> = (0..joints.len()).filter(|&j| joints.broken[j]).collect();
+        // network vertices, for point injections
+        let mut net_vertices: Vec<u32> = network
+            .iter()
+            .flat_map(|&j| vertices_of(fdem, joints, j))
+            .collect();
+        net_vertices.sort_unstable();
+        net_vertices.dedup();
+        let mut cavity_vertices = Vec::new();
+        let mut injection_dof = Vec::new();
+        let mut pending = Vec::new();
+        for inj in &config.injections {
+            let verts = match &inj.site {
+                Site::Vertices(v) => v.clone(),
+                Site::Point(at) => {
+                    let nearest = |set: &mut dyn Iterator<Item = u32>| {
+                        set.min_by(|&a, &b| {
+                            let d = |v: u32| {
+                                let q = vertices[v as usize];
+                                (0..3).map(|k| (q[k] - at[k]).powi(2)).sum::<f64>()
+                            };
+                            d(a).total_cmp(&d(b))
+                        })
+                    };
+                    let v = if net_vertices.is_empty() {
+                        if inj.cavity <= 0.0 {
+                            return Err(CouplingError::Boundary(format!(
+                                "injection {:?}: the model has no pre-existing fracture to inject into; add one at {at:?} or give the injection a cavity volume",
+                                inj.name
+                            )));
+                        }
+                        nearest(&mut (0..vertices.len() as u32))
+                    } else {
+                        nearest(&mut net_vertices.iter().copied())
+                    };
+                    vec![v.unwrap_or(0)]
+                }
+            };
+            if verts.is_empty() {
+                return Err(CouplingError::Boundary(format!(
+                    "injection {:?} has no vertex",
+                    inj.name
+                )));
+            }
+            let touches = verts.iter().any(|v| net_vertices.binary_search(v).is_ok());
+            if !touches && inj.cavity <= 0.0 {
+                return Err(CouplingError::Boundary(format!(
+                    "injection {:?} at mesh vertex {} touches no pre-existing fracture: add one there or give the injection a cavity volume",
+                    inj.name, verts[0]
+                )));
+            }
+            pending.push(verts);
+        }
+        for (inj, verts) in config.injections.iter().zip(pending) {
+            let d = if verts.len() > 1 || inj.cavity > 0.0 {
+                let d = flow.add_cavity(&verts, inj.cavity);
+                cavity_vertices.push((d, verts));
+                d
+            } else {
+                // a single network vertex: its own degree of freedom, made below with its faces
+                u32::MAX - verts[0]
+            };
+            injection_dof.push(d);
+        }
+        let mut in_network = vec![false; joints.len()];
+        for &j in &network {
+            flow.add_face(
+                j as u32,
+                vertices_of(fdem, joints, j),
+                face_geometry(joints, j, x),
+            );
+            in_network[j] = true;
+        }
+        for d in &mut injection_dof {
+            if *d > u32::MAX / 2 {
+                let v = u32::MAX - *d;
+                *d = flow.dof(v).ok_or(CouplingError::Boundary(format!(
+                    "injection vertex {v} is not in the fracture network"
+                )))?;
+            }
+        }
+        if let Some(p) = config.initial_pressure {
+            flow.fill(p);
+        }
+        let mut m = FractureModule {
+            flow,
+            config,
+            injection_dof,
+            substeps: 0,
+            failure: None,
+            in_network,
+            cavity_vertices,
+            held_matrix: Vec::new(),
+            leak_rate: 0.0,
+            grown: 0,
+            events_seen: joints.events.len(),
+        };
+        m.apply_controls(0.0, 0.0);
+        m.flow.balance.initial = m.flow.fluid().iter().sum();
+        m.flow.balance.stored = m.flow.balance.initial;
+        m.flow.balance.held = 0.0;
+        Ok(m)
+    }
+
+    /// The mesh vertices of degree of freedom `d`.
+    fn dof_vertices(&self, d: u32) -> Vec<u32> {
+        match self.cavity_vertices.iter().find(|(c, _)| *c == d) {
+            Some((_, v)) => v.clone(),
+            None => vec![self.flow.dof_vertex[d as usize]],
+        }
+    }
+
+    /// Injection rates and held pressures at time `t` for a step `dt` (the rate at mid-step).
+    fn apply_controls(&mut self, t: f64, dt: f64) {
+        self.flow.release_all();
+        self.flow.source.iter_mut().for_each(|q| *q = 0.0);
+        for (_, verts, value, amp) in &self.config.pressure {
+            self.flow.hold(verts, value * amp.at(t));
+        }
+        for (inj, &d) in self.config.injections.iter().zip(&self.injection_dof) {
+            match &inj.control {
+                Control::Rate { value, amplitude } => {
+                    self.flow.source[d as usize] += value * amplitude.at(t - 0.5 * dt);
+                }
+                Control::Pressure { value, amplitude } => {
+                    self.flow.hold_dof(d, value * amplitude.at(t));
+                }
+            }
+        }
+    }
+
+    /// Joints broken since the last call join the network (dry; their volume is added now).
+    pub(crate) fn grow(&mut self, fdem: &FdemMesh, joints: &JointSet, x: &[[f64; 3]]) {
+        // the break events are in time order: only those since the last call are new
+        for ev in &joints.events[self.events_seen.min(joints.events.len())..] {
+            let j = ev.joint as usize;
+            if !self.in_network[j] {
+                self.flow.add_face(
+                    j as u32,
+                    vertices_of(fdem, joints, j),
+                    face_geometry(joints, j, x),
+                );
+                self.in_network[j] = true;
+                self.grown += 1;
+            }
+        }
+        self.events_seen = joints.events.len();
+    }
+
+    /// One fluid step over `dt` ending at time `t`: geometry from `x` (unless rigid), controls,
+    /// fracture flow, then the matrix with the leak-off between them.
+    pub(crate) fn step(
+        &mut self,
+        joints: &JointSet,
+        x: &[[f64; 3]],
+        t: f64,
+        dt: f64,
+        matrix: Option<&mut SeepageModule>,
+    ) {
+        if !self.config.rigid {
+            self.flow
+                .update_geometry(|j| face_geometry(joints, j as usize, x));
+        } else {
+            self.flow.update_geometry(|j| {
+                let mut g = face_geometry(joints, j as usize, x);
+                g.aperture = [joints.aperture0[j as usize]; 3];
+                g
+            });
+        }
+        self.apply_controls(t, dt);
+        let exchange = match self.config.leak_off {
+            LeakOff::Exchange(l) => Some(l),
+            _ => None,
+        };
+        if let (Some(l), Some(m)) = (exchange, matrix.as_ref()) {
+            let area = self.flow.dof_area();
+            for d in 0..self.flow.len() {
+                self.flow.exchange[d] = 2.0 * l * area[d];
+                let v = self.flow.dof_vertex[d] as usize;
+                self.flow.matrix_pressure[d] = m.solver.pressure[v];
+            }
+        }
+        if self.config.implicit {
+            if let Err(e) = self.flow.step_implicit(dt) {
+                self.failure.get_or_insert_with(|| e.to_string());
+            }
+        } else {
+            self.substeps += self.flow.advance_explicit(dt, 1.0) as u64;
+        }
+        let Some(m) = matrix else {
+            self.leak_rate = 0.0;
+            return;
+        };
+        match self.config.leak_off {
+            LeakOff::None => self.leak_rate = 0.0,
+            LeakOff::Exchange(_) => {
+                // what left the fracture enters the matrix as a source over the matrix step
+                self.leak_rate = self.flow.exchanged.iter().sum::<f64>() / dt;
+                for d in 0..self.flow.len() {
+                    let v = self.flow.dof_vertex[d] as usize;
+                    m.leak_source[v] += self.flow.exchanged[d] / dt;
+                }
+            }
+            LeakOff::Continuity => {
+                // hold the matrix at the fracture pressure where the fracture is full
+                let sat = self.flow.saturation();
+                let mut want: Vec<(u32, f64)> = Vec::new();
+                for d in 0..self.flow.len() as u32 {
+                    if sat[d as usize] >= 1.0 {
+                        let p = self.flow.pressure[d as usize];
+                        for v in self.dof_vertices(d) {
+                            if !m.user_held(v) {
+                                want.push((v, p));
+                            }
+                        }
+                    }
+                }
+                want.sort_unstable_by_key(|w| w.0);
+                let keep: Vec<u32> = want.iter().map(|w| w.0).collect();
+                let gone: Vec<u32> = self
+                    .held_matrix
+                    .iter()
+                    .copied()
+                    .filter(|v| keep.binary_search(v).is_err())
+                    .collect();
+                m.solver.release_pressure_boundary(&gone);
+                for &(v, p) in &want {
+                    m.solver.set_pressure_boundary(&[v], p);
+                    m.solver.held_volume[v as usize] = 0.0;
+                }
+                self.held_matrix = keep;
+            }
+        }
+        m.advance(dt);
+        if self.config.leak_off == LeakOff::Continuity {
+            let mut total = 0.0;
+            for &v in &self.held_matrix {
+                let vol = m.solver.held_volume[v as usize];
+                if let Some(d) = self.flow.dof(v) {
+                    self.flow.withdraw(d, vol);
+                    total += vol;
+                }
+            }
+            self.leak_rate = total / dt;
+        }
+    }
+
+    /// Adds the fluid pressure on both faces of every network joint to `force` (consistent nodal
+    /// forces of the linear pressure over each face, along the face normal: F_a = A(2p_a + p_b +
+    /// p_c)/12, pushing the faces apart).
+    pub(crate) fn add_pressure_forces(
+        &self,
+        joints: &JointSet,
+        x: &[[f64; 3]],
+        force: &mut [[f64; 3]],
+    ) {
+        for (j, _, p) in self.flow.face_pressures() {
+            if p.iter().all(|&q| q == 0.0) {
+                continue;
+            }
+            let jt = &joints.joints[j as usize];
+            let (n, area, _, _) = kinematics(jt, x);
+            for i in 0..3 {
+                let f = area / 12.0 * (2.0 * p[i] + p[(i + 1) % 3] + p[(i + 2) % 3]);
+                for k in 0..3 {
+                    force[jt.a[i] as usize][k] -= f * n[k];
+                    force[jt.b[i] as usize][k] += f * n[k];
+                }
+            }
+        }
+    }
+
+    /// The pressure at the first injection (Pa), or NaN without one.
+    pub fn injection_pressure(&self) -> f64 {
+        self.injection_dof
+            .first()
+            .map_or(f64::NAN, |&d| self.flow.pressure[d as usize])
+    }
+
+    /// Volume injected so far, by rate and through held pressures (m³).
+    pub fn injected_volume(&self) -> f64 {
+        self.flow.balance.injected + self.flow.balance.held
+    }
+}
