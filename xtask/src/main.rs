@@ -117,6 +117,9 @@ enum Check {
     /// A fracture held at a pressure leaking into the matrix on both faces: the leak-off rate of
     /// each step against the half-space solution, from time `from` (s) to the end.
     Leakoff { from: f64 },
+    /// A pressurised pre-existing penny crack of `radius` centred at the origin on z = 0: the
+    /// opening at the crack vertices against Sneddon's profile.
+    Sneddon { radius: f64 },
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -399,6 +402,48 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
             metrics.insert("mass_balance_rel".into(), fluid_balance_rel(&model));
             let f = model.fracture.as_ref().context("fracture module")?;
             metrics.insert("substeps_per_step".into(), f.substeps as f64 / steps as f64);
+        }
+        Check::Sneddon { radius } => {
+            let ff = scene
+                .fracture_flow
+                .as_ref()
+                .context("sneddon needs fracture_flow")?;
+            let p = held_fracture_pressure(ff, "fractures")?;
+            for _ in 0..steps {
+                model.step();
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let f = model.fracture.as_ref().context("fracture module")?;
+            let (joints, fdem) = (
+                model.joints.as_ref().context("joints")?,
+                model.fdem.as_ref().context("split")?,
+            );
+            // opening at each crack vertex, from any network joint that has it
+            let mut opening: BTreeMap<u32, f64> = BTreeMap::new();
+            for j in f.flow.face_tags() {
+                let jt = &joints.joints[j as usize];
+                let (_, _, _, pts) = hfdem::joint::kinematics(jt, &model.state.position);
+                for i in 0..3 {
+                    opening.insert(fdem.node_vertex[jt.a[i] as usize], pts[i].opening);
+                }
+            }
+            let (mut e2, mut r2, mut centre) = (0.0, 0.0, f64::NAN);
+            for (&v, &w) in &opening {
+                let x = model.mesh.vertices[v as usize];
+                let r = x[0].hypot(x[1]);
+                let exact = hfdem::analytic::sneddon_opening(r, *radius, p, young, poisson);
+                if r < 1e-9 {
+                    centre = w;
+                }
+                if r < 0.9 * radius {
+                    e2 += (w - exact).powi(2);
+                    r2 += exact * exact;
+                }
+            }
+            let w0 = hfdem::analytic::sneddon_opening(0.0, *radius, p, young, poisson);
+            metrics.insert("opening_l2_rel".into(), (e2 / r2).sqrt());
+            metrics.insert("max_opening_rel".into(), (centre / w0 - 1.0).abs());
+            metrics.insert("crack_vertices".into(), opening.len() as f64);
         }
         Check::Leakoff { from } => {
             let ff = scene

@@ -89,6 +89,16 @@ pub struct FractureModule {
     pub grown: u64,
     /// Break events already looked at.
     events_seen: usize,
+    /// The room the mechanical step leaves for the fluid's stiffness: ω²_allowed − ω²_solid
+    /// (rad²/s²); infinite for a rigid solid.
+    spare_omega2: f64,
+    /// Degrees of freedom whose fluid bulk modulus is scaled down now, the most at any step so
+    /// far, and the smallest ratio K_eff/K_f applied.
+    pub capped: usize,
+    pub capped_max: usize,
+    pub min_bulk_ratio: f64,
+    /// Per node: the crack-face area it carries (scratch of the stiffness bound).
+    node_area: Vec<f64>,
 }
 
 /// The geometry of joint `j`'s face at positions `x`: mid-surface corners, a₀ + opening per corner.
@@ -223,12 +233,137 @@ impl FractureModule {
             leak_rate: 0.0,
             grown: 0,
             events_seen: joints.events.len(),
+            spare_omega2: f64::INFINITY,
+            capped: 0,
+            capped_max: 0,
+            min_bulk_ratio: 1.0,
+            node_area: Vec::new(),
         };
         m.apply_controls(0.0, 0.0);
         m.flow.balance.initial = m.flow.fluid().iter().sum();
         m.flow.balance.stored = m.flow.balance.initial;
         m.flow.balance.held = 0.0;
         Ok(m)
+    }
+
+    /// Sets the room the mechanical step leaves for the fluid (rad²/s²) and applies the
+    /// fluid-stiffness bound to the network as it is; returns the degrees of freedom scaled.
+    pub(crate) fn set_spare(
+        &mut self,
+        spare_omega2: f64,
+        joints: &JointSet,
+        fdem: &FdemMesh,
+        x: &[[f64; 3]],
+        mass: &[f64],
+    ) -> usize {
+        self.spare_omega2 = spare_omega2;
+        self.bound_stiffness(joints, fdem, x, mass);
+        self.capped
+    }
+
+    /// The explicit coupling of fluid and solid is stable only if the stiffness of the fluid in
+    /// a full, sealed crack fits in the mechanical step. Vertex d's fluid volume is
+    /// V_d = Σ_faces ∫ N_d w dA, so moving a crack-face node n by δ along the normal changes it by
+    /// g_d(n) δ with g_d(n) = Σ A(1 + δ)/12 over the faces at n (δ = 1 at d's own corner), and the
+    /// pressure by K_d g_d(n) δ / V_d: the fluid adds the stiffness H = Σ_d (K_d/V_d) g_d g_dᵀ,
+    /// whose largest eigenvalue with the nodal masses is bounded by the Gershgorin row sums
+    /// ρ_n = Σ_d (K_d/V_d) g_d(n)/√m_n · Σ_n' g_d(n')/√m_n'. Where a row exceeds the room the step
+    /// leaves, the moduli of the vertices in it are scaled down by room/ρ (a fluid-compressibility
+    /// scaling, DESIGN §3.6: the volume balance stays exact, the pressure responds more softly to
+    /// the volume change); a scaled modulus never rises again, so the pressure–volume law stays
+    /// path-independent. Counted and reported.
+    fn bound_stiffness(
+        &mut self,
+        joints: &JointSet,
+        _fdem: &FdemMesh,
+        x: &[[f64; 3]],
+        mass: &[f64],
+    ) {
+        let kf = self.config.params.bulk_modulus;
+        let n_dof = self.flow.len();
+        if !self.spare_omega2.is_finite()
+            || self.config.rigid
+            || (0..n_dof as u32).all(|d| self.flow.is_held(d))
+        {
+            return;
+        }
+        if self.node_area.len() != mass.len() {
+            self.node_area = vec![0.0; mass.len()];
+        }
+        // per face: area, corner dofs and the nodes of each corner (both sides)
+        let faces: Vec<(f64, [u32; 3], [[usize; 2]; 3])> = self
+            .flow
+            .face_pressures()
+            .map(|(j, verts, _)| {
+                let jt = &joints.joints[j as usize];
+                let (_, area, _, _) = kinematics(jt, x);
+                let dof = verts.map(|v| self.flow.dof(v).unwrap_or(0));
+                (
+                    area,
+                    dof,
+                    std::array::from_fn(|i| [jt.a[i] as usize, jt.b[i] as usize]),
+                )
+            })
+            .collect();
+        let w = |i: usize, j: usize| if i == j { 2.0 / 12.0 } else { 1.0 / 12.0 };
+        // s_d = Σ_n g_d(n)/√m_n
+        let mut s = vec![0.0; n_dof];
+        for (area, dof, nodes) in &faces {
+            for i in 0..3 {
+                for &n in &nodes[i] {
+                    let im = 1.0 / mass[n].sqrt();
+                    for j in 0..3 {
+                        s[dof[j] as usize] += area * w(i, j) * im;
+                    }
+                }
+            }
+        }
+        let vol = self.flow.volumes().to_vec();
+        let k = self.flow.bulk().to_vec();
+        let held: Vec<bool> = (0..n_dof as u32).map(|d| self.flow.is_held(d)).collect();
+        // ρ_n, accumulated in node_area (scratch)
+        let mut touched = Vec::new();
+        for (area, dof, nodes) in &faces {
+            for i in 0..3 {
+                for &n in &nodes[i] {
+                    if self.node_area[n] == 0.0 {
+                        touched.push(n);
+                    }
+                    let im = 1.0 / mass[n].sqrt();
+                    for j in 0..3 {
+                        let d = dof[j] as usize;
+                        if !held[d] {
+                            self.node_area[n] += k[d] / vol[d] * area * w(i, j) * im * s[d];
+                        }
+                    }
+                }
+            }
+        }
+        // the largest row each dof takes part in
+        let mut worst = vec![0.0f64; n_dof];
+        for (_, dof, nodes) in &faces {
+            for i in 0..3 {
+                for &n in &nodes[i] {
+                    for j in 0..3 {
+                        let d = dof[j] as usize;
+                        worst[d] = worst[d].max(self.node_area[n]);
+                    }
+                }
+            }
+        }
+        for n in touched {
+            self.node_area[n] = 0.0;
+        }
+        for d in 0..n_dof {
+            if held[d] || worst[d] <= self.spare_omega2 {
+                continue;
+            }
+            let scaled = k[d] * self.spare_omega2 / worst[d];
+            self.min_bulk_ratio = self.min_bulk_ratio.min(scaled / kf);
+            self.flow.set_bulk(d as u32, scaled);
+        }
+        self.capped = self.flow.bulk().iter().filter(|&&b| b < kf).count();
+        self.capped_max = self.capped_max.max(self.capped);
     }
 
     /// The mesh vertices of degree of freedom `d`.
@@ -278,10 +413,13 @@ impl FractureModule {
 
     /// One fluid step over `dt` ending at time `t`: geometry from `x` (unless rigid), controls,
     /// fracture flow, then the matrix with the leak-off between them.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn step(
         &mut self,
         joints: &JointSet,
+        fdem: &FdemMesh,
         x: &[[f64; 3]],
+        mass: &[f64],
         t: f64,
         dt: f64,
         matrix: Option<&mut SeepageModule>,
@@ -289,6 +427,7 @@ impl FractureModule {
         if !self.config.rigid {
             self.flow
                 .update_geometry(|j| face_geometry(joints, j as usize, x));
+            self.bound_stiffness(joints, fdem, x, mass);
         } else {
             self.flow.update_geometry(|j| {
                 let mut g = face_geometry(joints, j as usize, x);

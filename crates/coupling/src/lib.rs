@@ -262,17 +262,22 @@ pub struct FluidBalance {
     pub entered: f64,
     /// Moved from the fracture into the matrix (leak-off).
     pub leaked: f64,
+    /// The fluid the fracture network held at the start (sets the scale of the error when little
+    /// moves).
+    pub fracture_initial: f64,
 }
 
 impl FluidBalance {
-    /// |stored − entered| / the largest of them: 0 when mass is conserved.
+    /// |stored − entered| / the largest of them and the initial fracture fluid: 0 when mass is
+    /// conserved.
     pub fn relative_error(&self) -> f64 {
         let stored = self.fracture_stored + self.matrix_stored;
         let scale = stored
             .abs()
             .max(self.entered.abs())
             .max(self.fracture_stored.abs())
-            .max(self.leaked.abs());
+            .max(self.leaked.abs())
+            .max(self.fracture_initial.abs());
         if scale == 0.0 {
             0.0
         } else {
@@ -614,6 +619,29 @@ impl Model {
                 s.stable_dt
             ));
         }
+        let mut fracture = fracture;
+        if let (Some(f), Some(js), Some(fd)) = (fracture.as_mut(), joints.as_ref(), fdem.as_ref())
+            && !f.config.rigid
+        {
+            // the room the step leaves: the central-difference limit ω² = (4 − 2α Δt)/Δt² at the
+            // step taken, less the solid's bound
+            let dt = integrator.dt;
+            let allowed = (4.0 - 2.0 * alpha_max * dt) / (dt * dt);
+            let solid = w_tets * w_tets + w2_joints;
+            let n = f.set_spare(
+                (allowed - solid).max(0.0),
+                js,
+                fd,
+                &state.position,
+                &state.mass,
+            );
+            if n > 0 {
+                warnings.push(format!(
+                    "the fluid in {n} fracture vertices is stiffer than the mechanical step resolves (K_f A²/(V m) above the room ω² the step leaves): their fluid bulk modulus is scaled down (down to {:.2e} of K_f) so the coupling stays stable, the volume balance exact; lower time.safety or raise aperture_min to need less",
+                    f.min_bulk_ratio
+                ));
+            }
+        }
         let mut seepage = seepage;
         if let Some(s) = seepage.as_mut().filter(|s| s.config.implicit) {
             s.solver.prefactor(integrator.dt)?;
@@ -722,7 +750,15 @@ impl Model {
             (Some(f), Some(j), Some(fd)) => {
                 // new fracture faces join, then fracture flow and matrix flow with the leak-off
                 f.grow(fd, j, &self.state.position);
-                f.step(j, &self.state.position, t, dt, self.seepage.as_mut());
+                f.step(
+                    j,
+                    fd,
+                    &self.state.position,
+                    &self.state.mass,
+                    t,
+                    dt,
+                    self.seepage.as_mut(),
+                );
             }
             _ => {
                 if let Some(s) = &mut self.seepage {
@@ -746,6 +782,7 @@ impl Model {
         if let Some(f) = &self.fracture {
             let fb = f.flow.balance;
             b.fracture_stored = fb.stored - fb.initial;
+            b.fracture_initial = fb.initial;
             b.entered += fb.injected + fb.held;
             b.leaked = fb.leaked;
             // what leaks off enters the matrix (counted there as a source or a held-vertex

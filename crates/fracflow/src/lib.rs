@@ -156,6 +156,17 @@ struct Face {
 
 const PAIRS: [(usize, usize); 3] = [(0, 1), (1, 2), (2, 0)];
 
+impl Face {
+    /// The volume of the face attached to its corner `k`: ∫ N_k w dA = A (2w_k + w_l + w_m)/12
+    /// for the linear aperture w (the consistent volume, whose gradient with respect to the
+    /// corner openings is the consistent nodal force of a linear pressure: the pressure forces on
+    /// the crack faces then do exactly the work p dV, and the coupling conserves energy).
+    fn share(&self, k: usize) -> f64 {
+        let w = self.aperture;
+        self.area / 12.0 * (2.0 * w[k] + w[(k + 1) % 3] + w[(k + 2) % 3])
+    }
+}
+
 /// The fluid account of the network (m³ at the reference density).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FlowBalance {
@@ -203,6 +214,11 @@ pub struct FractureFlow {
     volume_old: Vec<f64>,
     /// Fluid volume per degree of freedom (m³ at the reference density).
     fluid: Vec<f64>,
+    /// Bulk modulus of the fluid at each degree of freedom (Pa): K_f, or less where the caller
+    /// scales it down (a fluid-compressibility scaling for a stable explicit coupling), and the
+    /// pressure offset q that keeps the pressure continuous when it changes.
+    bulk: Vec<f64>,
+    offset: Vec<f64>,
     /// Pressure per degree of freedom (Pa).
     pub pressure: Vec<f64>,
     /// Held pressure per degree of freedom (NaN where free).
@@ -263,6 +279,8 @@ impl FractureFlow {
             volume: Vec::new(),
             volume_old: Vec::new(),
             fluid: Vec::new(),
+            bulk: Vec::new(),
+            offset: Vec::new(),
             pressure: Vec::new(),
             held: Vec::new(),
             source: Vec::new(),
@@ -285,6 +303,8 @@ impl FractureFlow {
         self.volume.push(cavity);
         self.volume_old.push(cavity);
         self.fluid.push(0.0);
+        self.bulk.push(self.params.bulk_modulus);
+        self.offset.push(0.0);
         self.pressure.push(self.params.cavitation);
         self.held.push(f64::NAN);
         self.source.push(0.0);
@@ -331,7 +351,7 @@ impl FractureFlow {
         };
         self.shape_face(&mut face, &geometry);
         for k in 0..3 {
-            let dv = face.area / 3.0 * face.aperture[k];
+            let dv = face.share(k);
             self.volume[dof[k] as usize] += dv;
             self.volume_old[dof[k] as usize] += dv;
         }
@@ -377,10 +397,9 @@ impl FractureFlow {
     /// Fills every degree of freedom with fluid at pressure `p` (Pa): the initial state of a
     /// pre-existing, saturated network.
     pub fn fill(&mut self, p: f64) {
-        let kf = self.params.bulk_modulus;
         let p = p.max(self.params.cavitation);
         for i in 0..self.len() {
-            self.fluid[i] = self.volume[i] * (1.0 + p / kf);
+            self.fluid[i] = self.fluid_at(i, p, self.volume[i]);
         }
         self.refresh_pressure();
         self.balance.initial = self.fluid.iter().sum();
@@ -432,13 +451,12 @@ impl FractureFlow {
     /// Brings held degrees of freedom to their pressure now (the fluid that takes counts as entered
     /// through them).
     fn settle_held(&mut self) {
-        let kf = self.params.bulk_modulus;
         for i in 0..self.len() {
             let h = self.held[i];
             if h.is_nan() {
                 continue;
             }
-            let target = self.volume[i] * (1.0 + h / kf);
+            let target = self.fluid_at(i, h, self.volume[i]);
             self.balance.held += target - self.fluid[i];
             self.fluid[i] = target;
             self.pressure[i] = h;
@@ -446,35 +464,59 @@ impl FractureFlow {
         self.balance.stored = self.fluid.iter().sum();
     }
 
-    /// Pressure of fluid volume `v` in fracture volume `vol`.
+    /// Pressure of degree of freedom `i` holding fluid volume `v` in fracture volume `vol`.
     #[inline]
-    fn pressure_of(&self, v: f64, vol: f64) -> f64 {
-        let p = &self.params;
+    fn pressure_of(&self, i: usize, v: f64, vol: f64) -> f64 {
+        let pc = self.params.cavitation;
         if vol <= 0.0 {
-            return p.cavitation;
+            return pc;
         }
-        let full = vol * (1.0 + p.cavitation / p.bulk_modulus);
-        if v >= full {
-            p.bulk_modulus * (v / vol - 1.0)
+        if v >= self.fluid_at(i, pc, vol) {
+            self.offset[i] + self.bulk[i] * (v / vol - 1.0)
         } else {
-            p.cavitation
+            pc
         }
+    }
+
+    /// The fluid volume of degree of freedom `i` at pressure `p` in fracture volume `vol`:
+    /// v = V (1 + (p − q_i)/K_i), the linearised state with the pressure offset q_i.
+    #[inline]
+    fn fluid_at(&self, i: usize, p: f64, vol: f64) -> f64 {
+        vol * (1.0 + (p - self.offset[i]) / self.bulk[i])
+    }
+
+    /// Sets the fluid bulk modulus of degree of freedom `d` to `k` (Pa), keeping its pressure:
+    /// the state relation is incremental, dp = K dv/V, so the offset takes up the change.
+    pub fn set_bulk(&mut self, d: u32, k: f64) {
+        let i = d as usize;
+        if self.bulk[i] == k {
+            return;
+        }
+        let rel = self.fluid[i] / self.volume[i] - 1.0;
+        let p = self.offset[i] + self.bulk[i] * rel;
+        self.bulk[i] = k;
+        self.offset[i] = p - k * rel;
+    }
+
+    /// The fluid bulk modulus in use at each degree of freedom (Pa).
+    pub fn bulk(&self) -> &[f64] {
+        &self.bulk
     }
 
     fn refresh_pressure(&mut self) {
         for i in 0..self.len() {
             if self.held[i].is_nan() {
-                self.pressure[i] = self.pressure_of(self.fluid[i], self.volume[i]);
+                self.pressure[i] = self.pressure_of(i, self.fluid[i], self.volume[i]);
             }
         }
     }
 
     /// Saturation of each degree of freedom in [0, 1].
     pub fn saturation(&self) -> Vec<f64> {
-        let p = &self.params;
+        let pc = self.params.cavitation;
         (0..self.len())
             .map(|i| {
-                let full = self.volume[i] * (1.0 + p.cavitation / p.bulk_modulus);
+                let full = self.fluid_at(i, pc, self.volume[i]);
                 if full > 0.0 {
                     (self.fluid[i] / full).clamp(0.0, 1.0)
                 } else {
@@ -556,7 +598,7 @@ impl FractureFlow {
             let g = geometry(f.tag);
             self.shape_face(f, &g);
             for k in 0..3 {
-                self.volume[f.dof[k] as usize] += f.area / 3.0 * f.aperture[k];
+                self.volume[f.dof[k] as usize] += f.share(k);
             }
         }
         self.faces = faces;
@@ -573,13 +615,12 @@ impl FractureFlow {
                 row[f.dof[b] as usize] += f.trans[k].abs();
             }
         }
-        let kf = self.params.bulk_modulus;
         (0..self.len())
             .filter(|&i| self.held[i].is_nan())
             .map(|i| {
                 let r = row[i] + self.exchange[i];
                 if r > 0.0 {
-                    self.volume[i].min(self.volume_old[i]) / (kf * r)
+                    self.volume[i].min(self.volume_old[i]) / (self.bulk[i] * r)
                 } else {
                     f64::INFINITY
                 }
@@ -617,7 +658,6 @@ impl FractureFlow {
         self.exchanged.iter_mut().for_each(|e| *e = 0.0);
         self.held_last.iter_mut().for_each(|e| *e = 0.0);
         let sub = dt / n as f64;
-        let kf = self.params.bulk_modulus;
         self.volume = start.clone();
         for s in 1..=n {
             // pressures at the start of the substep, volumes at its end
@@ -636,7 +676,7 @@ impl FractureFlow {
                 self.fluid[i] += dv;
                 let h = self.held[i];
                 if !h.is_nan() {
-                    let t = self.volume[i] * (1.0 + h / kf);
+                    let t = self.fluid_at(i, h, self.volume[i]);
                     self.balance.held += t - self.fluid[i];
                     self.held_last[i] += t - self.fluid[i];
                     self.fluid[i] = t;
@@ -660,9 +700,8 @@ impl FractureFlow {
     /// so mass is conserved to round-off whatever the solver's accuracy.
     pub fn step_implicit(&mut self, dt: f64) -> Result<(), FlowError> {
         let n = self.len();
-        let kf = self.params.bulk_modulus;
         let pc = self.params.cavitation;
-        let full = |i: usize, s: &FractureFlow| s.volume[i] * (1.0 + pc / kf);
+        let full = |i: usize, s: &FractureFlow| s.fluid_at(i, pc, s.volume[i]);
         let mut filled: Vec<bool> = (0..n).map(|i| self.fluid[i] >= full(i, self)).collect();
         let mut p = self.pressure.clone();
         let mut q = vec![0.0; n];
@@ -717,7 +756,7 @@ impl FractureFlow {
             let h = self.held[i];
             self.held_last[i] = 0.0;
             if !h.is_nan() {
-                let t = self.volume[i] * (1.0 + h / kf);
+                let t = self.fluid_at(i, h, self.volume[i]);
                 self.balance.held += t - self.fluid[i];
                 self.held_last[i] = t - self.fluid[i];
                 self.fluid[i] = t;
@@ -734,7 +773,6 @@ impl FractureFlow {
     /// Solves the filled free degrees of freedom for the pressure, the others fixed in `p`.
     fn solve_filled(&self, dt: f64, filled: &[bool], p: &mut [f64]) -> Result<(), FlowError> {
         let n = self.len();
-        let kf = self.params.bulk_modulus;
         let mut map = vec![u32::MAX; n];
         let mut m = 0usize;
         for i in 0..n {
@@ -755,8 +793,8 @@ impl FractureFlow {
             }
             let r = r as usize;
             let g = self.exchange[i];
-            entries.push((r, r, self.volume[i] / kf + dt * g));
-            rhs[(r, 0)] = self.fluid[i] - self.volume[i]
+            entries.push((r, r, self.volume[i] / self.bulk[i] + dt * g));
+            rhs[(r, 0)] = self.fluid[i] - self.volume[i] * (1.0 - self.offset[i] / self.bulk[i])
                 + dt * (self.source[i] + g * self.matrix_pressure[i]);
         }
         for f in &self.faces {
@@ -812,7 +850,7 @@ impl FractureFlow {
         self.balance.leaked += volume;
         self.balance.stored -= volume;
         if self.held[i].is_nan() {
-            self.pressure[i] = self.pressure_of(self.fluid[i], self.volume[i]);
+            self.pressure[i] = self.pressure_of(i, self.fluid[i], self.volume[i]);
         }
     }
 }
