@@ -2,6 +2,7 @@
 //! fracture-flow issue (stiff water in tight cracks, sudden pressurisation of a closed crack,
 //! injection into an open network, growth as joints break) and bad input.
 
+mod support;
 use std::path::Path;
 
 use hfdem::coupling::Model;
@@ -311,4 +312,38 @@ fn bad_fracture_flow_input_is_refused_with_the_reason_and_place() {
         "injection: [Injection(at: Surface(\"zmin\"), rate: 1e-6)]",
     ));
     assert!(e.contains("touches no pre-existing fracture"), "{e}");
+}
+
+#[test]
+fn a_run_writes_the_fluid_fields_and_the_fluid_series() {
+    let out = std::env::temp_dir().join(format!("hfdem-frac-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let flow = "initial_pressure: 0, injection: [Injection(at: Point(0.5, 0.25, 0.5), rate: 1e-6)]";
+    let text = layered(0.5, 1e-4, flow, "output: Output(every: 5),");
+    let s = hfdem::run::run_scene_text(
+        &text,
+        &fixture("scene.ron"),
+        &hfdem::run::RunOptions {
+            output_dir: Some(out.clone()),
+            quiet: true,
+        },
+    )
+    .unwrap();
+    assert_eq!(s.steps, 10);
+    assert!(s.fracture.is_some() && s.to_string().contains("fracture:"));
+    let vtu = std::fs::read_to_string(out.join("cracks_00002.vtu")).unwrap();
+    for name in [
+        "fluid_pressure",
+        "saturation",
+        "hydraulic_aperture",
+        "fluid_flux",
+    ] {
+        assert!(vtu.contains(&format!("Name=\"{name}\"")), "{name}");
+    }
+    let last = support::last_row(&out.join("series.csv"));
+    let col = |n: &str| last[n];
+    assert!((col("injected_volume") - 1e-6 * s.time).abs() < 1e-12);
+    assert!(col("fracture_volume") > 0.0 && col("network_faces") > 0.0);
+    assert!(col("total_balance_rel") < 1e-9);
+    let _ = std::fs::remove_dir_all(&out);
 }

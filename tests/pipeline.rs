@@ -1,6 +1,7 @@
 //! The whole pipeline: the default scene runs and writes a PVD of whole VTU files, and bad input is
 //! refused with a message that says what and where.
 
+mod support;
 use std::path::{Path, PathBuf};
 
 use hfdem::run::{RunError, RunOptions, run_scene_text};
@@ -86,16 +87,8 @@ fn default_scene_writes_a_pvd_of_whole_vtu_files() {
     );
     // Static equilibrium of the loaded block: the floor reaction balances 10 MPa on 1 m²
     // (to the 1e-4 area change of the follower pressure under lateral expansion ν ε).
-    let csv = std::fs::read_to_string(out.join("series.csv")).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let last: Vec<f64> = csv
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
-        .collect();
-    let rz = last[header.iter().position(|h| *h == "reaction_zmin_z").unwrap()];
+    let last = support::last_row(&out.join("series.csv"));
+    let rz = last["reaction_zmin_z"];
     assert!((rz - 10e6).abs() < 3e-4 * 10e6, "floor reaction {rz}");
     // Energy balance W_ext = U + K + D to 1 %.
     let balance = summary.external_work

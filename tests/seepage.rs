@@ -1,5 +1,6 @@
 //! Matrix seepage through the whole pipeline: scene, model, output, and its bad input.
 
+mod support;
 use std::path::Path;
 
 use hfdem::run::{RunOptions, prepare, run_scene_text};
@@ -42,16 +43,8 @@ fn a_rigid_column_writes_pore_pressure_and_the_fluid_balance() {
     assert_eq!(s.steps, 100);
     let vtu = std::fs::read_to_string(out.join("fields_00002.vtu")).unwrap();
     assert!(vtu.contains("Name=\"pore_pressure\"") && vtu.contains("Name=\"darcy_velocity\""));
-    let csv = std::fs::read_to_string(out.join("series.csv")).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let last: Vec<f64> = csv
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
-        .collect();
-    let col = |n: &str| last[header.iter().position(|h| *h == n).unwrap()];
+    let last = support::last_row(&out.join("series.csv"));
+    let col = |n: &str| last[n];
     // fluid entered through the held face and is stored: S V Δp ≈ 1e-9 × 1e-3 m³ × O(1e5 Pa) > 0
     assert!(col("fluid_stored") > 0.0);
     assert!(

@@ -116,6 +116,28 @@ fn real_main() -> anyhow::Result<()> {
                     }
                 );
             }
+            if let Some(f) = &model.fracture {
+                let limit = f.flow.stable_step();
+                println!(
+                    "fracture:    {} faces, {} vertices, explicit stable Δt {}, solver {}, leak-off {:?}",
+                    f.flow.face_count(),
+                    f.flow.len(),
+                    if limit.is_finite() {
+                        format!("{limit:.4e} s")
+                    } else {
+                        "none (no flow yet)".into()
+                    },
+                    if f.config.implicit {
+                        "implicit (active set, sparse Cholesky per step)".to_string()
+                    } else {
+                        format!(
+                            "explicit ({} substeps per step)",
+                            (model.dt() / limit).ceil().max(1.0)
+                        )
+                    },
+                    f.config.leak_off
+                );
+            }
             println!("Δt in use:   {:.4e} s", model.dt());
             println!(
                 "steps:       {}",

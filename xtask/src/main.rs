@@ -444,6 +444,7 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
             metrics.insert("opening_l2_rel".into(), (e2 / r2).sqrt());
             metrics.insert("max_opening_rel".into(), (centre / w0 - 1.0).abs());
             metrics.insert("crack_vertices".into(), opening.len() as f64);
+            metrics.insert("mass_balance_rel".into(), fluid_balance_rel(&model));
         }
         Check::Leakoff { from } => {
             let ff = scene

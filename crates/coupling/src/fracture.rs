@@ -493,8 +493,9 @@ impl FractureModule {
                     .collect();
                 m.solver.release_pressure_boundary(&gone);
                 for &(v, p) in &want {
-                    m.solver.set_pressure_boundary(&[v], p);
+                    // what enters the vertex from now on, its own storage change included
                     m.solver.held_volume[v as usize] = 0.0;
+                    m.solver.set_pressure_boundary(&[v], p);
                 }
                 self.held_matrix = keep;
             }

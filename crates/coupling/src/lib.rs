@@ -5,19 +5,24 @@
 //! modules work together. Today a model holds the mechanical module (`hfdem-mech`) and, when the
 //! scene has fracturable regions, region interfaces or pre-existing fractures, the joints
 //! (`hfdem-joint`) over the FDEM split of the mesh, and matrix seepage (`hfdem-porous`) when the
-//! scene has a pore fluid (in a rigid rock, or coupled to the solid by Biot's terms); contact and
-//! fracture flow join here as their crates land, each built only when the scene asks for it
+//! scene has a pore fluid (in a rigid rock, or coupled to the solid by Biot's terms), and flow in
+//! the fracture network (`hfdem-fracflow`, [`FractureModule`]) over the broken and pre-existing
+//! joints, with injection, leak-off to the matrix and the fluid pressure on the crack faces;
+//! contact joins here as its crate lands. Each is built only when the scene asks for it
 //! ([`Model::modules`] lists what was built).
 //!
 //! It does not parse scenes (`hfdem-scene` builds a [`ModelConfig`]) and does not write files
 //! (`hfdem-io`); the run driver in the `hfdem` crate connects the three.
 //!
-//! One step (DESIGN §3.6, mechanics only for now):
+//! One step (DESIGN §3.6; contact still to come):
 //! 1. clear the nodal forces;
 //! 2. add the tetrahedron forces (elastic + prestress), the joint forces (damage, breaks and their
-//!    events), then face loads and gravity;
+//!    events), the Biot pore-pressure forces, the fracture pressure on the crack faces, then face
+//!    loads and gravity;
 //! 3. central-difference update of velocities and positions with damping and constraints;
-//! 4. seepage: the held pressures at the new time, then one implicit step (factorised once in
+//! 4. with fracture flow: new broken joints join the network, apertures from the new positions,
+//!    the fracture-flow step, then the matrix with the leak-off between them; without it, seepage:
+//!    the held pressures at the new time, then one implicit step (factorised once in
 //!    [`Model::new`]) or explicit substeps.
 //!
 //! ```

@@ -212,6 +212,8 @@ pub struct FractureFlow {
     /// Fracture volume per degree of freedom now and at the start of the step (m³).
     volume: Vec<f64>,
     volume_old: Vec<f64>,
+    /// Scratch: the end-of-step volumes while an explicit advance interpolates.
+    volume_end: Vec<f64>,
     /// Fluid volume per degree of freedom (m³ at the reference density).
     fluid: Vec<f64>,
     /// Bulk modulus of the fluid at each degree of freedom (Pa): K_f, or less where the caller
@@ -278,6 +280,7 @@ impl FractureFlow {
             cavity: Vec::new(),
             volume: Vec::new(),
             volume_old: Vec::new(),
+            volume_end: Vec::new(),
             fluid: Vec::new(),
             bulk: Vec::new(),
             offset: Vec::new(),
@@ -356,7 +359,13 @@ impl FractureFlow {
             self.volume_old[dof[k] as usize] += dv;
         }
         self.faces.push(face);
-        self.refresh_pressure();
+        // only this face's corners changed volume
+        for d in dof {
+            let i = d as usize;
+            if self.held[i].is_nan() {
+                self.pressure[i] = self.pressure_of(i, self.fluid[i], self.volume[i]);
+            }
+        }
     }
 
     fn shape_face(&self, face: &mut Face, g: &FaceGeometry) {
@@ -548,7 +557,8 @@ impl FractureFlow {
             .iter()
             .filter(|f| f.dof.iter().all(|&d| s[d as usize] >= 1.0))
             .map(|f| f.area)
-            .sum()
+            .sum::<f64>()
+            + 0.0 // an empty sum is −0
     }
 
     /// Per face (network order): the corner pressures (Pa).
@@ -652,19 +662,21 @@ impl FractureFlow {
             1
         };
         let n_dof = self.len();
-        let target = std::mem::take(&mut self.volume);
-        let start = self.volume_old.clone();
+        // the end-of-step volumes, kept while the current ones are interpolated (no allocation)
+        let mut target = std::mem::take(&mut self.volume_end);
+        target.clear();
+        target.extend_from_slice(&self.volume);
         let mut q = std::mem::take(&mut self.scratch);
         self.exchanged.iter_mut().for_each(|e| *e = 0.0);
         self.held_last.iter_mut().for_each(|e| *e = 0.0);
         let sub = dt / n as f64;
-        self.volume = start.clone();
+        self.volume.copy_from_slice(&self.volume_old);
         for s in 1..=n {
             // pressures at the start of the substep, volumes at its end
             self.refresh_pressure();
             let w = s as f64 / n as f64;
             for i in 0..n_dof {
-                self.volume[i] = start[i] + w * (target[i] - start[i]);
+                self.volume[i] = self.volume_old[i] + w * (target[i] - self.volume_old[i]);
             }
             self.inflow(&self.pressure, &mut q);
             for i in 0..n_dof {
@@ -683,7 +695,8 @@ impl FractureFlow {
                 }
             }
         }
-        self.volume = target;
+        self.volume.copy_from_slice(&target);
+        self.volume_end = target;
         self.refresh_pressure();
         self.scratch = q;
         self.balance.stored = self.fluid.iter().sum();

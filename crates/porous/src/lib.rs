@@ -310,14 +310,21 @@ impl Seepage {
     }
 
     /// Holds `vertices` at pressure `value` (Pa) and sets them to it now. Changing the value of
-    /// vertices already held keeps the implicit factor; holding new ones refactors.
+    /// vertices already held keeps the implicit factor; holding new ones refactors. The fluid the
+    /// vertex's own storage takes to reach the value, S_i Δp, enters through it: it is counted as
+    /// stored, as boundary inflow and in [`Seepage::held_volume`].
     pub fn set_pressure_boundary(&mut self, vertices: &[u32], value: f64) {
         for &v in vertices {
-            if self.fixed[v as usize].is_nan() {
+            let i = v as usize;
+            if self.fixed[i].is_nan() {
                 self.implicit = None; // the set of unknowns changed
             }
-            self.fixed[v as usize] = value;
-            self.pressure[v as usize] = value;
+            let dv = self.storage[i] * (value - self.pressure[i]);
+            self.balance.stored += dv;
+            self.balance.boundary += dv;
+            self.held_volume[i] += dv;
+            self.fixed[i] = value;
+            self.pressure[i] = value;
         }
     }
 
@@ -405,14 +412,9 @@ impl Seepage {
             }
         }
         self.balance.stored += stored;
-        self.balance.injected += dt
-            * self
-                .source
-                .iter()
-                .zip(&self.fixed)
-                .filter(|(_, f)| f.is_nan())
-                .map(|(q, _)| q)
-                .sum::<f64>();
+        // every source counts as injected, a held vertex's too: its boundary inflow above is
+        // net of it
+        self.balance.injected += dt * self.source.iter().sum::<f64>();
         self.balance.boundary += boundary;
         self.scratch = std::mem::replace(&mut self.pressure, next);
     }
@@ -475,11 +477,7 @@ impl Seepage {
             .filter(|&i| im.map[i] != u32::MAX)
             .map(|i| self.storage[i] * (self.pressure[i] - old[i]))
             .sum::<f64>();
-        self.balance.injected += dt
-            * (0..n)
-                .filter(|&i| im.map[i] != u32::MAX)
-                .map(|i| self.source[i])
-                .sum::<f64>();
+        self.balance.injected += dt * self.source.iter().sum::<f64>();
         self.balance.boundary += boundary;
         self.scratch = old;
         self.implicit = Some(im);
