@@ -60,6 +60,7 @@ fn build(jointed: bool) -> Model {
             joints,
             seepage: None,
             fracture: None,
+            contact: hfdem::coupling::ContactMode::None,
         },
     )
     .expect("model")

@@ -120,6 +120,24 @@ enum Check {
     /// A pressurised pre-existing penny crack of `radius` centred at the origin on z = 0: the
     /// opening at the crack vertices against Sneddon's profile.
     Sneddon { radius: f64 },
+    /// A block on a plane tilted (through gravity) at each of `angles` (degrees) with friction
+    /// angle `friction`: its acceleration along the slope.
+    Incline {
+        block: String,
+        angles: Vec<f64>,
+        friction: f64,
+    },
+    /// Two bodies colliding: momentum drift and kinetic energy after separation.
+    Impact { left: String, right: String },
+    /// Blocks stacked on a fixed base (bottom first): mean penetration against the penalty
+    /// estimate, and its drift over `steps_after` more steps.
+    Stack {
+        blocks: Vec<String>,
+        steps_after: u64,
+    },
+    /// Pieces falling onto a base: the deepest penetration at every `every` steps against a tenth
+    /// of the element size `element`, and the settled mean penetration.
+    Fragments { every: u64, element: f64 },
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -330,6 +348,7 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
     match (&mut scene.mesh, &res.mesh) {
         (MeshSource::File { path }, Some(file)) => *path = file.clone(),
         (MeshSource::Box(b), None) => b.cells = res.cells,
+        (MeshSource::Boxes(_), None) => {}
         _ => bail!(
             "{name}/{}: a resolution sets `mesh` for a File scene, or `cells` for a Box scene",
             res.name
@@ -337,6 +356,9 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
     }
     if let (Some(p), Some(j)) = (res.penalty, scene.joints.as_mut()) {
         j.law.penalty = hfdem::scene::Positive(p);
+    }
+    if let (Some(p), Some(c)) = (res.penalty, scene.contact.as_mut()) {
+        c.penalty = hfdem::scene::Positive(p);
     }
     let start = Instant::now();
     let built = hfdem::scene::build(&scene, text, file)?;
@@ -445,6 +467,153 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
             metrics.insert("max_opening_rel".into(), (centre / w0 - 1.0).abs());
             metrics.insert("crack_vertices".into(), opening.len() as f64);
             metrics.insert("mass_balance_rel".into(), fluid_balance_rel(&model));
+        }
+        Check::Incline {
+            block,
+            angles,
+            friction,
+        } => {
+            let mu = friction.to_radians().tan();
+            let (mut worst_slide, mut worst_rest) = (0.0f64, 0.0f64);
+            for &deg in angles {
+                let th = deg.to_radians();
+                let g = 9.81;
+                let mut sc = scene.clone();
+                sc.gravity = Some([g * th.sin(), 0.0, -g * th.cos()]);
+                let built = hfdem::scene::build(&sc, text, file)?;
+                let mut m = Model::new(built.mesh.clone(), built.config.clone())
+                    .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+                let n = hfdem::run::planned_steps(&built, m.dt());
+                let nodes = region_nodes(&m, block)?;
+                // least-squares slope of the mean velocity over the second half (the normal
+                // contact vibrates; the fit averages it out)
+                let (mut st, mut sv, mut stt, mut stv, mut cnt) = (0.0, 0.0, 0.0, 0.0, 0.0);
+                for s in 1..=n {
+                    m.step();
+                    if s > n / 2 {
+                        let (t, v) = (m.time(), mean_velocity(&m, &nodes)[0]);
+                        st += t;
+                        sv += v;
+                        stt += t * t;
+                        stv += t * v;
+                        cnt += 1.0;
+                    }
+                }
+                m.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+                let a = (cnt * stv - st * sv) / (cnt * stt - st * st);
+                if th.tan() > mu {
+                    let exact = g * (th.sin() - mu * th.cos());
+                    worst_slide = worst_slide.max((a / exact - 1.0).abs());
+                } else {
+                    worst_rest = worst_rest.max(a.abs() / g);
+                }
+                metrics.insert(format!("accel_{deg}deg"), a);
+            }
+            metrics.insert("accel_rel".into(), worst_slide);
+            metrics.insert("rest_accel_over_g".into(), worst_rest);
+        }
+        Check::Impact { left, right } => {
+            let momentum = |m: &Model| -> [f64; 3] {
+                let mut p = [0.0; 3];
+                for (mass, v) in m.state.mass.iter().zip(&m.state.velocity) {
+                    for k in 0..3 {
+                        p[k] += mass * v[k];
+                    }
+                }
+                p
+            };
+            let p0 = momentum(&model);
+            let p0n = p0.iter().map(|c| c * c).sum::<f64>().sqrt();
+            let ke0 = model.kinetic_energy();
+            let mut drift: f64 = 0.0;
+            for _ in 0..steps {
+                model.step();
+                let p = momentum(&model);
+                let d = (0..3).map(|k| (p[k] - p0[k]).powi(2)).sum::<f64>().sqrt();
+                drift = drift.max(d / p0n);
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let c = model.contact.as_ref().context("contact module")?;
+            if c.stats.active > 0 {
+                bail!("{name}: the bodies are still in contact at the end; run longer");
+            }
+            let (vl, vr) = (
+                mean_velocity(&model, &region_nodes(&model, left)?)[0],
+                mean_velocity(&model, &region_nodes(&model, right)?)[0],
+            );
+            metrics.insert("momentum_rel".into(), drift);
+            metrics.insert(
+                "kinetic_energy_loss_rel".into(),
+                (1.0 - model.kinetic_energy() / ke0).abs(),
+            );
+            metrics.insert("v_left".into(), vl);
+            metrics.insert("v_right".into(), vr);
+            metrics.insert("contact_rebuilds".into(), c.stats.rebuilds as f64);
+        }
+        Check::Stack {
+            blocks,
+            steps_after,
+        } => {
+            let c = scene.contact.as_ref().context("stack needs contact")?;
+            let g = scene.gravity.map_or(0.0, |g| g[2].abs());
+            let mut weights = Vec::new();
+            let mut area = 0.0;
+            for b in blocks {
+                let (w, a) = region_weight_and_base(&model, b, g)?;
+                weights.push(w);
+                area = a;
+            }
+            // interface i carries the blocks from i up
+            let estimates: Vec<f64> = (0..weights.len())
+                .map(|i| weights[i..].iter().sum::<f64>() / (c.penalty.0 * area))
+                .collect();
+            let expected = estimates.iter().sum::<f64>() / estimates.len() as f64;
+            for _ in 0..steps {
+                model.step();
+            }
+            // mean depth over the interfaces: the overlap volume Σ A_n d counts both surfaces of
+            // each interface (two passes), so it is divided by twice their area (not by the area
+            // of the nodes in contact, which flickers at the edges where d is ~0)
+            let interfaces = blocks.len() as f64;
+            let mean_depth = |m: &Model| {
+                m.contact
+                    .as_ref()
+                    .map_or(0.0, |c| c.stats.overlap_volume / (2.0 * interfaces * area))
+            };
+            let d1 = mean_depth(&model);
+            for _ in 0..*steps_after {
+                model.step();
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let d2 = mean_depth(&model);
+            metrics.insert("penetration_rel".into(), (d1 / expected - 1.0).abs());
+            metrics.insert("drift_rel".into(), (d2 / d1 - 1.0).abs());
+            metrics.insert("mean_depth".into(), d1);
+        }
+        Check::Fragments { every, element } => {
+            let c = scene.contact.as_ref().context("fragments needs contact")?;
+            let g = scene.gravity.map_or(0.0, |g| g[2].abs());
+            let mut worst: f64 = 0.0;
+            for s in 1..=steps {
+                model.step();
+                if s % every == 0 || s == steps {
+                    let st = model.contact.as_ref().context("contact module")?.stats;
+                    worst = worst.max(st.max_depth);
+                }
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            // the static estimate: the lower pieces carry all eight, the upper ones their own
+            let (w, a) = region_weight_and_base(&model, "p000", g)?;
+            let estimate = (8.0 * w / (4.0 * a) + 4.0 * w / (4.0 * a)) / (2.0 * c.penalty.0);
+            let st = model.contact.as_ref().context("contact module")?.stats;
+            // both surfaces of the two layers of contact, each of area 4a
+            let settled = st.overlap_volume / (2.0 * 2.0 * 4.0 * a);
+            metrics.insert("max_depth_over_tolerance".into(), worst / (0.1 * element));
+            metrics.insert(
+                "settled_penetration_rel".into(),
+                (settled / estimate - 1.0).abs(),
+            );
+            metrics.insert("contact_rebuilds".into(), st.rebuilds as f64);
         }
         Check::Leakoff { from } => {
             let ff = scene
@@ -1183,6 +1352,57 @@ fn biot_storage(sp: &hfdem::scene::SeepageSpec) -> (f64, f64) {
 /// Relative L2 error over the vertices of a pressure field against a closed form:
 /// ‖p − p_exact‖ / ‖p_exact − reference‖ (`reference` the level the norm is taken from, e.g. a
 /// held outer pressure).
+/// The nodes of the tetrahedra of a region.
+fn region_nodes(model: &Model, region: &str) -> Result<Vec<u32>> {
+    let r = model
+        .mesh
+        .region_index(region)
+        .with_context(|| format!("no region {region:?}"))?;
+    let mut n: Vec<u32> = model
+        .tets
+        .nodes
+        .iter()
+        .zip(&model.mesh.tet_region)
+        .filter(|(_, tr)| **tr == r)
+        .flat_map(|(t, _)| *t)
+        .collect();
+    n.sort_unstable();
+    n.dedup();
+    Ok(n)
+}
+
+/// Mass-weighted mean velocity of `nodes`.
+fn mean_velocity(model: &Model, nodes: &[u32]) -> [f64; 3] {
+    let mut p = [0.0; 3];
+    let mut m = 0.0;
+    for &n in nodes {
+        let (mass, v) = (
+            model.state.mass[n as usize],
+            model.state.velocity[n as usize],
+        );
+        m += mass;
+        for k in 0..3 {
+            p[k] += mass * v[k];
+        }
+    }
+    p.map(|c| c / m)
+}
+
+/// The weight m g (N) of a region and the area of its footprint (its bounding box in x–y, m²).
+fn region_weight_and_base(model: &Model, region: &str, g: f64) -> Result<(f64, f64)> {
+    let nodes = region_nodes(model, region)?;
+    let mass: f64 = nodes.iter().map(|&n| model.state.mass[n as usize]).sum();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for &n in &nodes {
+        let x = model.state.reference[n as usize];
+        for k in 0..2 {
+            lo[k] = lo[k].min(x[k]);
+            hi[k] = hi[k].max(x[k]);
+        }
+    }
+    Ok((mass * g, (hi[0] - lo[0]) * (hi[1] - lo[1])))
+}
+
 /// The held pressure of a fracture-flow boundary on `on`.
 fn held_fracture_pressure(ff: &hfdem::scene::FractureFlowSpec, on: &str) -> Result<f64> {
     ff.boundary

@@ -36,6 +36,7 @@
 //!     joints: None,  // an elastic scene builds no joints
 //!     seepage: None, // and a dry one no seepage
 //!     fracture: None, // nor fracture flow
+//!     contact: hfdem_coupling::ContactMode::None, // nor contact
 //! };
 //! let mut model = Model::new(mesh, cfg).unwrap();
 //! model.step();
@@ -46,6 +47,7 @@
 mod fracture;
 
 pub use fracture::{Control, FractureFlowConfig, FractureModule, Injection, LeakOff, Site};
+pub use hfdem_contact::ContactParams;
 pub use hfdem_fracflow::FlowParams;
 use hfdem_joint::{Joint, JointError, JointLaw, JointSet};
 use hfdem_mech::{
@@ -124,6 +126,8 @@ pub struct MechanicsConfig {
     pub gravity: Option<[f64; 3]>,
     /// Safety factor on the computed stable step, in (0, 1].
     pub dt_factor: f64,
+    /// Initial velocity of every node of a region (index into `TetMesh::regions`), m/s.
+    pub initial_velocity: Vec<(u32, [f64; 3])>,
 }
 
 impl MechanicsConfig {
@@ -140,6 +144,7 @@ impl MechanicsConfig {
             face_loads: Vec::new(),
             gravity: None,
             dt_factor: 0.5,
+            initial_velocity: Vec::new(),
         }
     }
 }
@@ -222,6 +227,17 @@ impl SeepageModule {
     }
 }
 
+/// Which contact a model runs (DESIGN §3.3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactMode {
+    /// No contact beyond what the joints do.
+    None,
+    /// Only broken joints act as contact (their faces stay paired; this is what joints do).
+    BrokenJoints,
+    /// General contact between every free surface and broken face and the candidate tetrahedra.
+    Full(hfdem_contact::ContactParams),
+}
+
 /// Everything a model is built from.
 #[derive(Clone, Debug)]
 pub struct ModelConfig {
@@ -232,6 +248,8 @@ pub struct ModelConfig {
     pub seepage: Option<SeepageConfig>,
     /// Flow in the fracture network, when the scene has a fracture fluid (needs joints).
     pub fracture: Option<FractureFlowConfig>,
+    /// General contact; `None` (or `BrokenJoints`) builds no contact module.
+    pub contact: ContactMode,
 }
 
 /// The assembled model: mesh, modules, state, time stepping.
@@ -243,6 +261,10 @@ pub struct Model {
     pub joints: Option<JointSet>,
     pub seepage: Option<SeepageModule>,
     pub fracture: Option<FractureModule>,
+    /// General contact, when the scene asks for it.
+    pub contact: Option<hfdem_contact::ContactSet>,
+    /// The free-surface triangles (split nodes, with their tetrahedron) for the contact search.
+    boundary_faces: Vec<([u32; 3], u32)>,
     pub tets: ElasticTets,
     pub state: NodalState,
     pub integrator: Integrator,
@@ -436,7 +458,45 @@ impl Model {
             constraints.push(c);
         }
         let tets = ElasticTets::new(&nodes, &tet_nodes, &m.materials, m.strain, m.prestress)?;
-        let state = NodalState::new(nodes, &tets);
+        let mut state = NodalState::new(nodes, &tets);
+        for &(r, v) in &m.initial_velocity {
+            for (t, tn) in tet_nodes.iter().enumerate() {
+                if mesh.tet_region[t] == r {
+                    for &n in tn {
+                        state.velocity[n as usize] = v;
+                    }
+                }
+            }
+        }
+        // contact: the free surface of the mesh on the (split) nodes, and the module
+        let (contact, boundary_faces) = match cfg.contact {
+            ContactMode::Full(params) => {
+                let topo = Topology::build(&mesh);
+                let faces: Vec<([u32; 3], u32)> = topo
+                    .faces
+                    .iter()
+                    .filter(|f| f.is_boundary())
+                    .map(|f| {
+                        let (t, lf) = f.tet;
+                        let local = hfdem_mesh::LOCAL_FACES[lf as usize];
+                        (
+                            [local[0], local[1], local[2]].map(|k| tet_nodes[t as usize][k]),
+                            t,
+                        )
+                    })
+                    .collect();
+                let node_vertex = fdem.as_ref().map_or_else(
+                    || (0..state.len() as u32).collect(),
+                    |f| f.node_vertex.clone(),
+                );
+                let set = hfdem_contact::ContactSet::new(params, tet_nodes.clone(), node_vertex)
+                    .map_err(|e| CouplingError::Boundary(e.to_string()))?;
+                modules.push("contact");
+                (Some(set), faces)
+            }
+            _ => (None, Vec::new()),
+        };
+        let mut contact = contact;
         // Fundamental-mode estimate for fraction-of-critical damping: ω₁ ≈ π c_s / L with L the
         // largest extent of the body (a half wavelength of the slowest shear wave across it).
         let (lo, hi) = mesh.bounding_box();
@@ -474,6 +534,15 @@ impl Model {
         let w2_joints = joints.as_ref().map_or(0.0, |j| {
             j.max_frequency_squared(&state.reference, &state.mass)
         });
+        let w2_contact = match contact.as_mut() {
+            Some(c) => {
+                let surface = contact_surface(&boundary_faces, joints.as_ref(), fdem.as_ref());
+                c.rebuild(&state.position, &surface);
+                c.max_frequency_squared(&state.mass)
+            }
+            None => 0.0,
+        };
+        let w2_joints = w2_joints + w2_contact;
         let stable_dt =
             hfdem_mech::stable_time_step((w_tets * w_tets + w2_joints).sqrt(), alpha_max);
         let integrator = Integrator::new(
@@ -657,6 +726,8 @@ impl Model {
             joints,
             seepage,
             fracture,
+            contact,
+            boundary_faces,
             tets,
             state,
             integrator,
@@ -714,6 +785,23 @@ impl Model {
                 if let Some(f) = &self.fracture {
                     f.add_pressure_forces(j, &self.state.position, &mut self.state.force);
                 }
+            }
+            if let Some(c) = &mut self.contact {
+                // broad phase when a node has used up the buffer, then the narrow phase
+                if c.needs_rebuild(&self.state.position) {
+                    let surface = contact_surface(
+                        &self.boundary_faces,
+                        self.joints.as_ref(),
+                        self.fdem.as_ref(),
+                    );
+                    c.rebuild(&self.state.position, &surface);
+                }
+                c.add_forces(
+                    &self.state.position,
+                    &self.state.velocity,
+                    self.integrator.dt,
+                    &mut self.state.force,
+                );
             }
             if let Some(s) = &self.seepage {
                 add_biot_forces(
@@ -865,6 +953,25 @@ impl Model {
             .as_ref()
             .map_or(0.0, |j| j.work(&self.state.position))
     }
+}
+
+/// The contact surface: the free faces of the mesh and both faces of every broken joint, on the
+/// split nodes, each with its tetrahedron.
+fn contact_surface(
+    boundary: &[([u32; 3], u32)],
+    joints: Option<&JointSet>,
+    fdem: Option<&FdemMesh>,
+) -> Vec<([u32; 3], u32)> {
+    let mut out = boundary.to_vec();
+    if let (Some(j), Some(f)) = (joints, fdem) {
+        for (k, jf) in f.joints.iter().enumerate() {
+            if j.broken[k] {
+                out.push((jf.a, jf.tet_a));
+                out.push((jf.b, jf.tet_b));
+            }
+        }
+    }
+    out
 }
 
 /// Biot's total stress σ = σ' − αpI: each tetrahedron adds α V p̄ ∇N_a to its nodes, p̄ the mean

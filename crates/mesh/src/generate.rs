@@ -322,6 +322,39 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
     Ok(mesh)
 }
 
+/// Several meshes as one, their vertices kept apart (separate bodies that meet only by contact).
+/// Each part is `(name, mesh)`: a part with one region gives the region `name`, one with several
+/// gives `name_region`; its surfaces become `name_surface` (so `xmin` … `zmax` still name the
+/// faces of the whole bounding box).
+pub fn merge(parts: Vec<(String, TetMesh)>) -> TetMesh {
+    let mut out = TetMesh::default();
+    for (name, m) in parts {
+        let v0 = out.vertices.len() as u32;
+        let r0 = out.regions.len() as u32;
+        let s0 = out.surfaces.len() as u32;
+        if m.regions.len() <= 1 {
+            out.regions.push(name.clone());
+        } else {
+            out.regions
+                .extend(m.regions.iter().map(|r| format!("{name}_{r}")));
+        }
+        out.surfaces
+            .extend(m.surfaces.iter().map(|s| format!("{name}_{s}")));
+        out.vertices.extend_from_slice(&m.vertices);
+        out.tets.extend(m.tets.iter().map(|t| t.map(|v| v + v0)));
+        out.tet_region.extend(
+            m.tet_region
+                .iter()
+                .map(|&r| if m.regions.len() <= 1 { r0 } else { r0 + r }),
+        );
+        out.faces.extend(m.faces.iter().map(|f| crate::TaggedFace {
+            vertices: f.vertices.map(|v| v + v0),
+            surface: f.surface + s0,
+        }));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -34,4 +34,4 @@ mod tetmesh;
 mod topology;
 
 pub use tetmesh::{MeshError, TaggedFace, TetMesh, tet_volume};
-pub use topology::{Face, Topology};
+pub use topology::{Face, LOCAL_FACES, Topology};

@@ -72,7 +72,22 @@ pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, Scen
             }
             hfdem_mesh::gmsh::read_msh(&full).map_err(mesh_err)
         }
-        MeshSource::Box(b) => {
+        MeshSource::Boxes(list) => {
+            let mut parts = Vec::with_capacity(list.len());
+            for (i, b) in list.iter().enumerate() {
+                let name = b.name.clone().unwrap_or_else(|| format!("box{i}"));
+                parts.push((name, generate_box(b).map_err(mesh_err)?));
+            }
+            Ok(hfdem_mesh::generate::merge(parts))
+        }
+        MeshSource::Box(b) => generate_box(b).map_err(mesh_err),
+    }
+}
+
+/// The box generator's mesh of one `Box`.
+fn generate_box(b: &crate::BoxMesh) -> Result<TetMesh, hfdem_mesh::MeshError> {
+    {
+        {
             let grading = b.grading.as_ref().map(|g| match g {
                 GradingSpec::Plane { axis, at, ratio } => Grading {
                     focus: Focus::Plane {
@@ -109,7 +124,6 @@ pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, Scen
                 grading,
                 layer,
             })
-            .map_err(mesh_err)
         }
     }
 }
@@ -871,6 +885,49 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
         DampingSpec::Critical(f) => Damping::Critical { fraction: f.0 },
         DampingSpec::Rate(a) => Damping::Rate(a.0),
     };
+    let mut initial_velocity = Vec::new();
+    for iv in &scene.initial_velocity {
+        let Some(r) = mesh.region_index(&iv.region) else {
+            return Err(invalid(
+                path,
+                text,
+                &format!("\"{}\"", iv.region),
+                format!(
+                    "initial velocity region {:?} is not in the mesh; regions: {}",
+                    iv.region,
+                    mesh.regions.join(", ")
+                ),
+            ));
+        };
+        initial_velocity.push((r, iv.value));
+    }
+    let contact = match &scene.contact {
+        None => hfdem_coupling::ContactMode::None,
+        Some(c) => match c.mode {
+            crate::ContactModeSpec::None => hfdem_coupling::ContactMode::None,
+            crate::ContactModeSpec::BrokenJoints => hfdem_coupling::ContactMode::BrokenJoints,
+            crate::ContactModeSpec::Full => {
+                let shortest = mesh
+                    .tets
+                    .iter()
+                    .flat_map(|t| {
+                        let p = t.map(|v| mesh.vertices[v as usize]);
+                        [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| {
+                            (0..3)
+                                .map(|k| (p[a][k] - p[b][k]).powi(2))
+                                .sum::<f64>()
+                                .sqrt()
+                        })
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                hfdem_coupling::ContactMode::Full(hfdem_contact::ContactParams {
+                    penalty: c.penalty.0,
+                    friction: c.friction.map_or(0.0, |d| d.0.to_radians().tan()),
+                    buffer: c.buffer.map_or(0.25 * shortest, |b| b.0),
+                })
+            }
+        },
+    };
     let config = ModelConfig {
         mechanics: MechanicsConfig {
             materials,
@@ -886,6 +943,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             face_loads,
             gravity: scene.gravity,
             dt_factor: scene.time.safety.0,
+            initial_velocity,
         },
         joints: match &scene.joints {
             None => None,
@@ -899,6 +957,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             None => None,
             Some(fs) => Some(fracture_config(fs, scene, &mesh, &topo, text, path)?),
         },
+        contact,
     };
     Ok(Built {
         mesh,

@@ -99,6 +99,13 @@ pub struct Scene {
     /// leak-off. None by default.
     #[serde(default)]
     pub fracture_flow: Option<FractureFlowSpec>,
+    /// General contact between fragments (parry3d broad phase, penalty, friction). None by
+    /// default.
+    #[serde(default)]
+    pub contact: Option<ContactSpec>,
+    /// Initial velocity of regions (m/s).
+    #[serde(default)]
+    pub initial_velocity: Vec<InitialVelocity>,
     /// Gravity acceleration (m/s²), e.g. (0, 0, -9.81); none by default.
     #[serde(default)]
     pub gravity: Option<[f64; 3]>,
@@ -114,6 +121,9 @@ pub enum MeshSource {
     File { path: String },
     /// The built-in box generator.
     Box(BoxMesh),
+    /// Several boxes as separate bodies (their vertices apart; they meet only by contact). Each
+    /// box's `name` names its region (default `box0`, `box1`, …) and prefixes its surfaces.
+    Boxes(Vec<BoxMesh>),
 }
 
 /// A box of hexahedra split into six tetrahedra each.
@@ -135,6 +145,9 @@ pub struct BoxMesh {
     /// Two regions split by a plane (instead of the one region `rock`).
     #[serde(default)]
     pub layer: Option<LayerSpec>,
+    /// The region name of this box in `Boxes`.
+    #[serde(default)]
+    pub name: Option<String>,
 }
 
 /// `Layer(axis: "z", at: 0.5, below: "lower", above: "upper")`: tetrahedra whose centroid lies below
@@ -642,4 +655,41 @@ pub enum FractureBoundary {
         #[serde(default)]
         amplitude: AmplitudeSpec,
     },
+}
+
+fn full() -> ContactModeSpec {
+    ContactModeSpec::Full
+}
+
+/// General contact (DESIGN §3.3).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Contact")]
+pub struct ContactSpec {
+    /// `Full` (default), `BrokenJoints` (only the joints' own contact) or `None`.
+    #[serde(default = "full")]
+    pub mode: ContactModeSpec,
+    /// Normal stiffness per unit area k_n (Pa/m): F = k_n A d; about 10 E / h.
+    pub penalty: Positive,
+    /// Friction angle (degrees), default 0.
+    #[serde(default)]
+    pub friction: Option<Degrees>,
+    /// Verlet buffer (m); default a quarter of the shortest edge.
+    #[serde(default)]
+    pub buffer: Option<Positive>,
+}
+
+/// Which contact a scene runs.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum ContactModeSpec {
+    None,
+    BrokenJoints,
+    Full,
+}
+
+/// An initial velocity (m/s) of every node of a region.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "InitialVelocity")]
+pub struct InitialVelocity {
+    pub region: String,
+    pub value: [f64; 3],
 }
