@@ -4,20 +4,25 @@
 //! never joined to. Broad phase: a parry3d BVH (`partitioning::Bvh`) over the bounding boxes of the
 //! candidate tetrahedra (those with a face on the free surface or on a broken joint, not intact
 //! interiors), each inflated by a buffer; a Verlet list of (surface node, tetrahedron) pairs is
-//! taken from it and kept until some node has moved more than the buffer since (then the
-//! candidates, the tree and the list are rebuilt). Narrow phase: a node inside a tetrahedron is
-//! pushed out through the nearest face by a penalty force F = ½ k_n A_n d (k_n the normal
-//! stiffness per unit area, Pa/m; A_n the node's share of the surface; d its depth below that
-//! face; the half because both surfaces' nodes are tested, two passes, so that face-to-face
-//! contact has the stiffness k_n), the gradient of the potential ¼ k_n A_n d², so elastic impacts
-//! conserve energy up to the time step
-//! and momentum exactly (the reaction goes to the face's nodes with the barycentric weights of the
-//! projection). Coulomb friction: a tangential penalty spring of the same stiffness on the relative
-//! tangential displacement, capped at μ F_n, its force kept per pair (slip history).
+//! taken from it and kept until some node has moved half the buffer since (then the candidates,
+//! the tree and the list are rebuilt). Narrow phase: a surface node found inside a nearby
+//! tetrahedron of another body is pushed to the closest point of the nearest surface triangle of
+//! those tetrahedra by F = ½ k_n A_n d (k_n the normal stiffness per unit area, Pa/m; A_n the
+//! node's share of the surface; d the distance to that point; the half because both surfaces'
+//! nodes are tested, two passes, so that face-to-face contact has the stiffness k_n). The closest
+//! point on a polyhedral surface moves continuously, so F is the gradient of the potential
+//! ¼ k_n A_n d² and elastic impacts conserve energy up to the time step; the reaction goes to the
+//! triangle's nodes with the weights of the closest point, so momentum is conserved exactly.
+//! Coulomb friction: a tangential penalty spring of the same stiffness on the relative tangential
+//! displacement, capped at μ F_n, its force kept per node in contact (slip history).
 //!
-//! Why a node-to-tetrahedron penalty rather than Munjiza's potential overlap integral: the force
+//! Why a node-to-surface penalty rather than Munjiza's potential overlap integral: the force
 //! depends continuously on the overlap, derives from a potential, needs no polygon clipping, and
-//! the depth is exactly what the penalty estimate F/(k_n A) of the verification predicts.
+//! the depth is exactly what the penalty estimate F/(k_n A) of the verification predicts. (A
+//! first version pushed nodes out through the nearest face of the containing tetrahedron: that
+//! face changes discontinuously from one tetrahedron to the next and the impact test gained up to
+//! 230 % energy; the inside test also takes a round-off tolerance, since a node on an edge of the
+//! other mesh — matching meshes — would otherwise enter unopposed.)
 //!
 //! It does not own the small-sliding contact of broken joints (`hfdem-joint` keeps the two faces
 //! of a broken joint paired) nor decide which faces are candidates: the caller
