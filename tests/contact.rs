@@ -100,4 +100,14 @@ fn bad_contact_input_is_refused_with_the_reason_and_place() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("\"middle\"") && e.contains("left, right"), "{e}");
+    let e = prepare(
+        &scene("", "").replace("name: \"right\"", "name: \"left\""),
+        Path::new("bad.ron"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("two boxes are named") && e.contains("bad.ron:"),
+        "{e}"
+    );
 }

@@ -73,9 +73,19 @@ pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, Scen
             hfdem_mesh::gmsh::read_msh(&full).map_err(mesh_err)
         }
         MeshSource::Boxes(list) => {
-            let mut parts = Vec::with_capacity(list.len());
+            let mut parts: Vec<(String, TetMesh)> = Vec::with_capacity(list.len());
             for (i, b) in list.iter().enumerate() {
                 let name = b.name.clone().unwrap_or_else(|| format!("box{i}"));
+                if parts.iter().any(|(n, _)| *n == name) {
+                    return Err(invalid(
+                        path,
+                        text,
+                        &format!("\"{name}\""),
+                        format!(
+                            "two boxes are named {name:?}: each box of `Boxes` needs its own name"
+                        ),
+                    ));
+                }
                 parts.push((name, generate_box(b).map_err(mesh_err)?));
             }
             Ok(hfdem_mesh::generate::merge(parts))
