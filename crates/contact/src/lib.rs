@@ -648,3 +648,60 @@ mod energy {
         assert!(dot(v[4], [s, s, s]) > 0.0, "it bounced back");
     }
 }
+
+#[cfg(test)]
+mod stick {
+    use super::*;
+
+    #[test]
+    fn a_stuck_point_mass_oscillates_on_the_friction_spring_without_gaining_energy() {
+        // node 4 (1 kg) pressed 0.1 mm into the face x + y + z = 1, moving along the face: held
+        // by friction (μ = 100), it oscillates on the tangential spring at a constant amplitude
+        let s = 1.0 / 3.0f64.sqrt();
+        let d = 1e-4;
+        let start = [1.0 / 3.0 - d * s, 1.0 / 3.0 - d * s, 1.0 / 3.0 - d * s];
+        let mut x = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            start,
+            [start[0] + 1.0, start[1] + 1.0, start[2]],
+            [start[0], start[1] + 1.0, start[2] + 1.0],
+            [start[0] + 1.0, start[1], start[2] + 1.0],
+        ];
+        let t = vec![[0, 1, 2, 3], [4, 5, 6, 7]];
+        let surface: Vec<([u32; 3], u32)> = t
+            .iter()
+            .enumerate()
+            .flat_map(|(k, q)| {
+                [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]]
+                    .map(|f: [usize; 3]| (f.map(|i| q[i]), k as u32))
+            })
+            .collect();
+        let params = ContactParams {
+            penalty: 1e9,
+            friction: 100.0,
+            buffer: 0.1,
+        };
+        let mut c = ContactSet::new(params, t, (0..8).collect()).unwrap();
+        c.rebuild(&x, &surface);
+        let mut v = vec![[0.0; 3]; 8];
+        // only the tangential part of the force moves the node (the normal depth is held)
+        let tang = [1.0 / 2f64.sqrt(), -1.0 / 2f64.sqrt(), 0.0];
+        v[4] = tang.map(|c| 1e-3 * c);
+        let dt = 1e-7;
+        let mut vmax: f64 = 0.0;
+        for _ in 0..200_000 {
+            let mut f = vec![[0.0; 3]; 8];
+            c.add_forces(&x, &v, dt, &mut f);
+            let ft = dot(f[4], tang);
+            for k in 0..3 {
+                v[4][k] += ft * tang[k] * dt;
+                x[4][k] += v[4][k] * dt;
+            }
+            vmax = vmax.max(dot(v[4], v[4]).sqrt());
+        }
+        assert!((vmax / 1e-3 - 1.0).abs() < 1e-3, "{vmax}");
+    }
+}
