@@ -344,3 +344,25 @@ fn a_force_controlled_rigid_platen_compresses_a_block_uniformly() {
         );
     }
 }
+
+#[test]
+fn a_scene_without_end_or_steps_is_refused_and_nothing_is_written() {
+    let out = std::env::temp_dir().join(format!("hfdem-refused-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let text = scene(BOX, ROCK, "").replace("steps: 5", "safety: 0.5");
+    let r = run_scene_text(
+        &text,
+        Path::new("n.ron"),
+        &RunOptions {
+            output_dir: Some(out.clone()),
+            quiet: true,
+        },
+    );
+    let e = r.expect_err("refused").to_string();
+    assert!(
+        e.starts_with("n.ron:") && e.contains("time needs `end` (s) or `steps`"),
+        "{e}"
+    );
+    // validation comes first: the output folder was not even made
+    assert!(!out.exists());
+}
