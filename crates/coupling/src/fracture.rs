@@ -83,7 +83,7 @@ pub struct FractureModule {
     cavity_vertices: Vec<(u32, Vec<u32>)>,
     /// Matrix vertices this module holds at the fracture pressure (continuity leak-off).
     held_matrix: Vec<u32>,
-    /// Leak-off rate of the last step (m³/s) and the volume so far (m³).
+    /// Leak-off rate of the last step (m³/s); the volume so far is `flow.balance.leaked`.
     pub leak_rate: f64,
     /// Faces added by joints that broke during the run.
     pub grown: u64,
