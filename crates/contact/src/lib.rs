@@ -119,6 +119,8 @@ pub struct ContactSet {
     /// Tangential force of each node in contact ((node, 0) → N).
     history: HashMap<(u32, u32), [f64; 3]>,
     pub stats: ContactStats,
+    /// The nodes in contact in the last pass (a buffer kept between steps).
+    seen: Vec<(u32, u32)>,
 }
 
 type V3 = [f64; 3];
@@ -141,27 +143,19 @@ fn cross(a: V3, b: V3) -> V3 {
     ]
 }
 
-/// Barycentric coordinates of `p` in the tetrahedron `x`, and the gradients of the four
-/// coordinates (∇λ_i points from face i towards vertex i; |∇λ_i| = 1/h_i).
-fn barycentric(x: [V3; 4], p: V3) -> Option<([f64; 4], [V3; 4])> {
+/// Barycentric coordinates of `p` in the tetrahedron `x` (none for a degenerate one).
+fn barycentric(x: [V3; 4], p: V3) -> Option<[f64; 4]> {
     let (a, b, c) = (sub(x[1], x[0]), sub(x[2], x[0]), sub(x[3], x[0]));
     let det = dot(a, cross(b, c));
     if det.abs() <= f64::MIN_POSITIVE {
         return None;
     }
-    let g1 = cross(b, c).map(|v| v / det);
-    let g2 = cross(c, a).map(|v| v / det);
-    let g3 = cross(a, b).map(|v| v / det);
-    let g0 = [
-        -(g1[0] + g2[0] + g3[0]),
-        -(g1[1] + g2[1] + g3[1]),
-        -(g1[2] + g2[2] + g3[2]),
-    ];
+    // the rows of the inverse edge matrix are ∇λ_1..3
     let r = sub(p, x[0]);
-    let l1 = dot(g1, r);
-    let l2 = dot(g2, r);
-    let l3 = dot(g3, r);
-    Some(([1.0 - l1 - l2 - l3, l1, l2, l3], [g0, g1, g2, g3]))
+    let l1 = dot(cross(b, c), r) / det;
+    let l2 = dot(cross(c, a), r) / det;
+    let l3 = dot(cross(a, b), r) / det;
+    Some([1.0 - l1 - l2 - l3, l1, l2, l3])
 }
 
 /// The point of triangle `t` closest to `p` and its barycentric weights (Ericson, Real-Time
@@ -234,6 +228,7 @@ impl ContactSet {
             at_rebuild: Vec::new(),
             history: HashMap::new(),
             stats: ContactStats::default(),
+            seen: Vec::new(),
         })
     }
 
@@ -337,7 +332,8 @@ impl ContactSet {
         let mut max_depth: f64 = 0.0;
         let mut overlap = 0.0;
         let mut contact_area = 0.0;
-        let mut seen: Vec<(u32, u32)> = Vec::new();
+        let mut seen = std::mem::take(&mut self.seen);
+        seen.clear();
         let mut start = 0;
         while start < self.pairs.len() {
             // the pairs of one node (the list is sorted by node)
@@ -355,7 +351,7 @@ impl ContactSet {
             // would let it in unopposed and kick it out later, pumping energy)
             let inside = group.iter().any(|&(_, t)| {
                 let xt = self.tets[t as usize].map(|i| x[i as usize]);
-                barycentric(xt, p).is_some_and(|(l, _)| l.iter().all(|&v| v >= -1e-9))
+                barycentric(xt, p).is_some_and(|l| l.iter().all(|&v| v >= -1e-9))
             });
             if !inside {
                 continue;
@@ -436,6 +432,7 @@ impl ContactSet {
             seen.sort_unstable();
             self.history.retain(|k, _| seen.binary_search(k).is_ok());
         }
+        self.seen = seen;
         self.stats.active = active;
         self.stats.max_depth = max_depth;
         self.stats.overlap_volume = overlap;
@@ -591,40 +588,13 @@ mod tests {
         let e = ContactSet::new(p, Vec::new(), Vec::new()).unwrap_err();
         assert!(e.to_string().contains("penalty"));
     }
-}
-
-#[cfg(test)]
-mod energy {
-    use super::*;
 
     #[test]
     fn a_point_mass_bounces_off_a_face_at_its_approach_speed() {
         // node 4 (1 kg) flies at the face x + y + z = 1 of a fixed tetrahedron and bounces
         let s = 1.0 / 3.0f64.sqrt();
-        let start = [
-            1.0 / 3.0 + 1e-3 * s,
-            1.0 / 3.0 + 1e-3 * s,
-            1.0 / 3.0 + 1e-3 * s,
-        ];
-        let mut x = vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-            start,
-            [start[0] + 1.0, start[1] + 1.0, start[2]],
-            [start[0], start[1] + 1.0, start[2] + 1.0],
-            [start[0] + 1.0, start[1], start[2] + 1.0],
-        ];
-        let t = vec![[0, 1, 2, 3], [4, 5, 6, 7]];
-        let surface: Vec<([u32; 3], u32)> = t
-            .iter()
-            .enumerate()
-            .flat_map(|(k, q)| {
-                [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]]
-                    .map(|f: [usize; 3]| (f.map(|i| q[i]), k as u32))
-            })
-            .collect();
+        let (t, mut x) = pair(-1e-3);
+        let surface = surface(&t);
         let params = ContactParams {
             penalty: 1e9,
             friction: 0.0,
@@ -647,38 +617,13 @@ mod energy {
         assert!((speed - 1.0).abs() < 1e-3, "{speed}");
         assert!(dot(v[4], [s, s, s]) > 0.0, "it bounced back");
     }
-}
-
-#[cfg(test)]
-mod stick {
-    use super::*;
 
     #[test]
     fn a_stuck_point_mass_oscillates_on_the_friction_spring_without_gaining_energy() {
         // node 4 (1 kg) pressed 0.1 mm into the face x + y + z = 1, moving along the face: held
         // by friction (μ = 100), it oscillates on the tangential spring at a constant amplitude
-        let s = 1.0 / 3.0f64.sqrt();
-        let d = 1e-4;
-        let start = [1.0 / 3.0 - d * s, 1.0 / 3.0 - d * s, 1.0 / 3.0 - d * s];
-        let mut x = vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-            start,
-            [start[0] + 1.0, start[1] + 1.0, start[2]],
-            [start[0], start[1] + 1.0, start[2] + 1.0],
-            [start[0] + 1.0, start[1], start[2] + 1.0],
-        ];
-        let t = vec![[0, 1, 2, 3], [4, 5, 6, 7]];
-        let surface: Vec<([u32; 3], u32)> = t
-            .iter()
-            .enumerate()
-            .flat_map(|(k, q)| {
-                [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]]
-                    .map(|f: [usize; 3]| (f.map(|i| q[i]), k as u32))
-            })
-            .collect();
+        let (t, mut x) = pair(1e-4);
+        let surface = surface(&t);
         let params = ContactParams {
             penalty: 1e9,
             friction: 100.0,

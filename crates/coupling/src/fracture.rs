@@ -97,8 +97,22 @@ pub struct FractureModule {
     pub capped: usize,
     pub capped_max: usize,
     pub min_bulk_ratio: f64,
-    /// Per node: the crack-face area it carries (scratch of the stiffness bound).
+    /// Per node: the Gershgorin row of the stiffness bound (kept zero between steps).
     node_area: Vec<f64>,
+    bound_scratch: BoundScratch,
+    /// Buffers of the leak-off: the area per degree of freedom, the matrix vertices to hold.
+    area_scratch: Vec<f64>,
+    want_scratch: Vec<(u32, f64)>,
+}
+
+/// Buffers of the fluid-stiffness bound, reused every step.
+#[derive(Debug, Default)]
+struct BoundScratch {
+    /// Per network face: area, corner dofs, the two nodes of each corner.
+    faces: Vec<(f64, [u32; 3], [[usize; 2]; 3])>,
+    s: Vec<f64>,
+    worst: Vec<f64>,
+    touched: Vec<usize>,
 }
 
 /// The geometry of joint `j`'s face at positions `x`: mid-surface corners, a₀ + opening per corner.
@@ -146,7 +160,6 @@ impl FractureModule {
         net_vertices.sort_unstable();
         net_vertices.dedup();
         let mut cavity_vertices = Vec::new();
-        let mut injection_dof = Vec::new();
         let mut pending = Vec::new();
         for inj in &config.injections {
             let verts = match &inj.site {
@@ -190,17 +203,22 @@ impl FractureModule {
             }
             pending.push(verts);
         }
-        for (inj, verts) in config.injections.iter().zip(pending) {
-            let d = if verts.len() > 1 || inj.cavity > 0.0 {
-                let d = flow.add_cavity(&verts, inj.cavity);
-                cavity_vertices.push((d, verts));
-                d
-            } else {
-                // a single network vertex: its own degree of freedom, made below with its faces
-                u32::MAX - verts[0]
-            };
-            injection_dof.push(d);
-        }
+        // cavities first (their vertices map to them before any face joins); a single network
+        // vertex is its own degree of freedom, known once the faces are in
+        let sites: Vec<Result<u32, u32>> = config
+            .injections
+            .iter()
+            .zip(pending)
+            .map(|(inj, verts)| {
+                if verts.len() > 1 || inj.cavity > 0.0 {
+                    let d = flow.add_cavity(&verts, inj.cavity);
+                    cavity_vertices.push((d, verts));
+                    Ok(d)
+                } else {
+                    Err(verts[0])
+                }
+            })
+            .collect();
         let mut in_network = vec![false; joints.len()];
         for &j in &network {
             flow.add_face(
@@ -210,14 +228,15 @@ impl FractureModule {
             );
             in_network[j] = true;
         }
-        for d in &mut injection_dof {
-            if *d > u32::MAX / 2 {
-                let v = u32::MAX - *d;
-                *d = flow.dof(v).ok_or(CouplingError::Boundary(format!(
+        let injection_dof = sites
+            .into_iter()
+            .map(|site| match site {
+                Ok(d) => Ok(d),
+                Err(v) => flow.dof(v).ok_or(CouplingError::Boundary(format!(
                     "injection vertex {v} is not in the fracture network"
-                )))?;
-            }
-        }
+                ))),
+            })
+            .collect::<Result<Vec<u32>, CouplingError>>()?;
         if let Some(p) = config.initial_pressure {
             flow.fill(p);
         }
@@ -238,6 +257,9 @@ impl FractureModule {
             capped_max: 0,
             min_bulk_ratio: 1.0,
             node_area: Vec::new(),
+            bound_scratch: BoundScratch::default(),
+            area_scratch: Vec::new(),
+            want_scratch: Vec::new(),
         };
         m.apply_controls(0.0, 0.0);
         m.flow.balance.initial = m.flow.fluid().iter().sum();
@@ -252,12 +274,11 @@ impl FractureModule {
         &mut self,
         spare_omega2: f64,
         joints: &JointSet,
-        fdem: &FdemMesh,
         x: &[[f64; 3]],
         mass: &[f64],
     ) -> usize {
         self.spare_omega2 = spare_omega2;
-        self.bound_stiffness(joints, fdem, x, mass);
+        self.bound_stiffness(joints, x, mass);
         self.capped
     }
 
@@ -272,13 +293,7 @@ impl FractureModule {
     /// scaling, DESIGN §3.6: the volume balance stays exact, the pressure responds more softly to
     /// the volume change); a scaled modulus never rises again, so the pressure–volume law stays
     /// path-independent. Counted and reported.
-    fn bound_stiffness(
-        &mut self,
-        joints: &JointSet,
-        _fdem: &FdemMesh,
-        x: &[[f64; 3]],
-        mass: &[f64],
-    ) {
+    fn bound_stiffness(&mut self, joints: &JointSet, x: &[[f64; 3]], mass: &[f64]) {
         let kf = self.config.params.bulk_modulus;
         let n_dof = self.flow.len();
         if !self.spare_omega2.is_finite()
@@ -290,11 +305,12 @@ impl FractureModule {
         if self.node_area.len() != mass.len() {
             self.node_area = vec![0.0; mass.len()];
         }
-        // per face: area, corner dofs and the nodes of each corner (both sides)
-        let faces: Vec<(f64, [u32; 3], [[usize; 2]; 3])> = self
-            .flow
-            .face_pressures()
-            .map(|(j, verts, _)| {
+        // per face: area, corner dofs and the nodes of each corner (both sides); the buffers are
+        // kept between steps
+        let mut sc = std::mem::take(&mut self.bound_scratch);
+        sc.faces.clear();
+        sc.faces
+            .extend(self.flow.face_pressures().map(|(j, verts, _)| {
                 let jt = &joints.joints[j as usize];
                 let (_, area, _, _) = kinematics(jt, x);
                 let dof = verts.map(|v| self.flow.dof(v).unwrap_or(0));
@@ -303,12 +319,13 @@ impl FractureModule {
                     dof,
                     std::array::from_fn(|i| [jt.a[i] as usize, jt.b[i] as usize]),
                 )
-            })
-            .collect();
+            }));
         let w = |i: usize, j: usize| if i == j { 2.0 / 12.0 } else { 1.0 / 12.0 };
         // s_d = Σ_n g_d(n)/√m_n
-        let mut s = vec![0.0; n_dof];
-        for (area, dof, nodes) in &faces {
+        sc.s.clear();
+        sc.s.resize(n_dof, 0.0);
+        let s = &mut sc.s;
+        for (area, dof, nodes) in &sc.faces {
             for i in 0..3 {
                 for &n in &nodes[i] {
                     let im = 1.0 / mass[n].sqrt();
@@ -318,21 +335,19 @@ impl FractureModule {
                 }
             }
         }
-        let vol = self.flow.volumes().to_vec();
-        let k = self.flow.bulk().to_vec();
-        let held: Vec<bool> = (0..n_dof as u32).map(|d| self.flow.is_held(d)).collect();
-        // ρ_n, accumulated in node_area (scratch)
-        let mut touched = Vec::new();
-        for (area, dof, nodes) in &faces {
+        let (vol, k) = (self.flow.volumes(), self.flow.bulk());
+        // ρ_n, accumulated in node_area
+        sc.touched.clear();
+        for (area, dof, nodes) in &sc.faces {
             for i in 0..3 {
                 for &n in &nodes[i] {
                     if self.node_area[n] == 0.0 {
-                        touched.push(n);
+                        sc.touched.push(n);
                     }
                     let im = 1.0 / mass[n].sqrt();
                     for j in 0..3 {
                         let d = dof[j] as usize;
-                        if !held[d] {
+                        if !self.flow.is_held(d as u32) {
                             self.node_area[n] += k[d] / vol[d] * area * w(i, j) * im * s[d];
                         }
                     }
@@ -340,8 +355,10 @@ impl FractureModule {
             }
         }
         // the largest row each dof takes part in
-        let mut worst = vec![0.0f64; n_dof];
-        for (_, dof, nodes) in &faces {
+        sc.worst.clear();
+        sc.worst.resize(n_dof, 0.0);
+        let worst = &mut sc.worst;
+        for (_, dof, nodes) in &sc.faces {
             for i in 0..3 {
                 for &n in &nodes[i] {
                     for j in 0..3 {
@@ -351,26 +368,27 @@ impl FractureModule {
                 }
             }
         }
-        for n in touched {
+        for &n in &sc.touched {
             self.node_area[n] = 0.0;
         }
         for d in 0..n_dof {
-            if held[d] || worst[d] <= self.spare_omega2 {
+            if self.flow.is_held(d as u32) || worst[d] <= self.spare_omega2 {
                 continue;
             }
-            let scaled = k[d] * self.spare_omega2 / worst[d];
+            let scaled = self.flow.bulk()[d] * self.spare_omega2 / worst[d];
             self.min_bulk_ratio = self.min_bulk_ratio.min(scaled / kf);
             self.flow.set_bulk(d as u32, scaled);
         }
         self.capped = self.flow.bulk().iter().filter(|&&b| b < kf).count();
         self.capped_max = self.capped_max.max(self.capped);
+        self.bound_scratch = sc;
     }
 
     /// The mesh vertices of degree of freedom `d`.
-    fn dof_vertices(&self, d: u32) -> Vec<u32> {
+    fn dof_vertices(&self, d: u32) -> &[u32] {
         match self.cavity_vertices.iter().find(|(c, _)| *c == d) {
-            Some((_, v)) => v.clone(),
-            None => vec![self.flow.dof_vertex[d as usize]],
+            Some((_, v)) => v,
+            None => std::slice::from_ref(&self.flow.dof_vertex[d as usize]),
         }
     }
 
@@ -413,27 +431,20 @@ impl FractureModule {
 
     /// One fluid step over `dt` ending at time `t`: geometry from `x` (unless rigid), controls,
     /// fracture flow, then the matrix with the leak-off between them.
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn step(
         &mut self,
         joints: &JointSet,
-        fdem: &FdemMesh,
         x: &[[f64; 3]],
         mass: &[f64],
         t: f64,
         dt: f64,
         matrix: Option<&mut SeepageModule>,
     ) {
+        // a rigid solid keeps the geometry the faces joined with (apertures a₀): nothing to update
         if !self.config.rigid {
             self.flow
                 .update_geometry(|j| face_geometry(joints, j as usize, x));
-            self.bound_stiffness(joints, fdem, x, mass);
-        } else {
-            self.flow.update_geometry(|j| {
-                let mut g = face_geometry(joints, j as usize, x);
-                g.aperture = [joints.aperture0[j as usize]; 3];
-                g
-            });
+            self.bound_stiffness(joints, x, mass);
         }
         self.apply_controls(t, dt);
         let exchange = match self.config.leak_off {
@@ -441,12 +452,14 @@ impl FractureModule {
             _ => None,
         };
         if let (Some(l), Some(m)) = (exchange, matrix.as_ref()) {
-            let area = self.flow.dof_area();
+            let mut area = std::mem::take(&mut self.area_scratch);
+            self.flow.dof_area_into(&mut area);
             for d in 0..self.flow.len() {
                 self.flow.exchange[d] = 2.0 * l * area[d];
                 let v = self.flow.dof_vertex[d] as usize;
                 self.flow.matrix_pressure[d] = m.solver.pressure[v];
             }
+            self.area_scratch = area;
         }
         if self.config.implicit {
             if let Err(e) = self.flow.step_implicit(dt) {
@@ -471,12 +484,12 @@ impl FractureModule {
             }
             LeakOff::Continuity => {
                 // hold the matrix at the fracture pressure where the fracture is full
-                let sat = self.flow.saturation();
-                let mut want: Vec<(u32, f64)> = Vec::new();
+                let mut want = std::mem::take(&mut self.want_scratch);
+                want.clear();
                 for d in 0..self.flow.len() as u32 {
-                    if sat[d as usize] >= 1.0 {
+                    if self.flow.is_full(d) {
                         let p = self.flow.pressure[d as usize];
-                        for v in self.dof_vertices(d) {
+                        for &v in self.dof_vertices(d) {
                             if !m.user_held(v) {
                                 want.push((v, p));
                             }
@@ -484,20 +497,20 @@ impl FractureModule {
                     }
                 }
                 want.sort_unstable_by_key(|w| w.0);
-                let keep: Vec<u32> = want.iter().map(|w| w.0).collect();
-                let gone: Vec<u32> = self
-                    .held_matrix
-                    .iter()
-                    .copied()
-                    .filter(|v| keep.binary_search(v).is_err())
-                    .collect();
-                m.solver.release_pressure_boundary(&gone);
+                // release what is held no more
+                for &v in &self.held_matrix {
+                    if want.binary_search_by_key(&v, |w| w.0).is_err() {
+                        m.solver.release_pressure_boundary(&[v]);
+                    }
+                }
                 for &(v, p) in &want {
                     // what enters the vertex from now on, its own storage change included
                     m.solver.held_volume[v as usize] = 0.0;
                     m.solver.set_pressure_boundary(&[v], p);
                 }
-                self.held_matrix = keep;
+                self.held_matrix.clear();
+                self.held_matrix.extend(want.iter().map(|w| w.0));
+                self.want_scratch = want;
             }
         }
         m.advance(dt);

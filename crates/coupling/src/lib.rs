@@ -694,7 +694,7 @@ impl Model {
             ));
         }
         let mut fracture = fracture;
-        if let (Some(f), Some(js), Some(fd)) = (fracture.as_mut(), joints.as_ref(), fdem.as_ref())
+        if let (Some(f), Some(js)) = (fracture.as_mut(), joints.as_ref())
             && !f.config.rigid
         {
             // the room the step leaves: the central-difference limit ω² = (4 − 2α Δt)/Δt² at the
@@ -702,13 +702,7 @@ impl Model {
             let dt = integrator.dt;
             let allowed = (4.0 - 2.0 * alpha_max * dt) / (dt * dt);
             let solid = w_tets * w_tets + w2_joints;
-            let n = f.set_spare(
-                (allowed - solid).max(0.0),
-                js,
-                fd,
-                &state.position,
-                &state.mass,
-            );
+            let n = f.set_spare((allowed - solid).max(0.0), js, &state.position, &state.mass);
             if n > 0 {
                 warnings.push(format!(
                     "the fluid in {n} fracture vertices is stiffer than the mechanical step resolves (K_f A²/(V m) above the room ω² the step leaves): their fluid bulk modulus is scaled down (down to {:.2e} of K_f) so the coupling stays stable, the volume balance exact; lower time.safety or raise aperture_min to need less",
@@ -845,7 +839,6 @@ impl Model {
                 f.grow(fd, j, &self.state.position);
                 f.step(
                     j,
-                    fd,
                     &self.state.position,
                     &self.state.mass,
                     t,

@@ -58,8 +58,6 @@ pub enum FlowError {
         "sparse Cholesky of the fracture-flow system failed: {0} (every degree of freedom needs a volume > 0: keep a_min > 0)"
     )]
     Factor(String),
-    #[error("vertex {0} is not part of the fracture network")]
-    NotInNetwork(u32),
 }
 
 /// Fluid and aperture parameters of the fracture flow.
@@ -589,13 +587,27 @@ impl FractureFlow {
 
     /// The area attached to each degree of freedom (m², one side): Σ A/3 over its faces.
     pub fn dof_area(&self) -> Vec<f64> {
-        let mut a = vec![0.0; self.len()];
+        let mut a = Vec::new();
+        self.dof_area_into(&mut a);
+        a
+    }
+
+    /// [`FractureFlow::dof_area`] into a buffer (no allocation once it is large enough).
+    pub fn dof_area_into(&self, a: &mut Vec<f64>) {
+        a.clear();
+        a.resize(self.len(), 0.0);
         for f in &self.faces {
             for &d in &f.dof {
                 a[d as usize] += f.area / 3.0;
             }
         }
-        a
+    }
+
+    /// Whether degree of freedom `d` is full (saturation 1).
+    pub fn is_full(&self, d: u32) -> bool {
+        let i = d as usize;
+        let full = self.fluid_at(i, self.params.cavitation, self.volume[i]);
+        full > 0.0 && self.fluid[i] >= full
     }
 
     /// Starts a step: the current volumes become the start-of-step volumes, then each face's
@@ -618,7 +630,12 @@ impl FractureFlow {
     /// V_i / (K_f (Σ_j |t_ij| + G_i)) (s). Within it the update of a filled vertex is a convex
     /// combination (no overshoot). Infinite for a network with no flow.
     pub fn stable_step(&self) -> f64 {
-        let mut row = vec![0.0; self.len()];
+        self.stable_step_with(&mut vec![0.0; self.len()])
+    }
+
+    /// [`FractureFlow::stable_step`] with `row` (one entry per degree of freedom) as scratch.
+    fn stable_step_with(&self, row: &mut [f64]) -> f64 {
+        row.iter_mut().for_each(|r| *r = 0.0);
         for f in &self.faces {
             for (k, &(a, b)) in PAIRS.iter().enumerate() {
                 row[f.dof[a] as usize] += f.trans[k].abs();
@@ -655,7 +672,8 @@ impl FractureFlow {
     /// volume change of [`FractureFlow::update_geometry`] spread linearly over them. Returns the
     /// number of substeps.
     pub fn advance_explicit(&mut self, dt: f64, factor: f64) -> usize {
-        let h = factor.clamp(f64::MIN_POSITIVE, 1.0) * self.stable_step();
+        let mut q = std::mem::take(&mut self.scratch);
+        let h = factor.clamp(f64::MIN_POSITIVE, 1.0) * self.stable_step_with(&mut q);
         let n = if h.is_finite() {
             (dt / h).ceil().max(1.0) as usize
         } else {
@@ -666,7 +684,6 @@ impl FractureFlow {
         let mut target = std::mem::take(&mut self.volume_end);
         target.clear();
         target.extend_from_slice(&self.volume);
-        let mut q = std::mem::take(&mut self.scratch);
         self.exchanged.iter_mut().for_each(|e| *e = 0.0);
         self.held_last.iter_mut().for_each(|e| *e = 0.0);
         let sub = dt / n as f64;
