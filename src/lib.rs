@@ -23,6 +23,8 @@ pub use hfdem_mesh as mesh;
 pub use hfdem_porous as porous;
 pub use hfdem_scene as scene;
 
+pub mod checkpoint;
+pub mod fuzzing;
 pub mod run;
 
 /// The built-in default scene (`cases/demos/default.ron`), run by `hfdem run` with no argument.

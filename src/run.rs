@@ -16,6 +16,8 @@ pub enum RunError {
     Io(#[from] IoError),
     #[error("{0}; outputs written so far are kept in {1}")]
     Unstable(Instability, PathBuf),
+    #[error(transparent)]
+    Checkpoint(#[from] crate::checkpoint::CheckpointError),
 }
 
 /// Options of a run that are not part of the scene.
@@ -25,6 +27,9 @@ pub struct RunOptions {
     pub output_dir: Option<PathBuf>,
     /// Show no progress bar.
     pub quiet: bool,
+    /// Write a checkpoint (`checkpoint.ron` in the output folder) every this much simulated
+    /// time (s); `hfdem resume` continues from the last one.
+    pub checkpoint_every: Option<f64>,
 }
 
 /// What a finished run reports.
@@ -148,9 +153,29 @@ pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunS
         .output_dir
         .clone()
         .unwrap_or_else(|| PathBuf::from(&built.output.dir));
+    let mut runner = Runner::new(model, &built, dir.clone());
+    runner.set_checkpoint_every(opts.checkpoint_every)?;
     // Refuse an unwritable folder before any step is taken.
     ensure_writable_dir(&dir)?;
-    Runner::new(model, &built, dir).run(!opts.quiet)
+    runner.run(!opts.quiet)
+}
+
+/// Continues the run whose checkpoint is in `dir` (see [`crate::checkpoint`]): the outputs after
+/// the checkpoint are written again, and the end result is the same, bit for bit, as that of the
+/// run had it not stopped. `opts.checkpoint_every` replaces the interval of the stopped run.
+pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    let (model, progress) = crate::checkpoint::load(dir)?;
+    let dir = opts.output_dir.clone().unwrap_or_else(|| dir.to_path_buf());
+    ensure_writable_dir(&dir)?;
+    let mut runner = Runner {
+        model,
+        dir,
+        progress,
+    };
+    if opts.checkpoint_every.is_some() {
+        runner.set_checkpoint_every(opts.checkpoint_every)?;
+    }
+    runner.run(!opts.quiet)
 }
 
 /// The number of steps a run takes, from the end time and/or the step count.
@@ -168,14 +193,24 @@ pub fn planned_steps(built: &Built, dt: f64) -> u64 {
 pub struct Runner {
     pub model: Model,
     dir: PathBuf,
-    total: u64,
-    every: u64,
-    vtu: bool,
-    series_on: bool,
-    pvd: Pvd,
-    series: CsvSeries,
-    outputs: usize,
-    events_written: usize,
+    pub(crate) progress: Progress,
+}
+
+/// What a run has done besides the model state: its plan and the outputs written so far (kept in
+/// a checkpoint, so that a resumed run writes the same files).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Progress {
+    /// Steps of the whole run, output every this many steps.
+    pub total: u64,
+    pub every: u64,
+    /// Checkpoint every this many steps (0: none).
+    pub checkpoint_every: u64,
+    pub vtu: bool,
+    pub series_on: bool,
+    pub pvd: Pvd,
+    pub series: CsvSeries,
+    pub outputs: usize,
+    pub events_written: usize,
 }
 
 impl Runner {
@@ -222,20 +257,36 @@ impl Runner {
         Runner {
             model,
             dir,
-            total,
-            every,
-            vtu: built.output.vtu,
-            series_on: built.output.series,
-            pvd: Pvd::default(),
-            series: CsvSeries::new(header),
-            outputs: 0,
-            events_written: 0,
+            progress: Progress {
+                total,
+                every,
+                checkpoint_every: 0,
+                vtu: built.output.vtu,
+                series_on: built.output.series,
+                pvd: Pvd::default(),
+                series: CsvSeries::new(header),
+                outputs: 0,
+                events_written: 0,
+            },
         }
+    }
+
+    /// Sets the checkpoint interval (simulated seconds; `None` for none).
+    pub fn set_checkpoint_every(&mut self, every: Option<f64>) -> Result<(), RunError> {
+        self.progress.checkpoint_every = match every {
+            None => 0,
+            Some(t) if t > 0.0 && t.is_finite() => ((t / self.model.dt()).round() as u64).max(1),
+            Some(t) => {
+                return Err(crate::checkpoint::CheckpointError::Interval(t).into());
+            }
+        };
+        Ok(())
     }
 
     fn write_output(&mut self) -> Result<(), IoError> {
         let m = &self.model;
-        if self.series_on {
+        let p = &mut self.progress;
+        if p.series_on {
             let mut row = vec![
                 m.time(),
                 m.integrator.steps as f64,
@@ -249,7 +300,7 @@ impl Runner {
                 .joints
                 .as_ref()
                 .map_or((0, &[][..]), |j| (j.broken_count(), &j.events[..]));
-            let new = &events[self.events_written.min(events.len())..];
+            let new = &events[p.events_written.min(events.len())..];
             row.extend_from_slice(&[
                 broken as f64,
                 new.len() as f64,
@@ -277,19 +328,19 @@ impl Runner {
             for r in &m.integrator.reactions {
                 row.extend_from_slice(r);
             }
-            self.series.push(row);
-            self.series.write(self.dir.join("series.csv"))?;
+            p.series.push(row);
+            p.series.write(self.dir.join("series.csv"))?;
             if m.joints.is_some() {
                 hfdem_io::write_atomic(self.dir.join("events.csv"), events_csv(events).as_bytes())?;
             }
-            self.events_written = events.len();
+            p.events_written = events.len();
         }
-        if self.vtu {
-            let file = format!("fields_{:05}.vtu", self.outputs);
+        if p.vtu {
+            let file = format!("fields_{:05}.vtu", p.outputs);
             write_vtu(self.dir.join(&file), &fields_grid(m))?;
-            self.pvd.add(m.time(), file, 0);
+            p.pvd.add(m.time(), file, 0);
             if m.joints.is_some() {
-                let file = format!("cracks_{:05}.vtu", self.outputs);
+                let file = format!("cracks_{:05}.vtu", p.outputs);
                 let (points, tris, grid) = cracks_grid(m);
                 write_vtu(
                     self.dir.join(&file),
@@ -299,19 +350,26 @@ impl Runner {
                         ..grid
                     },
                 )?;
-                self.pvd.add(m.time(), file, 1);
+                p.pvd.add(m.time(), file, 1);
             }
-            self.pvd.write(self.dir.join("run.pvd"))?;
+            p.pvd.write(self.dir.join("run.pvd"))?;
         }
-        self.outputs += 1;
+        p.outputs += 1;
         Ok(())
     }
 
     /// Runs all steps, writing output every interval and at the end.
     pub fn run(mut self, progress: bool) -> Result<RunSummary, RunError> {
         let start = Instant::now();
-        let bar = if progress && self.total > 0 {
-            let b = indicatif::ProgressBar::new(self.total);
+        let (total, every, ck) = (
+            self.progress.total,
+            self.progress.every,
+            self.progress.checkpoint_every,
+        );
+        let first = self.model.integrator.steps;
+        let bar = if progress && total > first {
+            let b = indicatif::ProgressBar::new(total);
+            b.set_position(first);
             if let Ok(style) = indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}",
             ) {
@@ -321,10 +379,12 @@ impl Runner {
         } else {
             None
         };
-        self.write_output()?;
-        for s in 1..=self.total {
+        if first == 0 {
+            self.write_output()?;
+        }
+        for s in first + 1..=total {
             self.model.step();
-            if s % self.every == 0 || s == self.total {
+            if s % every == 0 || s == total {
                 if let Err(e) = self.model.check() {
                     // Keep what was written and add the state that failed, for diagnosis.
                     let _ = self.write_output();
@@ -338,6 +398,15 @@ impl Runner {
                     b.set_position(s);
                 }
             }
+            if ck > 0 && s % ck == 0 && s < total {
+                if let Err(e) = self.model.check() {
+                    if let Some(b) = &bar {
+                        b.abandon();
+                    }
+                    return Err(RunError::Unstable(e, self.dir.clone()));
+                }
+                crate::checkpoint::save(&self.dir, &self.model, &self.progress)?;
+            }
         }
         if let Some(b) = &bar {
             b.finish_and_clear();
@@ -349,7 +418,7 @@ impl Runner {
             dt: m.dt(),
             stable_dt: m.stable_dt(),
             wall_s: start.elapsed().as_secs_f64(),
-            outputs: self.outputs,
+            outputs: self.progress.outputs,
             output_dir: self.dir.clone(),
             tets: m.tets.len(),
             joints: m.joints.as_ref().map_or(0, |j| j.len()),

@@ -326,6 +326,7 @@ fn a_run_writes_the_fluid_fields_and_the_fluid_series() {
         &hfdem::run::RunOptions {
             output_dir: Some(out.clone()),
             quiet: true,
+            ..Default::default()
         },
     )
     .unwrap();

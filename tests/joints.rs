@@ -169,6 +169,7 @@ fn a_pulled_bar_writes_break_events_and_crack_surfaces() {
         &RunOptions {
             output_dir: Some(out.clone()),
             quiet: true,
+            ..Default::default()
         },
     )
     .unwrap();

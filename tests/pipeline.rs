@@ -21,6 +21,7 @@ fn err_of(text: &str, path: &Path) -> String {
         &RunOptions {
             output_dir: Some(out),
             quiet: true,
+            ..Default::default()
         },
     ) {
         Ok(_) => panic!("scene was accepted:\n{text}"),
@@ -53,6 +54,7 @@ fn default_scene_writes_a_pvd_of_whole_vtu_files() {
         &RunOptions {
             output_dir: Some(out.clone()),
             quiet: true,
+            ..Default::default()
         },
     )
     .unwrap();
@@ -225,6 +227,7 @@ fn unwritable_output_folder_is_reported_before_the_run() {
         &RunOptions {
             output_dir: Some("/proc/hfdem-no".into()),
             quiet: true,
+            ..Default::default()
         },
     );
     match r {
@@ -356,6 +359,7 @@ fn a_scene_without_end_or_steps_is_refused_and_nothing_is_written() {
         &RunOptions {
             output_dir: Some(out.clone()),
             quiet: true,
+            ..Default::default()
         },
     );
     let e = r.expect_err("refused").to_string();
@@ -365,4 +369,71 @@ fn a_scene_without_end_or_steps_is_refused_and_nothing_is_written() {
     );
     // validation comes first: the output folder was not even made
     assert!(!out.exists());
+}
+
+#[test]
+fn duplicated_nodes_within_one_body_are_refused_with_their_place() {
+    let dir = temp("dup");
+    // two tetrahedra sharing the face 2-3 (so one body) and vertex 1 duplicated as node 5
+    let msh = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n6\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n5 1 0 0\n6 1 1 1\n$EndNodes\n$Elements\n2\n1 4 2 1 1 1 2 3 4\n2 4 2 1 1 5 3 4 6\n$EndElements\n";
+    std::fs::write(dir.join("dup.msh"), msh).unwrap();
+    let e = err_of(
+        &scene("File(path: \"dup.msh\")", ROCK, ""),
+        &dir.join("s.ron"),
+    );
+    assert!(
+        e.contains("dup.msh")
+            && e.contains("coincide at [1.0, 0.0, 0.0]")
+            && e.contains("merge them"),
+        "{e}"
+    );
+}
+
+#[test]
+fn conflicting_boundary_conditions_on_shared_nodes_are_refused() {
+    let text = "Scene(\n    mesh: Box(cells: (2, 2, 2)),\n    materials: [Material(region: \"*\", density: 2700, young: 20e9, poisson: 0.25)],\n    boundary: [Fixed(on: \"zmin\", axes: \"xyz\"),\n        Velocity(on: \"xmin\", axes: \"z\", value: (0, 0, 1))],\n    time: Time(steps: 5),\n)\n";
+    let e = err_of(text, Path::new("bc.ron"));
+    assert!(
+        e.starts_with("bc.ron:5:")
+            && e.contains("\"zmin\" and \"xmin\" conflict")
+            && e.contains("z motion of vertex")
+            && e.contains("as 0 m/s and as 1 m/s"),
+        "{e}"
+    );
+    // the same velocity on shared nodes, or other axes, is no conflict
+    let fine = text.replace(
+        "axes: \"z\", value: (0, 0, 1)",
+        "axes: \"x\", value: (0, 0, 1)",
+    );
+    let out = temp("bc-fine");
+    run_scene_text(
+        &fine,
+        Path::new("bc.ron"),
+        &RunOptions {
+            output_dir: Some(out),
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .expect("no conflict");
+}
+
+#[test]
+fn a_non_manifold_fracture_surface_is_refused() {
+    // crossing30.msh with its two fracture sheets under one name: four triangles meet on the
+    // line where they cross
+    let dir = temp("nonmanifold");
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/crossing30.msh");
+    let msh = std::fs::read_to_string(fixture)
+        .unwrap()
+        .replace("2 3 \"f2\"", "2 3 \"f1\"");
+    std::fs::write(dir.join("one.msh"), msh).unwrap();
+    let text = "Scene(\n    mesh: File(path: \"one.msh\"),\n    materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],\n    joints: Joints(fracturable: [\"*\"],\n        law: JointLaw(penalty: 2e11, tensile_strength: 3e6, cohesion: 6e6, friction: 35, g_i: 50, g_ii: 250, residual_friction: 30),\n        pre_existing: [Surface(name: \"f1\", aperture: 1e-4)]),\n    time: Time(steps: 5),\n)\n";
+    let e = err_of(text, &dir.join("nm.ron"));
+    assert!(
+        e.contains("nm.ron:6:")
+            && e.contains("\"f1\" is not manifold")
+            && e.contains("4 of its triangles share the edge"),
+        "{e}"
+    );
 }

@@ -37,6 +37,7 @@ fn a_rigid_column_writes_pore_pressure_and_the_fluid_balance() {
         &RunOptions {
             output_dir: Some(out.clone()),
             quiet: true,
+            ..Default::default()
         },
     )
     .unwrap();

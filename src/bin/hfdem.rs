@@ -1,4 +1,4 @@
-//! The `hfdem` command line: `run`, `check`, `mesh-info`.
+//! The `hfdem` command line: `run`, `resume`, `check`, `mesh-info`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -29,6 +29,21 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Write a checkpoint every T seconds of simulated time (`hfdem resume` continues it).
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
+    },
+    /// Continue a run from the checkpoint in its output folder, to the same result as had it
+    /// not stopped.
+    Resume {
+        /// The output folder of the stopped run (holds checkpoint.ron).
+        dir: PathBuf,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Checkpoint interval (s of simulated time) from here on; the stopped run's by default.
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
     },
     /// Validate a scene and print the model size, the modules built and the stable step.
     Check {
@@ -73,13 +88,28 @@ fn real_main() -> anyhow::Result<()> {
             scene,
             output,
             quiet,
+            checkpoint_every,
         } => {
             let (text, path) = scene_text(&scene)?;
             let opts = hfdem::run::RunOptions {
                 output_dir: output,
                 quiet,
+                checkpoint_every,
             };
             let summary = hfdem::run::run_scene_text(&text, &path, &opts)?;
+            println!("{summary}");
+        }
+        Command::Resume {
+            dir,
+            quiet,
+            checkpoint_every,
+        } => {
+            let opts = hfdem::run::RunOptions {
+                output_dir: None,
+                quiet,
+                checkpoint_every,
+            };
+            let summary = hfdem::run::resume(&dir, &opts)?;
             println!("{summary}");
         }
         Command::Check { scene } => {

@@ -46,7 +46,7 @@ pub enum ContactError {
 }
 
 /// Contact law and search parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactParams {
     /// Normal stiffness per unit area k_n (Pa/m): F = k_n A d.
     pub penalty: f64,
@@ -81,7 +81,7 @@ impl ContactParams {
 }
 
 /// What the search did (cumulative) and what it found (last step).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactStats {
     /// Rebuilds of the candidate set, the tree and the pair list.
     pub rebuilds: u64,
@@ -100,7 +100,7 @@ pub struct ContactStats {
 }
 
 /// The contact module: candidates, search state, friction history.
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct ContactSet {
     pub params: ContactParams,
     /// Node indices of every tetrahedron, and the geometric vertex of every node.

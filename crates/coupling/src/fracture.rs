@@ -9,7 +9,7 @@ use hfdem_mesh::fdem::FdemMesh;
 use crate::{CouplingError, SeepageModule};
 
 /// How fluid leaves the fracture into the matrix.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum LeakOff {
     /// No exchange (an impermeable matrix, or no matrix flow in the model).
     None,
@@ -21,7 +21,7 @@ pub enum LeakOff {
 }
 
 /// What drives an injection.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Control {
     /// Injection rate value·a(t) (m³/s).
     Rate { value: f64, amplitude: Amplitude },
@@ -30,7 +30,7 @@ pub enum Control {
 }
 
 /// Where fluid is injected.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Site {
     /// The network vertex nearest this point (m).
     Point([f64; 3]),
@@ -39,7 +39,7 @@ pub enum Site {
 }
 
 /// One injection.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Injection {
     pub name: String,
     pub site: Site,
@@ -49,7 +49,7 @@ pub struct Injection {
 }
 
 /// What the fracture-flow module needs.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct FractureFlowConfig {
     pub params: FlowParams,
     /// The pre-existing fractures start full at this pressure (Pa); `None`: they start dry.
@@ -67,7 +67,7 @@ pub struct FractureFlowConfig {
 }
 
 /// The fracture-flow module of a model.
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct FractureModule {
     pub flow: FractureFlow,
     pub config: FractureFlowConfig,
@@ -106,7 +106,7 @@ pub struct FractureModule {
 }
 
 /// Buffers of the fluid-stiffness bound, reused every step.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, serde::Serialize, serde::Deserialize)]
 struct BoundScratch {
     /// Per network face: area, corner dofs, the two nodes of each corner.
     faces: Vec<(f64, [u32; 3], [[usize; 2]; 3])>,

@@ -150,7 +150,7 @@ impl MechanicsConfig {
 }
 
 /// What the matrix-seepage module needs (on the mesh vertices, not the split nodes).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct SeepageConfig {
     /// One medium per tetrahedron.
     pub media: Vec<hfdem_porous::Medium>,
@@ -173,7 +173,7 @@ pub struct SeepageConfig {
 }
 
 /// The matrix-seepage module of a model.
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct SeepageModule {
     pub solver: hfdem_porous::Seepage,
     pub config: SeepageConfig,
@@ -253,7 +253,7 @@ pub struct ModelConfig {
 }
 
 /// The assembled model: mesh, modules, state, time stepping.
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct Model {
     pub mesh: TetMesh,
     /// The FDEM split, when the model has joints (nodes are then split nodes).
@@ -270,7 +270,7 @@ pub struct Model {
     pub integrator: Integrator,
     stable_dt: f64,
     omega_fundamental: f64,
-    modules: Vec<&'static str>,
+    modules: Vec<String>,
     /// Things the user should know that do not stop the run (e.g. a joint law that snaps back).
     pub warnings: Vec<String>,
 }
@@ -312,6 +312,11 @@ impl FluidBalance {
         }
     }
 }
+
+/// The largest relative fluid-balance error [`Model::check`] accepts: the fluid modules conserve
+/// mass to round-off by construction (1e-15 to 1e-12 in the verification cases), so anything
+/// above this is a fault, not an approximation.
+pub const FLUID_BALANCE_LIMIT: f64 = 1e-6;
 
 /// A one-line description of a state that cannot be continued.
 #[derive(Clone, Debug, PartialEq)]
@@ -727,13 +732,13 @@ impl Model {
             integrator,
             stable_dt,
             omega_fundamental,
-            modules,
+            modules: modules.into_iter().map(String::from).collect(),
             warnings,
         })
     }
 
     /// The modules this model built, in step order.
-    pub fn modules(&self) -> &[&'static str] {
+    pub fn modules(&self) -> &[String] {
         &self.modules
     }
 
@@ -878,8 +883,10 @@ impl Model {
         Some(b)
     }
 
-    /// Checks the state for what cannot be continued: non-finite positions or velocities and
-    /// inverted tetrahedra. Names the node or element.
+    /// Checks the state for what cannot be continued: a failed solve, non-finite pressures,
+    /// positions or velocities, an inverted tetrahedron, a kinetic-energy blow-up (a node faster
+    /// than the P-wave speed) and a fluid mass imbalance above [`FLUID_BALANCE_LIMIT`]. The
+    /// message names the node or element and its place, the likely cause and the fix.
     pub fn check(&self) -> Result<(), Instability> {
         let bad = |what: String| Instability {
             time: self.time(),
@@ -920,11 +927,58 @@ impl Model {
                 )));
             }
         }
+        // A kinetic-energy blow-up: a node faster than the fastest wave of the rock moves at a
+        // strain of order one per wave transit, which no elastic state of the mesh produces; it is
+        // what an unstable step looks like before it overflows.
+        let c_p = self
+            .tets
+            .lame
+            .iter()
+            .zip(&self.tets.density)
+            .map(|(l, rho)| (l[0] + 2.0 * l[1]) / rho)
+            .fold(0.0_f64, f64::max)
+            .sqrt();
+        let (i, v2) = self
+            .state
+            .velocity
+            .iter()
+            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            .enumerate()
+            .fold(
+                (0, 0.0_f64),
+                |a, (i, v2)| if v2 > a.1 { (i, v2) } else { a },
+            );
+        if v2 > c_p * c_p {
+            let x = self.state.position[i];
+            return Err(bad(format!(
+                "kinetic-energy blow-up (kinetic energy {:.3e} J): node {i} at ({:.4e}, {:.4e}, {:.4e}) m moves at {:.3e} m/s, faster than the P-wave speed of the rock ({c_p:.3e} m/s) (likely cause: a stiffness the stable step does not see, such as a contact or joint penalty or a stiff fluid, or a step above the stable limit; fix: lower time.safety, lower the penalty, or add damping)",
+                self.kinetic_energy(),
+                x[0],
+                x[1],
+                x[2],
+                v2.sqrt()
+            )));
+        }
         let (e, j) = self.tets.min_jacobian(&self.state.position);
         if j.is_nan() || j <= 0.0 {
+            let c = self.tets.nodes[e].iter().fold([0.0; 3], |c, &n| {
+                let x = self.state.position[n as usize];
+                [c[0] + x[0] / 4.0, c[1] + x[1] / 4.0, c[2] + x[2] / 4.0]
+            });
             return Err(bad(format!(
-                "tetrahedron {e} inverted (volume ratio {j:.3e}; likely cause: excessive load or a step too large)"
+                "tetrahedron {e} near ({:.4e}, {:.4e}, {:.4e}) m inverted (volume ratio {j:.3e}; likely cause: a load too large or too sudden for the mesh, or a step too large; fix: ramp the load (amplitude), lower time.safety or add damping)",
+                c[0], c[1], c[2]
             )));
+        }
+        if let Some(b) = self.fluid_balance() {
+            let err = b.relative_error();
+            if err.is_nan() || err > FLUID_BALANCE_LIMIT {
+                return Err(bad(format!(
+                    "the fluid mass balance is off by {err:.3e} (relative; at most {FLUID_BALANCE_LIMIT:.0e} is round-off): stored {:.6e} m³ against {:.6e} m³ entered (likely cause: a fluid step above its limit or a failed solve; fix: use the implicit solver (`implicit: true`) or lower time.safety)",
+                    b.fracture_stored + b.matrix_stored,
+                    b.entered
+                )));
+            }
         }
         Ok(())
     }

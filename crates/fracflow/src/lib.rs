@@ -61,7 +61,7 @@ pub enum FlowError {
 }
 
 /// Fluid and aperture parameters of the fracture flow.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlowParams {
     /// Dynamic viscosity μ (Pa·s).
     pub viscosity: f64,
@@ -135,7 +135,7 @@ pub struct FaceGeometry {
 }
 
 /// One triangle of the network.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct Face {
     /// The caller's tag (the joint index).
     tag: u32,
@@ -166,7 +166,7 @@ impl Face {
 }
 
 /// The fluid account of the network (m³ at the reference density).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlowBalance {
     /// Σ v: the fluid in the network now.
     pub stored: f64,
@@ -197,7 +197,7 @@ impl FlowBalance {
 }
 
 /// The fracture network and its fluid.
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct FractureFlow {
     pub params: FlowParams,
     faces: Vec<Face>,

@@ -62,6 +62,33 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError>
     std::fs::rename(&tmp, path).map_err(err)
 }
 
+/// Like [`write_atomic`], and the file's bytes (and then the rename, by syncing the folder) reach
+/// the disk before it returns: for checkpoints, which must survive a crash of the machine, not
+/// only of the process.
+pub fn write_durable(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError> {
+    use std::io::Write;
+    let path = path.as_ref();
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let err = |source| IoError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut f = std::fs::File::create(&tmp).map_err(err)?;
+    f.write_all(bytes).map_err(err)?;
+    f.sync_all().map_err(err)?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(err)?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        // best effort: not every platform can open a folder to sync it
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    Ok(())
+}
+
 /// Creates `dir` and proves it writable by writing and removing a probe file, so that a run can
 /// refuse an unwritable folder before it starts.
 pub fn ensure_writable_dir(dir: impl AsRef<Path>) -> Result<(), IoError> {
@@ -262,7 +289,7 @@ pub fn write_vtu(path: impl AsRef<Path>, grid: &Grid) -> Result<(), IoError> {
 }
 
 /// A ParaView collection: `(time, file, part)` entries in a `.pvd` that plays them as a series.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Pvd {
     pub entries: Vec<(f64, String, u32)>,
 }
@@ -291,7 +318,7 @@ impl Pvd {
 }
 
 /// A CSV time series held in memory and written whole at each flush.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct CsvSeries {
     pub header: Vec<String>,
     pub rows: Vec<Vec<f64>>,

@@ -72,7 +72,7 @@ pub fn softening_integral() -> f64 {
 
 /// The joint's material: strengths, fracture energies, penalty and residual friction. Built by
 /// [`JointLaw::new`], which checks the values and precomputes what the force pass needs.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JointLaw {
     penalty: f64,
     tensile_strength: f64,
@@ -92,7 +92,7 @@ pub struct JointLaw {
 }
 
 /// The state of one integration point: damage and the anchor of the residual friction spring.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PointState {
     /// Damage 0 ≤ D ≤ 1, never decreasing.
     pub damage: f64,
@@ -304,7 +304,7 @@ impl JointLaw {
 /// A 6-node joint: face A (nodes `a`, on the first tetrahedron) and face B (nodes `b`), with
 /// `a[i]` and `b[i]` on the same geometric vertex; A is ordered so that its right-hand normal points
 /// from A into B.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Joint {
     pub a: [u32; 3],
     pub b: [u32; 3],

@@ -7,7 +7,7 @@ use crate::{Joint, JointError, JointLaw, PointState};
 
 /// Failure mode of a break, from the share of the damage that came from opening: above ⅔ mode I,
 /// below ⅓ mode II, mixed between.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Mode {
     I,
     II,
@@ -44,7 +44,7 @@ impl Mode {
 }
 
 /// One joint break: a synthetic acoustic-emission record.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BreakEvent {
     /// Time of the break (s).
     pub time: f64,
@@ -118,7 +118,7 @@ pub fn kinematics(
 }
 
 /// The joints of a model with their laws, states and history.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct JointSet {
     pub joints: Vec<Joint>,
     pub laws: Vec<JointLaw>,
@@ -142,7 +142,7 @@ pub struct JointSet {
 }
 
 /// What the force pass keeps per joint between steps.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct JointHistory {
     /// A-side force of each point in the last pass (B gets the opposite), N.
     force: [[f64; 3]; 3],
@@ -155,7 +155,7 @@ struct JointHistory {
 
 /// The shift of a joint's reference for an initial traction: an opening along the current normal
 /// and a slip vector (set in the reference frame, projected on the current plane).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Offset {
     opening: f64,
     slip: [f64; 3],

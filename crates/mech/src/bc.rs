@@ -2,7 +2,7 @@
 //! time amplitudes that scale them.
 
 /// Time scaling of a load or prescribed velocity: the value applied at time t is `value · a(t)`.
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Amplitude {
     /// a(t) = 1.
     #[default]
@@ -70,7 +70,7 @@ impl Amplitude {
 }
 
 /// Prescribed velocity on some axes of a set of nodes (zero velocity = fixed).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Constraint {
     /// Name for reports (the surface it came from).
     pub name: String,
@@ -103,7 +103,7 @@ impl Constraint {
 /// A rigid frictionless platen: the nodes of a surface move together along `axis` (and freely
 /// across it), pushed by a total `force` (N, along +axis) scaled by `amplitude`. The platen's own
 /// motion follows from the nodal forces and masses (a force-controlled rigid plate).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Platen {
     pub name: String,
     pub nodes: Vec<u32>,
@@ -113,7 +113,7 @@ pub struct Platen {
 }
 
 /// What a face load applies.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum FaceLoadKind {
     /// A fixed traction vector per unit reference area (Pa).
     Traction([f64; 3]),
@@ -124,7 +124,7 @@ pub enum FaceLoadKind {
 
 /// A distributed load on a set of outward-oriented triangles: each node gets a third of the face
 /// force (exact for a uniform load on a linear triangle).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FaceLoad {
     pub name: String,
     pub faces: Vec<[u32; 3]>,

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use crate::{Material, MechError};
 
 /// Strain measure of the tetrahedra.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum StrainMeasure {
     /// Green–Lagrange strain E = ½(FᵀF − I) with the St Venant–Kirchhoff law S = λ tr(E) I + 2G E:
     /// exact under rigid rotation, so rotating fragments carry no spurious stress.
@@ -88,7 +88,7 @@ fn sym_to_m3(s: &Sym6) -> M3 {
 }
 
 /// Constant-strain tetrahedra with their precomputed constants (structure of arrays).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ElasticTets {
     /// Node indices of each tetrahedron (positively oriented in the reference state).
     pub nodes: Vec<[u32; 4]>,

@@ -59,7 +59,7 @@ impl Damping {
 
 /// Running energy totals (J), for the time series and the energy-balance check
 /// W_ext = K + U + D (+ joint dissipation in later modules).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnergyLedger {
     /// Work of face loads, gravity and reactions at prescribed nodes.
     pub external_work: f64,
@@ -72,7 +72,7 @@ pub struct EnergyLedger {
 /// v^{n+½} = [(1 − αΔt/2) v^{n−½} + Δt F/m] / (1 + αΔt/2),  x^{n+1} = x^n + Δt v^{n+½}
 /// (damping force evaluated at the mid-point average, which keeps the scheme second order;
 /// Belytschko, Liu & Moran, §6.2.)
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Integrator {
     /// Time step (s).
     pub dt: f64,

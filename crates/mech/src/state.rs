@@ -3,7 +3,7 @@
 use crate::ElasticTets;
 
 /// Positions, velocities, forces and lumped masses of the nodes (one array per quantity).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct NodalState {
     /// Reference positions X (m).
     pub reference: Vec<[f64; 3]>,

@@ -7,7 +7,7 @@ use crate::{TetMesh, Topology};
 /// A joint between two tetrahedra: face `a` of `tet_a` (ordered so its right-hand normal points out
 /// of `tet_a`, into `tet_b`) and face `b` of `tet_b`, with `a[i]` and `b[i]` split nodes of the same
 /// geometric vertex.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct JointFace {
     pub a: [u32; 3],
     pub b: [u32; 3],
@@ -16,7 +16,7 @@ pub struct JointFace {
 }
 
 /// A mesh after the FDEM split.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct FdemMesh {
     /// Reference positions of the (split) nodes (m).
     pub nodes: Vec<[f64; 3]>,

@@ -381,7 +381,8 @@ fn assemble(
         tet_region.push(r);
     }
     let mut surfaces: Vec<String> = Vec::new();
-    let mut surface_of: HashMap<i64, u32> = HashMap::new();
+    // by name: physical groups that share a name are one surface
+    let mut surface_of: HashMap<String, u32> = HashMap::new();
     let mut faces = Vec::new();
     for (phys, nodes) in &raw.tris {
         if *phys == 0 {
@@ -398,13 +399,12 @@ fn assemble(
         if !ok {
             continue; // a surface triangle not on any tetrahedron (e.g. of another volume)
         }
-        let s = *surface_of.entry(*phys).or_insert_with(|| {
-            surfaces.push(
-                names
-                    .get(&(2, *phys))
-                    .cloned()
-                    .unwrap_or_else(|| format!("physical_{phys}")),
-            );
+        let name = names
+            .get(&(2, *phys))
+            .cloned()
+            .unwrap_or_else(|| format!("physical_{phys}"));
+        let s = *surface_of.entry(name.clone()).or_insert_with(|| {
+            surfaces.push(name);
             (surfaces.len() - 1) as u32
         });
         faces.push(TaggedFace {
@@ -420,7 +420,10 @@ fn assemble(
         faces,
         surfaces,
     };
-    mesh.validate(true)?;
+    mesh.validate(true).map_err(|e| MeshError::InFile {
+        path: path.to_path_buf(),
+        inner: Box::new(e),
+    })?;
     Ok(mesh)
 }
 

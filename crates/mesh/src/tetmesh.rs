@@ -42,14 +42,31 @@ pub enum MeshError {
         "tetrahedron {element} is inverted (volume {volume:.3e} m³) and orientation fixing was not allowed"
     )]
     Inverted { element: usize, volume: f64 },
+    #[error(
+        "vertices {first} and {second} coincide at {coords:?} m within one body: duplicated nodes cut the mesh there; merge them (Gmsh: Coherence Mesh), or declare a crack as a pre-existing fracture surface"
+    )]
+    Duplicated {
+        first: usize,
+        second: usize,
+        coords: [f64; 3],
+    },
     #[error("vertex {vertex} has a non-finite coordinate {coords:?}")]
     NonFinite { vertex: usize, coords: [f64; 3] },
+    /// A fault of the mesh read from a file, with the file.
+    #[error("{path}: {inner}")]
+    InFile {
+        path: PathBuf,
+        inner: Box<MeshError>,
+    },
     #[error("invalid mesh generator input: {0}")]
     Generator(String),
 }
 
+/// Vertices of one body closer than this times the mesh size are duplicated nodes.
+pub const DUPLICATE_RELATIVE_DISTANCE: f64 = 1e-9;
+
 /// A boundary (or internal) triangle tagged with a named surface.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct TaggedFace {
     /// The three vertices of the triangle.
     pub vertices: [u32; 3],
@@ -58,7 +75,7 @@ pub struct TaggedFace {
 }
 
 /// A tetrahedral mesh: vertices, positively oriented tetrahedra, region tags, named surfaces.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct TetMesh {
     /// Vertex coordinates (m).
     pub vertices: Vec<[f64; 3]>,
@@ -174,6 +191,76 @@ impl TetMesh {
         v
     }
 
+    /// Two vertices of one body (one connected set of tetrahedra) closer than
+    /// [`DUPLICATE_RELATIVE_DISTANCE`] times the size of the mesh, if any: duplicated nodes. Bodies
+    /// that only touch (parts of [`crate::generate::merge`]) keep their coincident vertices.
+    pub fn duplicated_vertices(&self) -> Option<(usize, usize)> {
+        let n = self.vertices.len();
+        // connected bodies by union–find over the tetrahedra
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn root(p: &mut [u32], mut i: u32) -> u32 {
+            while p[i as usize] != i {
+                p[i as usize] = p[p[i as usize] as usize];
+                i = p[i as usize];
+            }
+            i
+        }
+        let mut used = vec![false; n];
+        for t in &self.tets {
+            for &v in t {
+                used[v as usize] = true;
+            }
+            let r0 = root(&mut parent, t[0]);
+            for &v in &t[1..] {
+                let r = root(&mut parent, v);
+                if r != r0 {
+                    parent[r as usize] = r0;
+                }
+            }
+        }
+        let (lo, hi) = self.bounding_box();
+        let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+        let tol = DUPLICATE_RELATIVE_DISTANCE * size;
+        if tol <= 0.0 {
+            return None;
+        }
+        let cell = |x: [f64; 3]| -> [i64; 3] {
+            std::array::from_fn(|k| ((x[k] - lo[k]) / tol).floor() as i64)
+        };
+        let mut grid: std::collections::HashMap<[i64; 3], Vec<u32>> =
+            std::collections::HashMap::with_capacity(n);
+        for (i, &x) in self.vertices.iter().enumerate() {
+            if used[i] {
+                grid.entry(cell(x)).or_default().push(i as u32);
+            }
+        }
+        let mut found: Option<(usize, usize)> = None;
+        for (i, &x) in self.vertices.iter().enumerate() {
+            if !used[i] {
+                continue;
+            }
+            let c = cell(x);
+            for d in 0..27 {
+                let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
+                for &j in grid.get(&key).map_or(&[][..], |v| &v[..]) {
+                    let j = j as usize;
+                    if j <= i {
+                        continue;
+                    }
+                    let y = self.vertices[j];
+                    let d2: f64 = (0..3).map(|k| (x[k] - y[k]).powi(2)).sum();
+                    if d2 <= tol * tol
+                        && root(&mut parent, i as u32) == root(&mut parent, j as u32)
+                        && found.is_none_or(|f| (i, j) < f)
+                    {
+                        found = Some((i, j));
+                    }
+                }
+            }
+        }
+        found
+    }
+
     /// Checks indices and coordinates, and orients every tetrahedron positively.
     ///
     /// With `fix_orientation` an inverted tetrahedron (negative volume) is repaired by swapping its
@@ -231,6 +318,13 @@ impl TetMesh {
                 fixed += 1;
             }
         }
+        if let Some((first, second)) = self.duplicated_vertices() {
+            return Err(MeshError::Duplicated {
+                first,
+                second,
+                coords: self.vertices[first],
+            });
+        }
         if self.tet_region.len() != self.tets.len() {
             self.tet_region.resize(self.tets.len(), 0);
         }
@@ -251,6 +345,45 @@ mod tests {
             tets: vec![[0, 1, 2, 3]],
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn duplicated_nodes_within_a_body_are_refused_and_touching_bodies_are_not() {
+        // two tetrahedra sharing a face, the shared vertex 1 duplicated as vertex 4 in the second
+        let mut m = TetMesh {
+            vertices: vec![
+                [0., 0., 0.],
+                [1., 0., 0.],
+                [0., 1., 0.],
+                [0., 0., 1.],
+                [1., 0., 0.],
+                [1., 1., 1.],
+            ],
+            tets: vec![[0, 1, 2, 3], [4, 2, 3, 5]],
+            ..Default::default()
+        };
+        // 2 and 3 are shared, so both tetrahedra are one body
+        let e = m.validate(true).unwrap_err().to_string();
+        assert!(
+            e.contains("vertices 1 and 4 coincide at [1.0, 0.0, 0.0]"),
+            "{e}"
+        );
+        // a second body that only touches the first at a vertex keeps its own copy
+        let mut m = TetMesh {
+            vertices: vec![
+                [0., 0., 0.],
+                [1., 0., 0.],
+                [0., 1., 0.],
+                [0., 0., 1.],
+                [1., 0., 0.],
+                [2., 0., 0.],
+                [1., 1., 0.],
+                [1., 0., 1.],
+            ],
+            tets: vec![[0, 1, 2, 3], [4, 5, 6, 7]],
+            ..Default::default()
+        };
+        m.validate(true).unwrap();
     }
 
     #[test]

@@ -7,7 +7,7 @@ use crate::TetMesh;
 pub const LOCAL_FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
 
 /// A triangle of the mesh with the one or two tetrahedra that share it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Face {
     /// Vertices, sorted ascending (the face key).
     pub vertices: [u32; 3],

@@ -54,7 +54,7 @@ pub enum PorousError {
 }
 
 /// Hydraulic properties of the rock and fluid in one element.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Medium {
     /// Permeability tensor k (m²), Voigt order (xx, yy, zz, yz, xz, xy).
     pub permeability: [f64; 6],
@@ -123,7 +123,7 @@ impl Medium {
 }
 
 /// The seepage problem on a tetrahedral mesh: conductance matrix, lumped storage, state.
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct Seepage {
     /// Pore pressure per vertex (Pa).
     pub pressure: Vec<f64>,
@@ -144,13 +144,15 @@ pub struct Seepage {
     /// Fluid that entered each held vertex to keep its pressure since the caller last cleared it
     /// (m³; 0 where free): the leak-off from a fracture that holds the matrix at its pressure.
     pub held_volume: Vec<f64>,
+    /// The factorised operator: a cache, rebuilt on the next implicit step after a restore.
+    #[serde(skip)]
     implicit: Option<Implicit>,
     /// Reused per step (no allocation in the step).
     scratch: Vec<f64>,
 }
 
 /// The fluid mass account of a run (volumes in m³).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MassBalance {
     /// Σ S_i (p_i − p_i⁰): fluid stored by compression.
     pub stored: f64,

@@ -263,6 +263,21 @@ fn joints_config(
                 let surface = mesh.surface_index(name).ok_or_else(|| {
                     invalid(path, text, &format!("\"{name}\""), format!("pre-existing fracture surface {name:?} is not in the mesh; surfaces: {}", mesh.surfaces.join(", ")))
                 })?;
+                // a fracture is a two-sided sheet: an edge of more than two of its triangles
+                // (a T-junction or fin) has no consistent pair of faces
+                let mut edges: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
+                for f in mesh.faces.iter().filter(|f| f.surface == surface) {
+                    let v = f.vertices;
+                    for (a, b) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
+                        *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+                    }
+                }
+                if let Some((&(a, b), &k)) = edges.iter().filter(|e| *e.1 > 2).min() {
+                    let (xa, xb) = (mesh.vertices[a as usize], mesh.vertices[b as usize]);
+                    return Err(invalid(path, text, &format!("\"{name}\""), format!(
+                        "pre-existing fracture surface {name:?} is not manifold: {k} of its triangles share the edge from vertex {a} at {xa:?} to vertex {b} at {xb:?}; give each sheet its own physical surface (intersecting fractures are allowed as separate surfaces)"
+                    )));
+                }
                 PreExisting::Surface { surface, aperture: aperture.0 }
             }
         });
@@ -751,6 +766,9 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
     let mut face_loads = Vec::new();
     let mut region_constraints = Vec::new();
     let mut platens = Vec::new();
+    // (vertex, axis) → the surface that prescribes it, the velocity there and its amplitude
+    let mut held_by: std::collections::HashMap<(u32, usize), (String, f64, Amplitude)> =
+        std::collections::HashMap::new();
     for b in &scene.boundary {
         let on = b.on();
         let unknown = || {
@@ -883,6 +901,70 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                 None
             }
         };
+        // Two conditions on one node and axis must agree, or the later would silently win.
+        let prescribed: Vec<(u32, usize, f64, Amplitude)> = match (&constraint, region) {
+            (Some(c), None) => c
+                .nodes
+                .iter()
+                .flat_map(|&n| {
+                    let x = mesh.vertices[n as usize];
+                    (0..3).filter(|&k| c.axes[k]).map(move |k| {
+                        let g = c
+                            .gradient
+                            .map_or(0.0, |g| g[k][0] * x[0] + g[k][1] * x[1] + g[k][2] * x[2]);
+                        (n, k, c.velocity[k] + g, c.amplitude.clone())
+                    })
+                })
+                .collect(),
+            (None, None) => match b {
+                Boundary::Platen { axis, .. } => platens
+                    .last()
+                    .map(|p| {
+                        p.nodes
+                            .iter()
+                            .map(|&n| (n, axis.index(), f64::NAN, Amplitude::Constant))
+                            .collect()
+                    })
+                    .unwrap_or_default(),
+                _ => Vec::new(),
+            },
+            _ => Vec::new(),
+        };
+        for (n, k, v, amp) in prescribed {
+            match held_by.get(&(n, k)) {
+                None => {
+                    held_by.insert((n, k), (on.to_string(), v, amp));
+                }
+                Some((first, v0, amp0)) => {
+                    // a platen (NaN) agrees with nothing; zero velocities agree whatever the amplitude
+                    let same = v == *v0 && (v == 0.0 || amp == *amp0);
+                    if !same {
+                        let x = mesh.vertices[n as usize];
+                        let show = |v: f64| {
+                            if v.is_nan() {
+                                "a platen's force".to_string()
+                            } else {
+                                format!("{v} m/s")
+                            }
+                        };
+                        return Err(invalid(
+                            path,
+                            text,
+                            &format!("\"{on}\""),
+                            format!(
+                                "boundary conditions on {first:?} and {on:?} conflict: both prescribe the {} motion of vertex {n} at ({}, {}, {}) m, as {} and as {}; give the shared nodes one condition (restrict the axes of one, or split the surface)",
+                                ["x", "y", "z"][k],
+                                x[0],
+                                x[1],
+                                x[2],
+                                show(*v0),
+                                show(v)
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
         match (constraint, region) {
             (Some(c), Some(r)) => region_constraints.push((r, c)),
             (Some(c), None) => constraints.push(c),

@@ -1,0 +1,147 @@
+//! Checkpoints: the whole state of a run in one file, `checkpoint.ron` in its output folder, from
+//! which `hfdem resume DIR` continues with the same result, bit for bit, as a run that never
+//! stopped.
+//!
+//! The file holds the model (mesh, modules and every piece of their state, in RON: floats are
+//! written in Rust's shortest round-trip form, so they read back to the same bits) and the
+//! run's progress (its plan and the outputs written so far). Caches that are functions of that
+//! state (the factorised seepage operator) are not written; they are rebuilt on the first step
+//! after the restore, from the same numbers, to the same bits.
+//!
+//! A checkpoint is never half-written: it is written to `checkpoint.ron.tmp`, synced to the disk
+//! and renamed over the last one, so a process killed while writing leaves the previous
+//! checkpoint whole. Its first line carries the length and an FNV-1a hash of the rest; a file that
+//! does not match them (truncated, corrupted, or not a checkpoint) is refused with the reason.
+
+use std::path::{Path, PathBuf};
+
+use hfdem_coupling::Model;
+
+use crate::run::Progress;
+
+/// The name of the checkpoint file in a run's output folder.
+pub const FILE: &str = "checkpoint.ron";
+
+/// The checkpoint format this build reads and writes.
+const FORMAT: &str = "hfdem-checkpoint 1";
+
+/// Why a checkpoint cannot be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("checkpoint {path} cannot be read: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(
+        "checkpoint {path} is not a whole checkpoint of this hfdem ({what}); it was not taken: resume from an intact checkpoint or run the scene again"
+    )]
+    Damaged { path: PathBuf, what: String },
+    #[error("checkpoint {path} cannot be written: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: hfdem_io::IoError,
+    },
+    #[error("the checkpoint interval must be a finite time > 0 s, not {0}")]
+    Interval(f64),
+}
+
+#[derive(serde::Serialize)]
+struct SavedRef<'a> {
+    progress: &'a Progress,
+    model: &'a Model,
+}
+
+#[derive(serde::Deserialize)]
+struct Saved {
+    progress: Progress,
+    model: Model,
+}
+
+/// FNV-1a, 64 bits: a checksum against truncation and damage (not against tampering).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// Writes the checkpoint of `model` and `progress` into `dir`, replacing the last one only once
+/// the new one is whole on the disk.
+pub fn save(dir: &Path, model: &Model, progress: &Progress) -> Result<(), CheckpointError> {
+    let path = dir.join(FILE);
+    let body =
+        ron::to_string(&SavedRef { progress, model }).map_err(|e| CheckpointError::Damaged {
+            path: path.clone(),
+            what: format!("the state could not be encoded: {e}"),
+        })?;
+    let mut text = format!(
+        "{FORMAT} bytes {} fnv1a {:016x}\n",
+        body.len(),
+        fnv1a(body.as_bytes())
+    );
+    text.push_str(&body);
+    hfdem_io::write_durable(&path, text.as_bytes())
+        .map_err(|source| CheckpointError::Write { path, source })
+}
+
+/// Reads the checkpoint in `dir`, refusing one that is not whole.
+pub fn load(dir: &Path) -> Result<(Model, Progress), CheckpointError> {
+    let path = dir.join(FILE);
+    let bytes = std::fs::read(&path).map_err(|source| CheckpointError::Read {
+        path: path.clone(),
+        source,
+    })?;
+    let damaged = |what: String| CheckpointError::Damaged {
+        path: path.clone(),
+        what,
+    };
+    let nl = bytes
+        .iter()
+        .position(|&b| b == b'\n')
+        .ok_or_else(|| damaged("no header line".into()))?;
+    let header = std::str::from_utf8(&bytes[..nl]).map_err(|_| damaged("bad header".into()))?;
+    let body = &bytes[nl + 1..];
+    let rest = header
+        .strip_prefix(FORMAT)
+        .ok_or_else(|| damaged(format!("header {header:?}, expected {FORMAT:?}")))?;
+    let words: Vec<&str> = rest.split_whitespace().collect();
+    let (len, hash) = match words[..] {
+        ["bytes", n, "fnv1a", h] => (
+            n.parse::<usize>()
+                .map_err(|_| damaged(format!("bad length {n:?}")))?,
+            u64::from_str_radix(h, 16).map_err(|_| damaged(format!("bad checksum {h:?}")))?,
+        ),
+        _ => return Err(damaged(format!("header {header:?}"))),
+    };
+    if body.len() != len {
+        return Err(damaged(format!(
+            "{} bytes of state, the header promises {len}: the file was cut short or grew",
+            body.len()
+        )));
+    }
+    if fnv1a(body) != hash {
+        return Err(damaged("the checksum does not match the state".into()));
+    }
+    let body = std::str::from_utf8(body).map_err(|_| damaged("the state is not text".into()))?;
+    let saved: Saved =
+        ron::from_str(body).map_err(|e| damaged(format!("the state does not decode: {e}")))?;
+    Ok((saved.model, saved.progress))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fnv1a;
+
+    #[test]
+    fn fnv1a_matches_its_published_test_vectors() {
+        // from the FNV reference test suite (Fowler, Noll, Vo)
+        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+}
