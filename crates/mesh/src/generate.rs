@@ -141,7 +141,22 @@ fn axis_nodes(lo: f64, hi: f64, n: usize, focus: Option<(f64, f64)>, ratio: f64)
         let m = 0.5 * (a + b);
         if build(m).len() - 1 > n { a = m } else { b = m }
     }
-    build(b)
+    let mut x = build(b);
+    // The count moves in steps of two when both sides grow alike: split the largest cell, or merge
+    // the smallest into a neighbour, until there are exactly n.
+    while x.len() - 1 < n {
+        let i = (0..x.len() - 1)
+            .max_by(|&i, &j| (x[i + 1] - x[i]).total_cmp(&(x[j + 1] - x[j])))
+            .unwrap_or(0);
+        x.insert(i + 1, 0.5 * (x[i] + x[i + 1]));
+    }
+    while x.len() - 1 > n && x.len() > 2 {
+        let i = (1..x.len() - 1)
+            .min_by(|&i, &j| (x[i + 1] - x[i - 1]).total_cmp(&(x[j + 1] - x[j - 1])))
+            .unwrap_or(1);
+        x.remove(i);
+    }
+    x
 }
 
 /// Builds the box mesh of `spec`.
@@ -358,6 +373,19 @@ pub fn merge(parts: Vec<(String, TetMesh)>) -> TetMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_graded_axis_has_the_cells_asked_for_even_or_odd() {
+        // found by the scene fuzzer: 11 cells graded towards the middle came out as 10
+        for n in 2..40 {
+            for focus in [(0.0, 0.0), (-0.1, 0.2), (0.5, 0.5), (-0.5, -0.5)] {
+                let x = axis_nodes(-0.5, 0.5, n, Some(focus), 1.1);
+                assert_eq!(x.len(), n + 1, "{n} cells, focus {focus:?}");
+                assert!(x.windows(2).all(|w| w[1] > w[0]), "{x:?}");
+                assert_eq!((x[0], x[n]), (-0.5, 0.5));
+            }
+        }
+    }
 
     #[test]
     fn box_volume_and_face_areas_are_exact() {

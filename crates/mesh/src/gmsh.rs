@@ -50,6 +50,18 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<TetMesh, MeshError> {
     let file_type = words.next().unwrap_or("0");
     let names = physical_names(bytes, path)?;
     let raw = if version.starts_with("4.1") {
+        // Gmsh writes 0 (ASCII) or 1 (binary) and its size_t, 8 (or 4 on 32-bit builds); the
+        // MSH 4.1 parser (mshio) has no answer but a panic for other sizes
+        let data_size = words.next().unwrap_or("");
+        if !matches!(file_type, "0" | "1") || !matches!(data_size, "4" | "8") {
+            return Err(perr(
+                line_of(bytes, fmt_at) + 1,
+                format!(
+                    "the $MeshFormat line {:?} must read \"4.1 0 8\" (ASCII) or \"4.1 1 8\" (binary): file type 0 or 1, data size 4 or 8",
+                    header_line.trim()
+                ),
+            ));
+        }
         parse_v41(bytes, path)?
     } else if version.starts_with("2.2") {
         if file_type != "0" {
