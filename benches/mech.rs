@@ -1,11 +1,14 @@
-//! Criterion benchmarks of the mechanical hot path on a ≈100k-tetrahedron jittered box:
-//! the tetrahedron force kernel alone and one whole explicit step (forces, loads, integration),
-//! then the same box fully jointed (a joint on every internal face): the joint pass alone and one
-//! whole step with joints. Throughput is reported in elements: tetrahedron-steps per second, and
-//! joint-steps per second for the joint pass.
+//! Criterion benchmarks of the mechanical hot path.
 //!
-//! Run: `cargo bench --bench mech`.
-
+//! - `mech`: a ≈100k-tetrahedron jittered box, no joints: the tetrahedron force kernel alone and
+//!   one whole explicit step (forces, loads, integration).
+//! - `step-jointed`: the performance targets' scene (DESIGN §5): a box with a joint on every
+//!   internal face, unbroken, no fluid, at ≈10⁴, ≈2·10⁵ and ≈10⁶ tetrahedra on two threads, and
+//!   the ≈2·10⁵ box on one thread; one whole step each, and the joint pass alone at ≈2·10⁵.
+//!   Ids read `t{threads}_tets{n}_joints{m}` (`cargo xtask bench` reads them back).
+//!
+//! Throughput is in tetrahedra (tetrahedron-steps per second), joints counted beside.
+//! Run: `cargo bench --bench mech`, or `cargo xtask bench` for the results file.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use hfdem::coupling::{JointsConfig, MechanicsConfig, Model, ModelConfig};
 use hfdem::joint::JointLaw;
@@ -13,13 +16,15 @@ use hfdem::mech::{Amplitude, Constraint, Damping, Material};
 use hfdem::mesh::generate::{BoxSpec, box_mesh};
 
 fn model() -> Model {
-    build(false)
+    build([30, 30, 19], false)
 }
 
-fn build(jointed: bool) -> Model {
+/// A box of `cells` hexahedra (six tetrahedra each), 1 m wide, clamped below and pressed from
+/// above, fully jointed when `jointed`.
+fn build(cells: [usize; 3], jointed: bool) -> Model {
     let mesh = box_mesh(&BoxSpec {
-        max: [1.0, 1.0, 0.65],
-        cells: [30, 30, 19],
+        max: [1.0, 1.0, cells[2] as f64 / cells[0] as f64],
+        cells,
         jitter: 0.25,
         ..BoxSpec::default()
     })
@@ -85,27 +90,53 @@ fn bench(c: &mut Criterion) {
 }
 
 fn bench_jointed(c: &mut Criterion) {
-    let mut m = build(true);
-    for _ in 0..10 {
-        m.step();
-    }
-    let n = m.tets.len() as u64;
-    let joints = m.joints.as_ref().map_or(0, |j| j.len()) as u64;
-    let mut g = c.benchmark_group("jointed");
+    let mut g = c.benchmark_group("step-jointed");
     g.sample_size(10);
-    g.throughput(Throughput::Elements(joints));
-    let x = m.state.position.clone();
-    let mut f = vec![[0.0; 3]; x.len()];
-    if let Some(set) = m.joints.as_mut() {
-        g.bench_function(format!("joint_forces_{joints}"), |b| {
-            b.iter(|| set.add_forces(&x, &mut f, 0.0))
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    let threads = rayon::current_num_threads();
+    // what each model must move per step, for `cargo xtask bench` (bytes per tetrahedron-step)
+    let mut layout = Vec::new();
+    for cells in [[12, 12, 12], [32, 32, 32], [55, 55, 55]] {
+        let mut m = build(cells, true);
+        for _ in 0..10 {
+            m.step();
+        }
+        let n = m.tets.len() as u64;
+        let joints = m.joints.as_ref().map_or(0, |j| j.len()) as u64;
+        layout.push(format!(
+            "{{\"tets\": {n}, \"joints\": {joints}, \"nodes\": {}, \"step_bytes\": {}}}",
+            m.state.len(),
+            m.step_bytes()
+        ));
+        g.throughput(Throughput::Elements(n));
+        g.bench_function(format!("t{threads}_tets{n}_joints{joints}"), |b| {
+            b.iter(|| m.step())
         });
+        if cells[0] == 32 {
+            g.bench_function(format!("t1_tets{n}_joints{joints}"), |b| {
+                b.iter(|| one.install(|| m.step()))
+            });
+            let x = m.state.position.clone();
+            let mut f = vec![[0.0; 3]; x.len()];
+            if let Some(set) = m.joints.as_mut() {
+                g.throughput(Throughput::Elements(joints));
+                g.bench_function(format!("joint-pass_t{threads}_joints{joints}"), |b| {
+                    b.iter(|| set.add_forces(&x, &mut f, 0.0))
+                });
+            }
+        }
     }
-    g.throughput(Throughput::Elements(n));
-    g.bench_function(format!("step_{n}_tets_{joints}_joints"), |b| {
-        b.iter(|| m.step())
-    });
     g.finish();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
+    if std::fs::create_dir_all(&dir).is_ok() {
+        let _ = std::fs::write(
+            dir.join("layout.json"),
+            format!("[{}]\n", layout.join(",\n ")),
+        );
+    }
 }
 
 criterion_group!(benches, bench, bench_jointed);

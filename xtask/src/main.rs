@@ -7,6 +7,8 @@
 //! `target/verify/report.md`, and exits non-zero when a case misses its tolerance.
 //! Tolerances live in the case files, not here.
 
+mod bench;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -174,8 +176,11 @@ fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("verify") => verify(&args[1..]),
+        Some("bench") => bench::bench(&root(), &args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask verify [--quick] [--case NAME] [--json PATH]");
+            eprintln!(
+                "usage: cargo xtask verify [--quick] [--case NAME] [--json PATH]\n       cargo xtask bench [--no-run]"
+            );
             bail!("unknown or missing task")
         }
     }

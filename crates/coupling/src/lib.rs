@@ -747,6 +747,16 @@ impl Model {
         self.integrator.dt
     }
 
+    /// The bytes one mechanical step must move between memory and the cores (tetrahedra, joints
+    /// and the integrator; fluid and contact not included): the layout's floor on the step time is
+    /// this over the memory bandwidth. See DESIGN §5 and `cargo xtask bench`.
+    pub fn step_bytes(&self) -> usize {
+        let nodes = self.state.len();
+        self.tets.step_bytes()
+            + self.joints.as_ref().map_or(0, |j| j.step_bytes(nodes))
+            + self.integrator.step_bytes(nodes)
+    }
+
     /// The computed stable limit of the time step (s), damping included.
     pub fn stable_dt(&self) -> f64 {
         self.stable_dt
@@ -772,9 +782,9 @@ impl Model {
     pub fn step(&mut self) {
         let rigid = self.rigid();
         if !rigid {
-            self.state.clear_forces();
+            // the first pass overwrites the forces of the last step (no separate clearing)
             self.tets
-                .add_forces(&self.state.position, &mut self.state.force);
+                .set_forces(&self.state.position, &mut self.state.force);
             if let Some(j) = &mut self.joints {
                 j.add_forces(
                     &self.state.position,

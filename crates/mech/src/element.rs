@@ -103,6 +103,9 @@ pub struct ElasticTets {
     /// In-situ (initial) stress per element, Voigt order (Pa), tension positive.
     pub prestress: Option<Vec<Sym6>>,
     pub strain: StrainMeasure,
+    /// Every tetrahedron owns its nodes, numbered 4·e + local (the FDEM split of a fully
+    /// fracturable mesh): forces go straight to the nodes, with no buffer and no gather.
+    own_nodes: bool,
     /// `gather[offsets[i]..offsets[i+1]]` are the slots (4·tet + local) that act on node i.
     offsets: Vec<u32>,
     gather: Vec<u32>,
@@ -111,6 +114,26 @@ pub struct ElasticTets {
 }
 
 impl ElasticTets {
+    /// The bytes one force pass must move (reads plus writes): per tetrahedron its constants
+    /// (nodes, D_m⁻¹, V₀, Lamé, prestress) and its four positions read and forces written; with
+    /// shared nodes, also the slot buffer written and read, the gather lists read, and the nodal
+    /// force written.
+    pub fn step_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let constants = size_of::<[u32; 4]>()
+            + size_of::<M3>()
+            + size_of::<f64>()
+            + size_of::<[f64; 2]>()
+            + self.prestress.as_ref().map_or(0, |_| size_of::<Sym6>());
+        let own = self.len() * (constants + 2 * 4 * size_of::<[f64; 3]>());
+        if self.own_nodes {
+            own
+        } else {
+            own + self.len() * 4 * (2 * size_of::<[f64; 3]>() + size_of::<u32>())
+                + self.node_count() * (size_of::<u32>() + size_of::<[f64; 3]>())
+        }
+    }
+
     /// Precomputes D_m⁻¹, V₀, the Lamé constants and the node → element gather lists.
     ///
     /// `reference` are the node positions in the stress-free (or in-situ) reference state;
@@ -157,6 +180,11 @@ impl ElasticTets {
             }
         }
         let nn = reference.len();
+        let own_nodes = nn == 4 * tets.len()
+            && tets
+                .iter()
+                .enumerate()
+                .all(|(e, n)| (0..4).all(|l| n[l] as usize == 4 * e + l));
         let mut offsets = vec![0u32; nn + 1];
         for n in tets {
             for &i in n {
@@ -182,9 +210,14 @@ impl ElasticTets {
             density: materials.iter().map(|m| m.density).collect(),
             prestress,
             strain,
-            offsets,
-            gather,
-            scratch: vec![[0.0; 3]; tets.len() * 4],
+            own_nodes,
+            offsets: if own_nodes { Vec::new() } else { offsets },
+            gather: if own_nodes { Vec::new() } else { gather },
+            scratch: if own_nodes {
+                Vec::new()
+            } else {
+                vec![[0.0; 3]; tets.len() * 4]
+            },
         })
     }
 
@@ -198,9 +231,13 @@ impl ElasticTets {
         self.nodes.is_empty()
     }
 
-    /// Number of nodes the gather lists were built for.
+    /// Number of nodes the elements were built for.
     pub fn node_count(&self) -> usize {
-        self.offsets.len() - 1
+        if self.own_nodes {
+            4 * self.len()
+        } else {
+            self.offsets.len() - 1
+        }
     }
 
     /// Lumped nodal masses ρV₀/4 (kg).
@@ -306,12 +343,40 @@ impl ElasticTets {
     /// Elements write into their own slots in parallel, then each node sums its slots in a fixed
     /// order: the result does not depend on the number of threads. No allocation.
     pub fn add_forces(&mut self, x: &[[f64; 3]], force: &mut [[f64; 3]]) {
+        self.forces(x, force, false);
+    }
+
+    /// Sets `force` to the internal forces (overwriting it, so it needs no clearing first): the
+    /// first force pass of a step. Bitwise the same as clearing and [`Self::add_forces`].
+    pub fn set_forces(&mut self, x: &[[f64; 3]], force: &mut [[f64; 3]]) {
+        self.forces(x, force, true);
+    }
+
+    fn forces(&mut self, x: &[[f64; 3]], force: &mut [[f64; 3]], overwrite: bool) {
+        let par = self.len() >= PAR_MIN;
+        if self.own_nodes {
+            let this = &*self;
+            // 0.0 + g, not g: the same bits as accumulating into a cleared array (−0 becomes +0)
+            let kernel = |(e, chunk): (usize, &mut [[f64; 3]])| {
+                let g = this.element_forces(x, e);
+                for (fi, gi) in chunk.iter_mut().zip(&g) {
+                    let base = if overwrite { [0.0; 3] } else { *fi };
+                    *fi = [base[0] + gi[0], base[1] + gi[1], base[2] + gi[2]];
+                }
+            };
+            let force = &mut force[..4 * this.len()];
+            if par {
+                force.par_chunks_mut(4).enumerate().for_each(kernel);
+            } else {
+                force.chunks_mut(4).enumerate().for_each(kernel);
+            }
+            return;
+        }
         let mut slots = std::mem::take(&mut self.scratch);
         let this = &*self;
         let kernel = |(e, chunk): (usize, &mut [[f64; 3]])| {
             chunk.copy_from_slice(&this.element_forces(x, e));
         };
-        let par = this.len() >= PAR_MIN;
         if par {
             slots.par_chunks_mut(4).enumerate().for_each(kernel);
         } else {
@@ -320,12 +385,14 @@ impl ElasticTets {
         let read = &slots;
         let gather = |(i, fi): (usize, &mut [f64; 3])| {
             let (a, b) = (this.offsets[i] as usize, this.offsets[i + 1] as usize);
+            let mut sum = if overwrite { [0.0; 3] } else { *fi };
             for &s in &this.gather[a..b] {
                 let g = read[s as usize];
-                fi[0] += g[0];
-                fi[1] += g[1];
-                fi[2] += g[2];
+                sum[0] += g[0];
+                sum[1] += g[1];
+                sum[2] += g[2];
             }
+            *fi = sum;
         };
         if par {
             force.par_iter_mut().enumerate().for_each(gather);

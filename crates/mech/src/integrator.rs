@@ -103,6 +103,21 @@ pub struct Integrator {
 const FREE: u32 = u32::MAX;
 
 impl Integrator {
+    /// The bytes one [`Self::advance`] must move for `nodes` nodes (reads plus writes): mass,
+    /// damping rate, force and the prescribed-axis table read, velocity and position read and
+    /// written, and the external forces read when there are face loads or gravity.
+    pub fn step_bytes(&self, nodes: usize) -> usize {
+        use std::mem::size_of;
+        let v3 = size_of::<[f64; 3]>();
+        let loaded = !(self.face_loads.is_empty() && self.gravity.is_none());
+        nodes
+            * (2 * size_of::<f64>()
+                + v3
+                + size_of::<[u32; 3]>()
+                + 4 * v3
+                + if loaded { v3 } else { 0 })
+    }
+
     /// An integrator for `nodes` nodes with step `dt`.
     pub fn new(
         nodes: usize,
@@ -208,6 +223,8 @@ impl Integrator {
         self.reactions.iter_mut().for_each(|r| *r = [0.0; 3]);
         let mut ext_power = 0.0;
         let mut damp_power = 0.0;
+        // without face loads and gravity `external` is zero: not read (24 bytes a node a step)
+        let loaded = !(self.face_loads.is_empty() && self.gravity.is_none());
         for i in 0..state.len() {
             let m = state.mass[i];
             let alpha = self.damping[i];
@@ -221,7 +238,9 @@ impl Integrator {
                 if c == FREE {
                     v_new[k] = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m)
                         / (1.0 + 0.5 * alpha * dt);
-                    ext_power += self.external[i][k] * 0.5 * (v_old[k] + v_new[k]);
+                    if loaded {
+                        ext_power += self.external[i][k] * 0.5 * (v_old[k] + v_new[k]);
+                    }
                 } else {
                     if c >= n_constraints {
                         // on a platen: its velocity along the axis (the platen does the work)
@@ -245,7 +264,8 @@ impl Integrator {
                         + alpha * m * 0.5 * (v_new[k] + v_old[k])
                         - f[k];
                     self.reactions[c as usize][k] += r;
-                    ext_power += (self.external[i][k] + r) * 0.5 * (v_old[k] + v_new[k]);
+                    let applied = if loaded { self.external[i][k] } else { 0.0 };
+                    ext_power += (applied + r) * 0.5 * (v_old[k] + v_new[k]);
                 }
                 let vm = 0.5 * (v_old[k] + v_new[k]);
                 damp_power += alpha * m * vm * vm;
