@@ -59,6 +59,8 @@ pub struct RunSummary {
     pub strain_energy: f64,
     pub external_work: f64,
     pub damping_dissipation: f64,
+    /// Where the step time went, by module.
+    pub profile: hfdem_coupling::StepProfile,
 }
 
 impl std::fmt::Display for RunSummary {
@@ -110,6 +112,18 @@ impl std::fmt::Display for RunSummary {
                 f,
                 "joints:   {} ({} broken, {} break events; see events.csv)",
                 self.joints, self.broken_joints, self.break_events
+            )?;
+        }
+        let (total, shares) = self.profile.shares();
+        if total > 0.0 {
+            let parts: Vec<String> = shares
+                .iter()
+                .map(|(n, s)| format!("{n} {:.0} %", 100.0 * s))
+                .collect();
+            writeln!(
+                f,
+                "time:     {total:.2} s in the steps: {}",
+                parts.join(", ")
             )?;
         }
         write!(
@@ -441,6 +455,7 @@ impl Runner {
             strain_energy: m.strain_energy(),
             external_work: m.integrator.energy.external_work,
             damping_dissipation: m.integrator.energy.damping_dissipation,
+            profile: m.profile,
         })
     }
 }

@@ -147,7 +147,7 @@ pub fn bench(root: &Path, args: &[String]) -> Result<()> {
     );
     let steps: Vec<&Entry> = entries
         .iter()
-        .filter(|e| e.bench == "step-jointed")
+        .filter(|e| e.bench == "step-jointed" && e.tets.is_some())
         .collect();
     for e in &steps {
         println!(

@@ -273,6 +273,52 @@ pub struct Model {
     modules: Vec<String>,
     /// Things the user should know that do not stop the run (e.g. a joint law that snaps back).
     pub warnings: Vec<String>,
+    /// Wall time spent in each module's part of the steps so far (not state: not checkpointed).
+    #[serde(skip)]
+    pub profile: StepProfile,
+}
+
+/// Wall time (s) of the steps so far, by module, as `Model::step` spends it: where a run's time
+/// goes (printed in the run summary). Reading the clock costs ≈ 20 ns, eight times a step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepProfile {
+    /// Tetrahedron forces, external loads and the integrator.
+    pub mechanics: f64,
+    /// The joint force pass, break detection and the crack-face pressure forces.
+    pub joints: f64,
+    /// Broad and narrow phase.
+    pub contact: f64,
+    /// Biot forces and sources, and the matrix flow.
+    pub matrix_flow: f64,
+    /// Growth of the network, its geometry, the fracture flow and the leak-off.
+    pub fracture_flow: f64,
+}
+
+impl StepProfile {
+    /// The total and each module's share of it, in step order, for modules that took time.
+    pub fn shares(&self) -> (f64, Vec<(&'static str, f64)>) {
+        let parts = [
+            ("mechanics", self.mechanics),
+            ("joints", self.joints),
+            ("contact", self.contact),
+            ("matrix flow", self.matrix_flow),
+            ("fracture flow", self.fracture_flow),
+        ];
+        let total: f64 = parts.iter().map(|p| p.1).sum();
+        let shares = parts
+            .iter()
+            .filter(|p| p.1 > 0.0)
+            .map(|&(n, t)| (n, if total > 0.0 { t / total } else { 0.0 }))
+            .collect();
+        (total, shares)
+    }
+}
+
+/// Adds the time since `*t` to `slot` and restarts `*t`.
+fn lap(slot: &mut f64, t: &mut std::time::Instant) {
+    let now = std::time::Instant::now();
+    *slot += (now - *t).as_secs_f64();
+    *t = now;
 }
 
 /// The fluid account of a model (m³ at the reference density): what the fracture and the matrix
@@ -733,6 +779,7 @@ impl Model {
             stable_dt,
             omega_fundamental,
             modules: modules.into_iter().map(String::from).collect(),
+            profile: StepProfile::default(),
             warnings,
         })
     }
@@ -781,10 +828,13 @@ impl Model {
     /// One explicit step (DESIGN §3.6).
     pub fn step(&mut self) {
         let rigid = self.rigid();
+        let mut clock = std::time::Instant::now();
+        let mut prof = self.profile;
         if !rigid {
             // the first pass overwrites the forces of the last step (no separate clearing)
             self.tets
                 .set_forces(&self.state.position, &mut self.state.force);
+            lap(&mut prof.mechanics, &mut clock);
             if let Some(j) = &mut self.joints {
                 j.add_forces(
                     &self.state.position,
@@ -794,6 +844,7 @@ impl Model {
                 if let Some(f) = &self.fracture {
                     f.add_pressure_forces(j, &self.state.position, &mut self.state.force);
                 }
+                lap(&mut prof.joints, &mut clock);
             }
             if let Some(c) = &mut self.contact {
                 // broad phase when a node has used up the buffer, then the narrow phase
@@ -811,6 +862,7 @@ impl Model {
                     self.integrator.dt,
                     &mut self.state.force,
                 );
+                lap(&mut prof.contact, &mut clock);
             }
             if let Some(s) = &self.seepage {
                 add_biot_forces(
@@ -820,9 +872,11 @@ impl Model {
                     &s.solver.pressure,
                     &mut self.state.force,
                 );
+                lap(&mut prof.matrix_flow, &mut clock);
             }
             self.integrator.add_external_forces(&mut self.state);
             self.integrator.advance(&mut self.state);
+            lap(&mut prof.mechanics, &mut clock);
         } else {
             self.integrator.time += self.integrator.dt;
             self.integrator.steps += 1;
@@ -848,6 +902,9 @@ impl Model {
                 }
             }
         }
+        if self.seepage.is_some() {
+            lap(&mut prof.matrix_flow, &mut clock);
+        }
         match (&mut self.fracture, &self.joints, &self.fdem) {
             (Some(f), Some(j), Some(fd)) => {
                 // new fracture faces join, then fracture flow and matrix flow with the leak-off
@@ -860,13 +917,17 @@ impl Model {
                     dt,
                     self.seepage.as_mut(),
                 );
+                // the matrix flow runs inside, with the leak-off: counted here
+                lap(&mut prof.fracture_flow, &mut clock);
             }
             _ => {
                 if let Some(s) = &mut self.seepage {
                     s.advance(dt);
+                    lap(&mut prof.matrix_flow, &mut clock);
                 }
             }
         }
+        self.profile = prof;
     }
 
     /// The fluid account of the whole model (fracture and matrix together), when it has a fluid.

@@ -139,15 +139,6 @@ pub struct JointSet {
     history: Vec<JointHistory>,
     /// Per joint: the relative displacement at which it carries its initial (in-situ) traction.
     offset: Vec<Offset>,
-    /// Per joint: all three points broken after the last pass (so the break check need not read
-    /// the states again).
-    all_broken: Vec<bool>,
-    /// Per node, the joint points acting on it in joint order: `node_entries[node_first[n]..
-    /// node_first[n + 1]]`, each `joint << 3 | point << 1 | side` (side 1 = B, which takes the
-    /// opposite force). The forces are gathered per node in parallel, in the order a sequential
-    /// scatter over the joints would add them: the same bits for any thread count.
-    node_first: Vec<u32>,
-    node_entries: Vec<u32>,
 }
 
 /// What the force pass keeps per joint between steps.
@@ -155,6 +146,9 @@ pub struct JointSet {
 struct JointHistory {
     /// A-side force of each point in the last pass (B gets the opposite), N.
     force: [[f64; 3]; 3],
+    /// All three points broken after the last pass (read by the scatter with the force, on the
+    /// same cache line, so the scatter need not read the states again).
+    all_broken: bool,
     /// Cumulative work per unit area on each point (J/m²).
     work: [f64; 3],
     /// Relative displacement b − a and traction vector of each point at the last pass, for the
@@ -181,9 +175,8 @@ impl JointSet {
     /// The bytes one force pass must move between memory and the cores (reads plus writes, as a
     /// STREAM triad counts them): per joint its nodes, law index, offset and point states (read;
     /// written only when damage grows), its history (read and written), and the scatter's read of
-    /// the forces, the gather entries and the broken flags (written, then read); per node of the
-    /// joints, its gather offset, the position read again and the force read and written (each
-    /// node is shared by about three joints, which find it in cache).
+    /// the forces and the broken flags; per node of the joints, the position read again and the
+    /// force read and written (each node is shared by about three joints, which find it in cache).
     pub fn step_bytes(&self, nodes: usize) -> usize {
         use std::mem::size_of;
         let per_joint = size_of::<Joint>()
@@ -192,9 +185,8 @@ impl JointSet {
             + size_of::<[PointState; 3]>()
             + 2 * size_of::<JointHistory>()
             + size_of::<[[f64; 3]; 3]>()
-            + 6 * size_of::<u32>()
-            + 3 * size_of::<bool>();
-        self.joints.len() * per_joint + nodes * (size_of::<u32>() + 3 * size_of::<[f64; 3]>())
+            + 2 * size_of::<bool>();
+        self.joints.len() * per_joint + nodes * 3 * size_of::<[f64; 3]>()
     }
 
     /// Joints with one law each (`law_of` indexes `laws`).
@@ -217,42 +209,7 @@ impl JointSet {
             )));
         }
         let n = joints.len();
-        if n > (u32::MAX >> 3) as usize {
-            return Err(JointError::Law(format!(
-                "{n} joints: at most {} fit the gather index",
-                u32::MAX >> 3
-            )));
-        }
-        let nodes = joints
-            .iter()
-            .flat_map(|jt| jt.a.iter().chain(&jt.b))
-            .map(|&v| v as usize + 1)
-            .max()
-            .unwrap_or(0);
-        let mut node_first = vec![0u32; nodes + 1];
-        for jt in &joints {
-            for &v in jt.a.iter().chain(&jt.b) {
-                node_first[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..nodes {
-            node_first[i + 1] += node_first[i];
-        }
-        let mut fill = node_first.clone();
-        let mut node_entries = vec![0u32; 6 * n];
-        for (j, jt) in joints.iter().enumerate() {
-            for i in 0..3 {
-                for (side, v) in [(0, jt.a[i]), (1, jt.b[i])] {
-                    let slot = &mut fill[v as usize];
-                    node_entries[*slot as usize] = (j as u32) << 3 | (i as u32) << 1 | side;
-                    *slot += 1;
-                }
-            }
-        }
         Ok(JointSet {
-            all_broken: vec![false; n],
-            node_first,
-            node_entries,
             joints,
             laws,
             law_of,
@@ -375,14 +332,7 @@ impl JointSet {
         let law_of = &self.law_of;
         let joints = &self.joints;
         let offsets = &self.offset;
-        type Item<'a> = (
-            usize,
-            (
-                (&'a mut [PointState; 3], &'a mut JointHistory),
-                &'a mut bool,
-            ),
-        );
-        let pass = |(j, ((st, h), all_broken)): Item| {
+        let pass = |(j, (st, h)): (usize, (&mut [PointState; 3], &mut JointHistory))| {
             let joint = &joints[j];
             let law = &laws[law_of[j] as usize];
             let (n, area, _, mut pts) = kinematics(joint, x);
@@ -418,50 +368,34 @@ impl JointSet {
                 h.delta[i] = d;
                 h.traction[i] = tv.map(|t| t as f32);
             }
-            *all_broken = st.iter().all(|s| s.is_broken());
+            h.all_broken = st.iter().all(|s| s.is_broken());
         };
-        let par = joints.len() >= PAR_MIN;
-        if par {
+        if joints.len() >= PAR_MIN {
             self.states
                 .par_iter_mut()
                 .zip(self.history.par_iter_mut())
-                .zip(self.all_broken.par_iter_mut())
                 .enumerate()
                 .for_each(pass);
         } else {
             self.states
                 .iter_mut()
                 .zip(self.history.iter_mut())
-                .zip(self.all_broken.iter_mut())
                 .enumerate()
                 .for_each(pass);
         }
-        // Each node sums its joints' forces in joint order (deterministic, parallel).
-        let (history, first, entries) = (&self.history, &self.node_first, &self.node_entries);
-        let gather = |(n, f): (usize, &mut [f64; 3])| {
-            for &e in &entries[first[n] as usize..first[n + 1] as usize] {
-                let c = history[(e >> 3) as usize].force[((e >> 1) & 3) as usize];
-                if e & 1 == 0 {
-                    f[0] += c[0];
-                    f[1] += c[1];
-                    f[2] += c[2];
-                } else {
-                    f[0] -= c[0];
-                    f[1] -= c[1];
-                    f[2] -= c[2];
-                }
-            }
-        };
-        let touched = &mut force[..first.len().saturating_sub(1)];
-        if par {
-            touched.par_iter_mut().enumerate().for_each(gather);
-        } else {
-            touched.iter_mut().enumerate().for_each(gather);
-        }
-        // Then look for new breaks, in joint order.
+        // Scatter in joint order (deterministic), then look for new breaks. (A parallel gather per
+        // node in joint order gives the same bits but was 29 % slower on the fully jointed box:
+        // its reads of the joint buffers in node order miss the cache.)
         let mut new = 0;
         for (j, joint) in self.joints.iter().enumerate() {
-            if self.all_broken[j] && !self.broken[j] {
+            let h = &self.history[j];
+            for i in 0..3 {
+                for k in 0..3 {
+                    force[joint.a[i] as usize][k] += h.force[i][k];
+                    force[joint.b[i] as usize][k] -= h.force[i][k];
+                }
+            }
+            if h.all_broken && !self.broken[j] {
                 self.broken[j] = true;
                 self.break_time[j] = time;
                 let (_, area, centroid, _) = kinematics(joint, x);
