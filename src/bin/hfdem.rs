@@ -168,6 +168,13 @@ fn real_main() -> anyhow::Result<()> {
                     f.config.leak_off
                 );
             }
+            if model.mass_scaling > 1.0 {
+                println!(
+                    "mass scaling: density × {:.4e} in the mechanics (waves and stable step × {:.3e} slower / longer; quasi-static only)",
+                    model.mass_scaling,
+                    model.mass_scaling.sqrt()
+                );
+            }
             println!("Δt in use:   {:.4e} s", model.dt());
             println!(
                 "steps:       {}",

@@ -48,6 +48,9 @@ struct Resolution {
     /// Override of the joint penalty (Pa).
     #[serde(default)]
     penalty: Option<f64>,
+    /// Override of the density scaling (`time.mass_scaling`).
+    #[serde(default)]
+    mass_scaling: Option<f64>,
     /// A mesh file for this resolution (relative to the case file), for cases meshed by Gmsh;
     /// `cells` is then ignored.
     #[serde(default)]
@@ -364,6 +367,9 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
     }
     if let (Some(p), Some(c)) = (res.penalty, scene.contact.as_mut()) {
         c.penalty = hfdem::scene::Positive(p);
+    }
+    if let Some(s) = res.mass_scaling {
+        scene.time.mass_scaling = Some(hfdem::scene::Positive(s));
     }
     let start = Instant::now();
     let built = hfdem::scene::build(&scene, text, file)?;

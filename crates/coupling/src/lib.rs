@@ -64,6 +64,8 @@ pub enum CouplingError {
     Mech(#[from] MechError),
     #[error("time-step factor {0} is outside (0, 1]: a factor above 1 exceeds the stable limit")]
     StepFactor(f64),
+    #[error("mass scaling {0} must be a finite factor ≥ 1 (1: none)")]
+    MassScaling(f64),
     #[error(transparent)]
     Joint(#[from] JointError),
     #[error(transparent)]
@@ -126,6 +128,10 @@ pub struct MechanicsConfig {
     pub gravity: Option<[f64; 3]>,
     /// Safety factor on the computed stable step, in (0, 1].
     pub dt_factor: f64,
+    /// Density (mass) scaling factor s ≥ 1 for quasi-static problems: the rock's density is taken
+    /// s times larger in the mechanics (wave speed and stable step × √s larger, in kg: masses and
+    /// kinetic energy × s) while gravity still weighs the true mass. 1: none.
+    pub mass_scaling: f64,
     /// Initial velocity of every node of a region (index into `TetMesh::regions`), m/s.
     pub initial_velocity: Vec<(u32, [f64; 3])>,
 }
@@ -144,6 +150,7 @@ impl MechanicsConfig {
             face_loads: Vec::new(),
             gravity: None,
             dt_factor: 0.5,
+            mass_scaling: 1.0,
             initial_velocity: Vec::new(),
         }
     }
@@ -273,6 +280,8 @@ pub struct Model {
     modules: Vec<String>,
     /// Things the user should know that do not stop the run (e.g. a joint law that snaps back).
     pub warnings: Vec<String>,
+    /// The density scaling of the mechanics (1: none); see [`MechanicsConfig::mass_scaling`].
+    pub mass_scaling: f64,
     /// Wall time spent in each module's part of the steps so far (not state: not checkpointed).
     #[serde(skip)]
     pub profile: StepProfile,
@@ -392,6 +401,17 @@ impl Model {
         if !(m.dt_factor > 0.0 && m.dt_factor <= 1.0) {
             return Err(CouplingError::StepFactor(m.dt_factor));
         }
+        if !(m.mass_scaling >= 1.0 && m.mass_scaling.is_finite()) {
+            return Err(CouplingError::MassScaling(m.mass_scaling));
+        }
+        let scaled: Vec<Material> = m
+            .materials
+            .iter()
+            .map(|mt| Material {
+                density: mt.density * m.mass_scaling,
+                ..*mt
+            })
+            .collect();
         let mut modules = vec!["mechanics"];
         let mut overstressed = 0usize;
         let mut platens = m.platens;
@@ -508,7 +528,7 @@ impl Model {
             c.nodes = held;
             constraints.push(c);
         }
-        let tets = ElasticTets::new(&nodes, &tet_nodes, &m.materials, m.strain, m.prestress)?;
+        let tets = ElasticTets::new(&nodes, &tet_nodes, &scaled, m.strain, m.prestress)?;
         let mut state = NodalState::new(nodes, &tets);
         for &(r, v) in &m.initial_velocity {
             for (t, tn) in tet_nodes.iter().enumerate() {
@@ -552,8 +572,7 @@ impl Model {
         // largest extent of the body (a half wavelength of the slowest shear wave across it).
         let (lo, hi) = mesh.bounding_box();
         let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-        let cs = m
-            .materials
+        let cs = scaled
             .iter()
             .map(|x| x.s_wave_speed())
             .fold(f64::INFINITY, f64::min);
@@ -602,7 +621,8 @@ impl Model {
             damping,
             constraints,
             face_loads,
-            m.gravity,
+            // weight is the true mass's: m_scaled · g/s
+            m.gravity.map(|g| g.map(|c| c / m.mass_scaling)),
         )
         .with_platens(platens);
         let mut warnings = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
@@ -780,6 +800,7 @@ impl Model {
             omega_fundamental,
             modules: modules.into_iter().map(String::from).collect(),
             profile: StepProfile::default(),
+            mass_scaling: m.mass_scaling,
             warnings,
         })
     }

@@ -1035,6 +1035,21 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             face_loads,
             gravity: scene.gravity,
             dt_factor: scene.time.safety.0,
+            mass_scaling: match scene.time.mass_scaling {
+                None => 1.0,
+                Some(s) if s.0 >= 1.0 => s.0,
+                Some(s) => {
+                    return Err(invalid(
+                        path,
+                        text,
+                        "mass_scaling",
+                        format!(
+                            "mass_scaling {} must be ≥ 1: it multiplies the density (1 is none)",
+                            s.0
+                        ),
+                    ));
+                }
+            },
             initial_velocity,
         },
         joints: match &scene.joints {

@@ -510,6 +510,12 @@ pub struct TimeSpec {
     /// Safety factor on the computed stable step, in (0, 1]; default 0.5.
     #[serde(default = "half")]
     pub safety: StepFactor,
+    /// Density scaling s ≥ 1 for quasi-static problems (default 1: none): the mechanics uses
+    /// s × the rock density, so waves travel √s slower and the stable step is √s longer, while
+    /// gravity weighs the true mass. Right when the loading (a fracture tip, a platen) moves far
+    /// slower than the scaled wave speed.
+    #[serde(default)]
+    pub mass_scaling: Option<Positive>,
 }
 
 /// What to write and how often.
