@@ -129,7 +129,7 @@ pub struct MechanicsConfig {
     /// Safety factor on the computed stable step, in (0, 1].
     pub dt_factor: f64,
     /// Density (mass) scaling factor s ≥ 1 for quasi-static problems: the rock's density is taken
-    /// s times larger in the mechanics (wave speed and stable step × √s larger, in kg: masses and
+    /// s times larger in the mechanics (waves √s slower, the stable step √s longer; masses and
     /// kinetic energy × s) while gravity still weighs the true mass. 1: none.
     pub mass_scaling: f64,
     /// Initial velocity of every node of a region (index into `TetMesh::regions`), m/s.

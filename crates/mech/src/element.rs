@@ -116,8 +116,8 @@ pub struct ElasticTets {
 impl ElasticTets {
     /// The bytes one force pass must move (reads plus writes): per tetrahedron its constants
     /// (nodes, D_m⁻¹, V₀, Lamé, prestress) and its four positions read and forces written; with
-    /// shared nodes, also the slot buffer written and read, the gather lists read, and the nodal
-    /// force written.
+    /// shared nodes, also the slot buffer read back, the gather lists read, and the nodal force
+    /// written.
     pub fn step_bytes(&self) -> usize {
         use std::mem::size_of;
         let constants = size_of::<[u32; 4]>()
@@ -129,7 +129,8 @@ impl ElasticTets {
         if self.own_nodes {
             own
         } else {
-            own + self.len() * 4 * (2 * size_of::<[f64; 3]>() + size_of::<u32>())
+            // the slots written (counted above as the forces) are read back with their index
+            own + self.len() * 4 * (size_of::<[f64; 3]>() + size_of::<u32>())
                 + self.node_count() * (size_of::<u32>() + size_of::<[f64; 3]>())
         }
     }
