@@ -150,10 +150,15 @@ fn axis_nodes(lo: f64, hi: f64, n: usize, focus: Option<(f64, f64)>, ratio: f64)
             .unwrap_or(0);
         x.insert(i + 1, 0.5 * (x[i] + x[i + 1]));
     }
-    while x.len() - 1 > n && x.len() > 2 {
-        let i = (1..x.len() - 1)
+    // (more cells than asked only when n is below the focus's own minimum of three; the planes at
+    // the focus stay)
+    while x.len() - 1 > n {
+        let Some(i) = (1..x.len() - 1)
+            .filter(|&i| (x[i] - f0).abs().min((x[i] - f1).abs()) > 1e-9 * (hi - lo))
             .min_by(|&i, &j| (x[i + 1] - x[i - 1]).total_cmp(&(x[j + 1] - x[j - 1])))
-            .unwrap_or(1);
+        else {
+            break;
+        };
         x.remove(i);
     }
     x
@@ -215,6 +220,15 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
             focus,
             ratio,
         ));
+    }
+    for (k, a) in axes.iter().enumerate() {
+        if a.len() != spec.cells[k] + 1 {
+            return Err(MeshError::Generator(format!(
+                "grading towards a disc needs at least 3 cells along {} (one inside, one each side), got {}",
+                ["x", "y", "z"][k],
+                spec.cells[k]
+            )));
+        }
     }
     let (ax, ay, az) = (&axes[0], &axes[1], &axes[2]);
     let id = |i: usize, j: usize, k: usize| (i + (nx + 1) * (j + (ny + 1) * k)) as u32;
@@ -380,9 +394,16 @@ mod tests {
         for n in 2..40 {
             for focus in [(0.0, 0.0), (-0.1, 0.2), (0.5, 0.5), (-0.5, -0.5)] {
                 let x = axis_nodes(-0.5, 0.5, n, Some(focus), 1.1);
-                assert_eq!(x.len(), n + 1, "{n} cells, focus {focus:?}");
+                // a disc's interval needs a node at both ends: at least three cells
+                let want = if focus.0 < focus.1 && n < 3 { 3 } else { n };
+                assert_eq!(x.len(), want + 1, "{n} cells, focus {focus:?}");
+                let near = |f: f64| x.iter().any(|&v| (v - f).abs() < 1e-9);
+                assert!(
+                    near(focus.0) && near(focus.1),
+                    "{n} cells, focus {focus:?}: {x:?}"
+                );
                 assert!(x.windows(2).all(|w| w[1] > w[0]), "{x:?}");
-                assert_eq!((x[0], x[n]), (-0.5, 0.5));
+                assert_eq!((x[0], x[want]), (-0.5, 0.5));
             }
         }
     }
@@ -462,6 +483,20 @@ mod tests {
         })
         .unwrap_err();
         assert!(e.to_string().contains("at least 1"));
+        let e = box_mesh(&BoxSpec {
+            cells: [2, 4, 4],
+            grading: Some(Grading {
+                focus: Focus::Disc {
+                    axis: 2,
+                    center: [0.5, 0.5, 0.5],
+                    radius: 0.2,
+                },
+                ratio: 1.2,
+            }),
+            ..BoxSpec::default()
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("at least 3 cells along x"), "{e}");
         let e = box_mesh(&BoxSpec {
             jitter: 0.9,
             ..BoxSpec::default()
