@@ -412,8 +412,11 @@ impl Runner {
                     b.set_position(s);
                 }
             }
+            // (an output step was checked just above)
             if ck > 0 && s % ck == 0 && s < total {
-                if let Err(e) = self.model.check() {
+                if s % every != 0
+                    && let Err(e) = self.model.check()
+                {
                     if let Some(b) = &bar {
                         b.abandon();
                     }

@@ -50,24 +50,20 @@ pub enum IoError {
 
 /// Writes `bytes` to `path` whole: into `path.tmp`, then renamed over `path`.
 pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError> {
-    let path = path.as_ref();
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let err = |source| IoError::Write {
-        path: path.to_path_buf(),
-        source,
-    };
-    std::fs::write(&tmp, bytes).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(err)
+    write_whole(path.as_ref(), bytes, false)
 }
 
 /// Like [`write_atomic`], and the file's bytes (and then the rename, by syncing the folder) reach
 /// the disk before it returns: for checkpoints, which must survive a crash of the machine, not
 /// only of the process.
 pub fn write_durable(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError> {
+    write_whole(path.as_ref(), bytes, true)
+}
+
+/// `path.tmp`, then renamed over `path`; with `durable`, synced before the rename and the folder
+/// after it.
+fn write_whole(path: &Path, bytes: &[u8], durable: bool) -> Result<(), IoError> {
     use std::io::Write;
-    let path = path.as_ref();
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
@@ -77,10 +73,12 @@ pub fn write_durable(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError
     };
     let mut f = std::fs::File::create(&tmp).map_err(err)?;
     f.write_all(bytes).map_err(err)?;
-    f.sync_all().map_err(err)?;
+    if durable {
+        f.sync_all().map_err(err)?;
+    }
     drop(f);
     std::fs::rename(&tmp, path).map_err(err)?;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+    if durable && let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         // best effort: not every platform can open a folder to sync it
         if let Ok(d) = std::fs::File::open(dir) {
             let _ = d.sync_all();
