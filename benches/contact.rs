@@ -43,6 +43,7 @@ fn bench(c: &mut Criterion) {
             penalty: 1e12,
             friction: 0.5,
             buffer: 0.1 * h,
+            normal_damping: 0.0,
         };
         let mut set = ContactSet::new(params, split, node_vertex).expect("contact");
         g.throughput(Throughput::Elements(tets as u64));
@@ -52,8 +53,9 @@ fn bench(c: &mut Criterion) {
         set.rebuild(&nodes, &surface);
         let v = vec![[0.0; 3]; nodes.len()];
         let mut f = vec![[0.0; 3]; nodes.len()];
+        let mass = vec![1.0; nodes.len()];
         g.bench_function(format!("narrow_phase_{tets}_tets"), |b| {
-            b.iter(|| set.add_forces(&nodes, &v, 1e-6, &mut f))
+            b.iter(|| set.add_forces(&nodes, &v, &mass, 1e-6, &mut f))
         });
     }
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/verification/fragments.ron");
@@ -68,11 +70,12 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(model.tets.len() as u64));
     g.bench_function("fragments_step", |b| b.iter(|| model.step()));
     let (x, v) = (model.state.position.clone(), model.state.velocity.clone());
+    let mass = model.state.mass.clone();
     let mut f = vec![[0.0; 3]; x.len()];
     let dt = model.dt();
     let set = model.contact.as_mut().expect("contact");
     g.bench_function("fragments_contact_pass", |b| {
-        b.iter(|| set.add_forces(&x, &v, dt, &mut f))
+        b.iter(|| set.add_forces(&x, &v, &mass, dt, &mut f))
     });
     g.finish();
 }

@@ -134,6 +134,19 @@ fn real_main() -> anyhow::Result<()> {
                 "stable Δt:   {:.4e} s (tetrahedra and joints, damping included)",
                 model.stable_dt()
             );
+            if let Some(c) = &model.contact {
+                let p = &c.params;
+                println!(
+                    "contact:     full (parry3d broad phase + node-to-surface penalty): k_n {:.3e} Pa/m, μ {:.3}, normal damping {} of critical, buffer {:.3e} m; {} candidate tetrahedra, {} surface nodes, {} pairs",
+                    p.penalty,
+                    p.friction,
+                    p.normal_damping,
+                    p.buffer,
+                    c.stats.tets,
+                    c.stats.nodes,
+                    c.stats.pairs
+                );
+            }
             if let Some(s) = &model.seepage {
                 println!(
                     "seepage:     {} vertices, explicit stable Δt {:.4e} s, solver {}",

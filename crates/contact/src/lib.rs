@@ -2,19 +2,28 @@
 //!
 //! This crate owns general contact (DESIGN §3.3): fragments that separate and meet faces they were
 //! never joined to. Broad phase: a parry3d BVH (`partitioning::Bvh`) over the bounding boxes of the
-//! candidate tetrahedra (those with a face on the free surface or on a broken joint, not intact
-//! interiors), each inflated by a buffer; a Verlet list of (surface node, tetrahedron) pairs is
-//! taken from it and kept until some node has moved half the buffer since (then the candidates,
-//! the tree and the list are rebuilt). Narrow phase: a surface node found inside a nearby
-//! tetrahedron of another body is pushed to the closest point of the nearest surface triangle of
-//! those tetrahedra by F = ½ k_n A_n d (k_n the normal stiffness per unit area, Pa/m; A_n the
-//! node's share of the surface; d the distance to that point; the half because both surfaces'
-//! nodes are tested, two passes, so that face-to-face contact has the stiffness k_n). The closest
-//! point on a polyhedral surface moves continuously, so F is the gradient of the potential
-//! ¼ k_n A_n d² and elastic impacts conserve energy up to the time step; the reaction goes to the
-//! triangle's nodes with the weights of the closest point, so momentum is conserved exactly.
-//! Coulomb friction: a tangential penalty spring of the same stiffness on the relative tangential
-//! displacement, capped at μ F_n, its force kept per node in contact (slip history).
+//! candidate tetrahedra (those that touch the free surface or a broken joint — by a face, an edge
+//! or a vertex — not intact interiors), each inflated by a buffer; a Verlet list of (surface node,
+//! tetrahedron) pairs is taken from it and kept until some node has moved half the buffer since
+//! (then the candidates, the tree and the list are rebuilt). Narrow phase: a surface node found
+//! inside a nearby tetrahedron of another body, and behind the nearest surface triangle of those
+//! tetrahedra, is pushed to that triangle's closest point by F = ½ k_n A_n d (k_n the normal
+//! stiffness per unit area, Pa/m; d the distance to that point; A_n the node's surface seen along
+//! the face it meets, fixed when the contact begins; the half because both surfaces' nodes are tested,
+//! two passes, so that face-to-face contact has the stiffness k_n). The closest point on a
+//! polyhedral surface moves continuously, so F is the gradient of the potential ¼ k_n A_n d² and
+//! elastic impacts conserve energy up to the time step; the reaction goes to the triangle's nodes
+//! with the weights of the closest point, so momentum is conserved exactly. An optional normal
+//! dashpot (a fraction of critical, never pulling). Coulomb friction: a tangential penalty spring
+//! of the same stiffness on the relative tangential displacement, capped at μ F_n, its force kept
+//! per node in contact (slip history).
+//!
+//! Three faults found by the incline and stack cases, and their cures: a tetrahedron touching
+//! the surface only at a vertex was no candidate, so a node pressed in just there lost its
+//! contact for a step (a resting block gained energy until it was airborne nine steps in ten);
+//! a node admitted by the inside test's round-off tolerance but in front of the surface was
+//! pulled in (adhesion, which held a block on a 35° slope); the node's whole share of the
+//! surface, side faces included, made a block's edges too stiff (20 % too shallow).
 //!
 //! Why a node-to-surface penalty rather than Munjiza's potential overlap integral: the force
 //! depends continuously on the overlap, derives from a potential, needs no polygon clipping, and
@@ -54,6 +63,10 @@ pub struct ContactParams {
     pub friction: f64,
     /// Verlet buffer (m): the search is redone when a node has moved this far since the last.
     pub buffer: f64,
+    /// Normal contact damping ξ, a fraction of the critical damping of each node's contact
+    /// spring (0: elastic impact; 1: no rebound).
+    #[serde(default)]
+    pub normal_damping: f64,
 }
 
 impl ContactParams {
@@ -74,6 +87,12 @@ impl ContactParams {
             return Err(ContactError::Params(format!(
                 "buffer {} m must be > 0",
                 self.buffer
+            )));
+        }
+        if !(self.normal_damping >= 0.0 && self.normal_damping.is_finite()) {
+            return Err(ContactError::Params(format!(
+                "normal damping {} must be ≥ 0 (a fraction of critical)",
+                self.normal_damping
             )));
         }
         Ok(())
@@ -97,6 +116,9 @@ pub struct ContactStats {
     pub max_depth: f64,
     pub overlap_volume: f64,
     pub active_area: f64,
+    /// The elastic energy of the contact springs in the last step, Σ ¼ k_n A d² (J).
+    #[serde(default)]
+    pub potential: f64,
 }
 
 /// The contact module: candidates, search state, friction history.
@@ -106,18 +128,24 @@ pub struct ContactSet {
     /// Node indices of every tetrahedron, and the geometric vertex of every node.
     tets: Vec<[u32; 4]>,
     node_vertex: Vec<u32>,
-    /// Candidate tetrahedra and surface nodes (with their share of the surface, m²).
+    /// Candidate tetrahedra and surface nodes, with each node's whole share of the surface (m²,
+    /// for the stable step).
     cand_tets: Vec<u32>,
     /// Per tetrahedron: which of its local faces (opposite vertex i) lie on the contact surface.
     surface_face: Vec<[bool; 4]>,
     cand_nodes: Vec<u32>,
     node_area: Vec<f64>,
+    /// The node's share of each of its surface triangles as a vector along the outward normal
+    /// (a third of the area), candidate node k's from `share_start[k]` to `share_start[k + 1]`.
+    share_start: Vec<u32>,
+    share: Vec<V3>,
     /// Verlet list: (index into cand_nodes, tetrahedron).
     pairs: Vec<(u32, u32)>,
     /// Positions of the candidate nodes and of all nodes at the last rebuild.
     at_rebuild: Vec<[f64; 3]>,
-    /// Tangential force of each node in contact ((node, 0) → N).
-    history: HashMap<(u32, u32), [f64; 3]>,
+    /// Of each node in contact ((node, 0)): its tangential force (N) and the area it presses
+    /// with (m², fixed when the contact began).
+    history: HashMap<(u32, u32), ([f64; 3], f64)>,
     pub stats: ContactStats,
     /// The nodes in contact in the last pass (a buffer kept between steps).
     seen: Vec<(u32, u32)>,
@@ -141,6 +169,26 @@ fn cross(a: V3, b: V3) -> V3 {
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
+}
+
+/// How far outside a tetrahedron (in barycentric coordinates, a fraction of its height) a node
+/// still counts as inside it.
+const INSIDE_TOL: f64 = 1e-9;
+
+/// The outward (unnormalised, twice the area) normal of the triangle `t` of a tetrahedron whose
+/// fourth vertex is `opposite`.
+fn outward_normal(t: [V3; 3], opposite: V3) -> V3 {
+    let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+    if dot(n, sub(opposite, t[0])) > 0.0 {
+        n.map(|c| -c)
+    } else {
+        n
+    }
+}
+
+/// The local vertex of tetrahedron `q` that is not on its face `f`.
+fn face_opposite(q: [u32; 4], f: &[u32; 3]) -> usize {
+    (0..4).find(|&i| !f.contains(&q[i])).unwrap_or(0)
 }
 
 /// Barycentric coordinates of `p` in the tetrahedron `x` (none for a degenerate one).
@@ -224,6 +272,8 @@ impl ContactSet {
             surface_face: Vec::new(),
             cand_nodes: Vec::new(),
             node_area: Vec::new(),
+            share_start: Vec::new(),
+            share: Vec::new(),
             pairs: Vec::new(),
             at_rebuild: Vec::new(),
             history: HashMap::new(),
@@ -242,21 +292,60 @@ impl ContactSet {
         for (f, t) in surface {
             // the local face of `t` opposite the vertex not in `f`
             let q = self.tets[*t as usize];
-            if let Some(i) = (0..4).find(|&i| !f.contains(&q[i])) {
-                self.surface_face[*t as usize][i] = true;
-            }
+            self.surface_face[*t as usize][face_opposite(q, f)] = true;
             let p = f.map(|i| x[i as usize]);
-            let c = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            let c = outward_normal(p, x[q[face_opposite(q, f)] as usize]);
             let a = 0.5 * dot(c, c).sqrt();
             for &i in f {
                 area[i as usize] += a / 3.0;
             }
             tet_flag[*t as usize] = true;
         }
+        // a tetrahedron that touches the surface only at a vertex or an edge is a candidate
+        // too: a node pressed into the surface just there lies inside it, and leaving it out
+        // would switch the contact off (and back on, harder, a step later), pumping energy into
+        // a resting body
+        let n_vertices = self
+            .node_vertex
+            .iter()
+            .map(|&v| v as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut on_surface = vec![false; n_vertices];
+        for (i, a) in area.iter().enumerate() {
+            if *a > 0.0 {
+                on_surface[self.node_vertex[i] as usize] = true;
+            }
+        }
+        for (t, q) in self.tets.iter().enumerate() {
+            if q.iter()
+                .any(|&i| on_surface[self.node_vertex[i as usize] as usize])
+            {
+                tet_flag[t] = true;
+            }
+        }
         self.cand_nodes = (0..n_nodes as u32)
             .filter(|&i| area[i as usize] > 0.0)
             .collect();
         self.node_area = self.cand_nodes.iter().map(|&i| area[i as usize]).collect();
+        // each node's share of each of its surface triangles, as a vector along the outward
+        // normal (a third of the triangle's area)
+        let mut shares: Vec<Vec<V3>> = vec![Vec::new(); n_nodes];
+        for (f, t) in surface {
+            let q = self.tets[*t as usize];
+            let p = f.map(|i| x[i as usize]);
+            let c = outward_normal(p, x[q[face_opposite(q, f)] as usize]);
+            for &i in f {
+                shares[i as usize].push(c.map(|v| v / 6.0));
+            }
+        }
+        self.share_start = Vec::with_capacity(self.cand_nodes.len() + 1);
+        self.share.clear();
+        for &i in &self.cand_nodes {
+            self.share_start.push(self.share.len() as u32);
+            self.share.extend_from_slice(&shares[i as usize]);
+        }
+        self.share_start.push(self.share.len() as u32);
         self.cand_tets = (0..self.tets.len() as u32)
             .filter(|&t| tet_flag[t as usize])
             .collect();
@@ -325,13 +414,21 @@ impl ContactSet {
 
     /// Adds the contact forces at positions `x` (velocities `v`, step `dt` for the tangential
     /// slip increment) to `force`. Returns the number of pairs in contact.
-    pub fn add_forces(&mut self, x: &[V3], v: &[V3], dt: f64, force: &mut [V3]) -> usize {
+    pub fn add_forces(
+        &mut self,
+        x: &[V3],
+        v: &[V3],
+        mass: &[f64],
+        dt: f64,
+        force: &mut [V3],
+    ) -> usize {
         let kn = self.params.penalty;
         let mu = self.params.friction;
         let mut active = 0;
         let mut max_depth: f64 = 0.0;
         let mut overlap = 0.0;
         let mut contact_area = 0.0;
+        let mut pot = 0.0;
         let mut seen = std::mem::take(&mut self.seen);
         seen.clear();
         let mut start = 0;
@@ -351,7 +448,7 @@ impl ContactSet {
             // would let it in unopposed and kick it out later, pumping energy)
             let inside = group.iter().any(|&(_, t)| {
                 let xt = self.tets[t as usize].map(|i| x[i as usize]);
-                barycentric(xt, p).is_some_and(|l| l.iter().all(|&v| v >= -1e-9))
+                barycentric(xt, p).is_some_and(|l| l.iter().all(|&v| v >= -INSIDE_TOL))
             });
             if !inside {
                 continue;
@@ -360,6 +457,7 @@ impl ContactSet {
             // (the closest point on a polyhedral surface moves continuously, so the potential
             // ¼ k_n A d² is continuous and its forces conserve energy)
             let mut best: Option<Nearest> = None;
+            let mut best_behind = false;
             for &(_, t) in group {
                 let tet = self.tets[t as usize];
                 for i in 0..4 {
@@ -371,10 +469,20 @@ impl ContactSet {
                     let (q, w) = closest_on_triangle(p, tri);
                     let d = sub(p, q);
                     let dist = dot(d, d).sqrt();
+                    let nt = outward_normal(tri, x[tet[i] as usize]);
+                    // behind the triangle's plane: the way out has a part along its outward
+                    // normal (also when q lies on an edge or a vertex it shares)
+                    let behind = dot(sub(q, p), nt) > 0.0;
                     if best.is_none_or(|b| dist < b.0) {
                         best = Some((dist, q, t, local, w));
+                        best_behind = behind;
                     }
                 }
+            }
+            // in front of the nearest triangle: a gap admitted by the round-off tolerance of
+            // the inside test, not an overlap (a force would pull the bodies together)
+            if !best_behind {
+                continue;
             }
             let Some((depth, q, t, local, w)) = best else {
                 continue;
@@ -386,9 +494,17 @@ impl ContactSet {
             let out = sub(q, p).map(|c| c / depth); // towards the surface: the way out
             // two passes (each surface's nodes against the other's tetrahedra): each carries half
             // the stiffness, so that face-to-face contact has the stated k_n
-            let area = self.node_area[k as usize];
-            let fn_mag = 0.5 * kn * area * depth;
-            // friction: tangential relative displacement increment
+            let key = (n, 0);
+            let held = self.history.get(&key).copied();
+            let area = match held {
+                Some((_, a)) => a,
+                None => {
+                    let tri = local.map(|j| x[tet[j] as usize]);
+                    let nt = outward_normal(tri, x[tet[(local[0] + 3) % 4] as usize]);
+                    self.pressing_area(k as usize, nt)
+                }
+            };
+            let k_node = 0.5 * kn * area;
             let vp = v[n as usize];
             let mut vb = [0.0; 3];
             for a in 0..3 {
@@ -398,21 +514,33 @@ impl ContactSet {
             }
             let rel = sub(vp, vb);
             let rn = dot(rel, out);
+            // the normal force: the spring and a dashpot on the approach speed (−rn), never a pull.
+            // The dashpot's critical value is that of the spring between the node and the
+            // point of the triangle (reduced mass m m_q / (m + m_q), m_q the weighted mass of the
+            // triangle's nodes): no larger than either side can take in an explicit step.
+            let m_q: f64 = (0..3).map(|a| w[a] * mass[tet[local[a]] as usize]).sum();
+            let m_n = mass[n as usize];
+            let m_red = if m_n + m_q > 0.0 {
+                m_n * m_q / (m_n + m_q)
+            } else {
+                0.0
+            };
+            let c_node = 2.0 * self.params.normal_damping * (k_node * m_red).sqrt();
+            let fn_mag = (k_node * depth - c_node * rn).max(0.0);
+            // friction: tangential relative displacement increment
             let du: V3 = std::array::from_fn(|c| (rel[c] - rn * out[c]) * dt);
             // keyed by the node (one contact each): a node that passes from one tetrahedron of
-            // the other body into the next keeps its friction
-            let key = (n, 0);
-            let old = self.history.get(&key).copied().unwrap_or([0.0; 3]);
+            // the other body into the next keeps its friction and its area
+            let old = held.map_or([0.0; 3], |h| h.0);
             let on = dot(old, out);
-            let mut ft: V3 =
-                std::array::from_fn(|c| old[c] - on * out[c] - 0.5 * kn * area * du[c]);
+            let mut ft: V3 = std::array::from_fn(|c| old[c] - on * out[c] - k_node * du[c]);
             let ftm = dot(ft, ft).sqrt();
             let cap = mu * fn_mag;
             if ftm > cap {
                 ft = ft.map(|c| if ftm > 0.0 { c * cap / ftm } else { 0.0 });
             }
             seen.push(key);
-            self.history.insert(key, ft);
+            self.history.insert(key, (ft, area));
             let f: V3 = std::array::from_fn(|c| fn_mag * out[c] + ft[c]);
             for c in 0..3 {
                 force[n as usize][c] += f[c];
@@ -425,6 +553,7 @@ impl ContactSet {
             active += 1;
             max_depth = max_depth.max(depth);
             overlap += area * depth;
+            pot += 0.5 * k_node * depth * depth;
             contact_area += area;
         }
         // pairs out of contact forget their friction
@@ -437,7 +566,40 @@ impl ContactSet {
         self.stats.max_depth = max_depth;
         self.stats.overlap_volume = overlap;
         self.stats.active_area = contact_area;
+        self.stats.potential = pot;
         active
+    }
+
+    /// The area candidate node `k` presses with on a face of outward normal `n` (any length):
+    /// its shares of its surface triangles projected along `n`, those facing it only. Flat on
+    /// flat this is the node's share of the contact face alone — its share of a side face
+    /// counts nothing — so the interface has the stiffness k_n per unit area it is given (with
+    /// the whole share, a block's edge nodes count their side faces too and the block sits
+    /// 20 % too high, measured). It is fixed when the contact begins (at a depth of ~0, so no
+    /// energy jumps) and kept while it lasts, so that the force stays the gradient of
+    /// ¼ k_n A d²: an area that followed the contact direction step by step would jump where
+    /// the nearest face changes (bottom to side at a block's edge) and rattled a resting block
+    /// off its support, measured. A node whose surface faces away from the face (< 1 %
+    /// projected) keeps its whole share.
+    fn pressing_area(&self, k: usize, n: V3) -> f64 {
+        let m = dot(n, n).sqrt();
+        let whole = self.node_area[k];
+        if m <= 0.0 {
+            return whole;
+        }
+        let (a, b) = (
+            self.share_start[k] as usize,
+            self.share_start[k + 1] as usize,
+        );
+        let projected: f64 = self.share[a..b]
+            .iter()
+            .map(|s| (-dot(*s, n) / m).max(0.0))
+            .sum();
+        if projected > 0.01 * whole {
+            projected
+        } else {
+            whole
+        }
     }
 
     /// A bound on the largest eigenvalue the contact springs add to M⁻¹K (rad²/s²): each surface
@@ -502,15 +664,18 @@ mod tests {
             penalty: 1e12,
             friction: 0.0,
             buffer: 0.1,
+            normal_damping: 0.0,
         };
         let mut c = ContactSet::new(params, t.clone(), (0..8).collect()).unwrap();
         c.rebuild(&x, &surface(&t));
         assert!(c.stats.pairs > 0);
         let mut f = vec![[0.0; 3]; 8];
         let v = vec![[0.0; 3]; 8];
-        assert_eq!(c.add_forces(&x, &v, 1e-6, &mut f), 1);
-        // the apex is pushed along the outward normal (1,1,1)/√3 of the face, by k A d
-        let area = c.node_area[c.cand_nodes.iter().position(|&n| n == 4).unwrap()];
+        assert_eq!(c.add_forces(&x, &v, &[1.0; 8], 1e-6, &mut f), 1);
+        // the apex is pushed along the outward normal (1,1,1)/√3 of the face, by ½ k A d with A
+        // the apex's surface seen along that normal: a third of each of its three faces (area
+        // √3/2, outward normals (−1,1,−1)/√3 and its turns), each at cos = 1/3 to it
+        let area = 1.0 / (2.0 * 3.0f64.sqrt());
         let expect = 0.5 * 1e12 * area * 1e-3;
         let s = 1.0 / 3.0f64.sqrt();
         for k in 0..3 {
@@ -526,30 +691,23 @@ mod tests {
 
     #[test]
     fn friction_holds_below_mu_and_slides_at_mu() {
-        let (t, x) = pair(1e-3);
-        let params = ContactParams {
-            penalty: 1e12,
-            friction: 0.5,
-            buffer: 0.1,
-        };
-        let mut c = ContactSet::new(params, t.clone(), (0..8).collect()).unwrap();
-        c.rebuild(&x, &surface(&t));
+        let (mut c, x) = searched_pair(1e-3);
         // the apex slides along the face at 1 m/s: the tangential force grows, then caps at μ F_n
         let mut v = vec![[0.0; 3]; 8];
         v[4] = [1.0 / 2f64.sqrt(), -1.0 / 2f64.sqrt(), 0.0];
         let mut f = vec![[0.0; 3]; 8];
-        // ½ k A Δu per step = 5e5 A against μ F_n = 2.5e8 A: it slides after ~500 steps
+        // ½ k A Δu per step = 5e5 A against μ F_n = 2.5e8 A: it slides after ~500 steps (A the
+        // apex's surface seen along the contact, as in the test above)
         let mut below = false;
         for step in 0..1000 {
             f.iter_mut().for_each(|q| *q = [0.0; 3]);
             if step == 100 {
                 // stuck: the spring force is k A (slip so far), 100 steps of 1 µm
-                let k4 = c.cand_nodes.iter().position(|&n| n == 4).unwrap();
-                let spring = 0.5 * 1e12 * c.node_area[k4] * 100.0 * 1e-6;
-                let ft = c.history.values().next().copied().unwrap_or([0.0; 3]);
+                let spring = 0.5 * 1e12 / (2.0 * 3.0f64.sqrt()) * 100.0 * 1e-6;
+                let ft = c.history.values().next().map_or([0.0; 3], |h| h.0);
                 below = (dot(ft, ft).sqrt() / spring - 1.0).abs() < 1e-9;
             }
-            c.add_forces(&x, &v, 1e-6, &mut f);
+            c.add_forces(&x, &v, &[1.0; 8], 1e-6, &mut f);
         }
         let s = 1.0 / 3.0f64.sqrt();
         let fnorm = (f[4][0] + f[4][1] + f[4][2]) * s;
@@ -559,6 +717,76 @@ mod tests {
         // opposing the slip, and it held (stuck, elastic) while below the cap
         assert!(dot(ft, v[4]) < 0.0);
         assert!(below);
+    }
+
+    /// The pair of `pair(depth)` in a contact set (penalty 1e12, μ = 0.5), searched.
+    fn searched_pair(depth: f64) -> (ContactSet, Vec<V3>) {
+        let (t, x) = pair(depth);
+        let params = ContactParams {
+            penalty: 1e12,
+            friction: 0.5,
+            buffer: 0.1,
+            normal_damping: 0.0,
+        };
+        let mut c = ContactSet::new(params, t.clone(), (0..8).collect()).unwrap();
+        c.rebuild(&x, &surface(&t));
+        (c, x)
+    }
+
+    #[test]
+    fn a_node_just_in_front_of_a_face_is_not_pulled_in() {
+        // 1e-12 m outside the face: inside by the round-off tolerance of the inside test, but a
+        // gap — before the check it was pulled towards the face (adhesion)
+        let (mut c, x) = searched_pair(-1e-12);
+        let mut f = vec![[0.0; 3]; 8];
+        assert_eq!(c.add_forces(&x, &[[0.0; 3]; 8], &[1.0; 8], 1e-6, &mut f), 0);
+        assert!(f.iter().all(|q| *q == [0.0; 3]));
+    }
+
+    /// Node 4 (1 kg) flies at 1 m/s at the face x + y + z = 1 of a fixed tetrahedron (penalty
+    /// 1e9, frictionless, normal damping `xi`) for 20 ms: its velocity after, and the smallest
+    /// normal force it felt (negative: a pull).
+    fn bounce(xi: f64) -> (V3, f64) {
+        let s = 1.0 / 3.0f64.sqrt();
+        let (t, mut x) = pair(-1e-3);
+        let surface = surface(&t);
+        let params = ContactParams {
+            penalty: 1e9,
+            friction: 0.0,
+            buffer: 0.1,
+            normal_damping: xi,
+        };
+        let mut c = ContactSet::new(params, t, (0..8).collect()).unwrap();
+        c.rebuild(&x, &surface);
+        let mut v = vec![[0.0; 3]; 8];
+        v[4] = [-s, -s, -s]; // 1 m/s towards the face
+        let dt = 1e-6;
+        let mut least = f64::INFINITY;
+        for _ in 0..20_000 {
+            let mut f = vec![[0.0; 3]; 8];
+            c.add_forces(&x, &v, &[1.0; 8], dt, &mut f);
+            least = least.min(dot(f[4], [s, s, s]));
+            for k in 0..3 {
+                v[4][k] += f[4][k] * dt; // m = 1
+                x[4][k] += v[4][k] * dt;
+            }
+        }
+        (v[4], least)
+    }
+
+    #[test]
+    fn the_normal_dashpot_takes_energy_from_a_bounce_and_never_pulls() {
+        let s = 1.0 / 3.0f64.sqrt();
+        let (v, least) = bounce(0.5);
+        assert!(least >= 0.0, "a pull of {least} N");
+        // the dashpot is critical-relative for the reduced mass ½ (both sides 1 kg), while the
+        // node that moves has 1 kg: ξ = 0.5 √½ for it. A linear spring–dashpot rebounds at
+        // e = exp(−π ξ / √(1 − ξ²)) = 0.30; cutting the pull at the end of the rebound gives
+        // back more than that (measured 0.40), never all
+        let xi = 0.5 * 0.5f64.sqrt();
+        let e_linear = (-std::f64::consts::PI * xi / (1.0 - xi * xi).sqrt()).exp();
+        let back = dot(v, [s, s, s]);
+        assert!(back > e_linear && back < 0.6, "{back} against {e_linear}");
     }
 
     #[test]
@@ -571,11 +799,12 @@ mod tests {
             penalty: 1e12,
             friction: 0.0,
             buffer: 0.1,
+            normal_damping: 0.0,
         };
         let mut c = ContactSet::new(params, t.clone(), nv).unwrap();
         c.rebuild(&x, &surface(&t));
         let mut f = vec![[0.0; 3]; 8];
-        assert_eq!(c.add_forces(&x, &[[0.0; 3]; 8], 1e-6, &mut f), 0);
+        assert_eq!(c.add_forces(&x, &[[0.0; 3]; 8], &[1.0; 8], 1e-6, &mut f), 0);
     }
 
     #[test]
@@ -584,6 +813,7 @@ mod tests {
             penalty: 0.0,
             friction: 0.5,
             buffer: 0.1,
+            normal_damping: 0.0,
         };
         let e = ContactSet::new(p, Vec::new(), Vec::new()).unwrap_err();
         assert!(e.to_string().contains("penalty"));
@@ -591,31 +821,11 @@ mod tests {
 
     #[test]
     fn a_point_mass_bounces_off_a_face_at_its_approach_speed() {
-        // node 4 (1 kg) flies at the face x + y + z = 1 of a fixed tetrahedron and bounces
         let s = 1.0 / 3.0f64.sqrt();
-        let (t, mut x) = pair(-1e-3);
-        let surface = surface(&t);
-        let params = ContactParams {
-            penalty: 1e9,
-            friction: 0.0,
-            buffer: 0.1,
-        };
-        let mut c = ContactSet::new(params, t, (0..8).collect()).unwrap();
-        c.rebuild(&x, &surface);
-        let mut v = vec![[0.0; 3]; 8];
-        v[4] = [-s, -s, -s]; // 1 m/s towards the face
-        let dt = 1e-6;
-        for _ in 0..20_000 {
-            let mut f = vec![[0.0; 3]; 8];
-            c.add_forces(&x, &v, dt, &mut f);
-            for k in 0..3 {
-                v[4][k] += f[4][k] * dt; // m = 1
-                x[4][k] += v[4][k] * dt;
-            }
-        }
-        let speed = dot(v[4], v[4]).sqrt();
+        let (v, _) = bounce(0.0);
+        let speed = dot(v, v).sqrt();
         assert!((speed - 1.0).abs() < 1e-3, "{speed}");
-        assert!(dot(v[4], [s, s, s]) > 0.0, "it bounced back");
+        assert!(dot(v, [s, s, s]) > 0.0, "it bounced back");
     }
 
     #[test]
@@ -628,6 +838,7 @@ mod tests {
             penalty: 1e9,
             friction: 100.0,
             buffer: 0.1,
+            normal_damping: 0.0,
         };
         let mut c = ContactSet::new(params, t, (0..8).collect()).unwrap();
         c.rebuild(&x, &surface);
@@ -639,7 +850,7 @@ mod tests {
         let mut vmax: f64 = 0.0;
         for _ in 0..200_000 {
             let mut f = vec![[0.0; 3]; 8];
-            c.add_forces(&x, &v, dt, &mut f);
+            c.add_forces(&x, &v, &[1.0; 8], dt, &mut f);
             let ft = dot(f[4], tang);
             for k in 0..3 {
                 v[4][k] += ft * tang[k] * dt;

@@ -880,6 +880,7 @@ impl Model {
                 c.add_forces(
                     &self.state.position,
                     &self.state.velocity,
+                    &self.state.mass,
                     self.integrator.dt,
                     &mut self.state.force,
                 );

@@ -1016,6 +1016,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
                     penalty: c.penalty.0,
                     friction: c.friction.map_or(0.0, |d| d.0.to_radians().tan()),
                     buffer: c.buffer.map_or(0.25 * shortest, |b| b.0),
+                    normal_damping: c.normal_damping.map_or(0.0, |x| x.0),
                 })
             }
         },

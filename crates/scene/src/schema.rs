@@ -682,6 +682,11 @@ pub struct ContactSpec {
     /// Verlet buffer (m); default a quarter of the shortest edge.
     #[serde(default)]
     pub buffer: Option<Positive>,
+    /// Normal contact damping, a fraction of the critical damping of each contact spring
+    /// (default 0: elastic impacts; 0.5–1 lets a body that lands come to rest on its support
+    /// instead of rattling on the penalty springs).
+    #[serde(default)]
+    pub normal_damping: Option<DampingFraction>,
 }
 
 /// Which contact a scene runs.
