@@ -1,13 +1,19 @@
 //! `cargo xtask` — project tasks for hfdem.
 //!
-//! `cargo xtask verify [--quick] [--case NAME] [--json PATH]` runs the verification cases of
-//! `cases/verification/` (DESIGN §4): each case is a scene at several resolutions compared with a
-//! closed form from `hfdem-analytic`. It writes `target/verify/results.json` (one record per case and
-//! resolution: error metrics, tolerances, wall time, elements, steps, threads) and
-//! `target/verify/report.md`, and exits non-zero when a case misses its tolerance.
-//! Tolerances live in the case files, not here.
+//! `cargo xtask verify [--quick] [--case NAME] [--json PATH] [--compare REV-or-FILE]` runs the
+//! verification cases of `cases/verification/` (DESIGN §4): each case is a scene at several
+//! resolutions compared with a closed form from `hfdem-analytic`. It writes
+//! `target/verify/results.json` (one record per case and resolution: error metrics, tolerances,
+//! wall time, elements, steps, threads, and the solution curves), `cases.json`, the report
+//! (`report.md`, `report.html`, `plots/*.svg`; see `report.rs`), appends to `history.jsonl`, and
+//! exits non-zero when a case misses its tolerance. Tolerances live in the case files, not here.
+//! `--hard` runs the hard cases of `cases/hard/` instead (`hard.rs`).
 
 mod bench;
+mod hard;
+mod report;
+
+use report::{CaseInfo, Curve, HardRecord, Record};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -16,7 +22,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use hfdem::coupling::Model;
 use hfdem::scene::{AmplitudeSpec, Boundary, MeshSource, PreExistingSpec, Scene, Strain};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 /// A verification case file.
 #[derive(Deserialize)]
@@ -137,6 +143,7 @@ enum Check {
     /// Blocks stacked on a fixed base (bottom first): mean penetration against the penalty
     /// estimate, and its drift over `steps_after` more steps.
     Stack {
+        base: String,
         blocks: Vec<String>,
         steps_after: u64,
     },
@@ -152,20 +159,31 @@ enum DriveMode {
     Mixed,
 }
 
-#[derive(Serialize)]
-struct Record {
-    case: String,
-    resolution: String,
-    elements: usize,
-    /// Mean shortest edge of the tetrahedra (m).
-    element_size: f64,
-    joints: usize,
-    steps: u64,
-    wall_s: f64,
-    threads: usize,
-    metrics: BTreeMap<String, f64>,
-    tolerance: BTreeMap<String, f64>,
-    pass: bool,
+/// The `.ron` files of a folder, sorted.
+fn ron_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+/// A file's name without its extension.
+fn stem(file: &Path) -> String {
+    file.file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("?")
+        .to_string()
+}
+
+/// The RON options of the case files (as the scene files: implicit `Some`, unwrapped newtypes).
+fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(
+        ron::extensions::Extensions::IMPLICIT_SOME
+            | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+    )
 }
 
 fn root() -> PathBuf {
@@ -180,61 +198,129 @@ fn main() -> Result<()> {
     match args.first().map(String::as_str) {
         Some("verify") => verify(&args[1..]),
         Some("bench") => bench::bench(&root(), &args[1..]),
+        Some("report") => redraw_report(),
         _ => {
             eprintln!(
-                "usage: cargo xtask verify [--quick] [--case NAME] [--json PATH]\n       cargo xtask bench [--no-run]"
+                "usage: cargo xtask verify [--quick] [--hard] [--case NAME] [--json PATH] [--compare REV-or-FILE]\n       cargo xtask report       (redraw target/verify/report.* from its JSON files)\n       cargo xtask bench [--no-run]"
             );
             bail!("unknown or missing task")
         }
     }
 }
 
+/// Redraws the report from `results.json`, `cases.json` and `hard.json` in `target/verify`.
+fn redraw_report() -> Result<()> {
+    let out = root().join("target").join("verify");
+    let read = |f: &str| -> Result<Option<String>> {
+        let p = out.join(f);
+        if p.is_file() {
+            Ok(Some(
+                std::fs::read_to_string(&p)
+                    .with_context(|| format!("cannot read {}", p.display()))?,
+            ))
+        } else {
+            Ok(None)
+        }
+    };
+    let records: Vec<Record> = match read("results.json")? {
+        Some(t) => serde_json::from_str(&t).context("results.json is not a list of records")?,
+        None => bail!(
+            "no {} — run `cargo xtask verify` first",
+            out.join("results.json").display()
+        ),
+    };
+    let infos: Vec<CaseInfo> = match read("cases.json")? {
+        Some(t) => serde_json::from_str(&t).context("cases.json is not a list of cases")?,
+        None => Vec::new(),
+    };
+    let hard: Vec<HardRecord> = match read("hard.json")? {
+        Some(t) => serde_json::from_str(&t).context("hard.json is not a list of hard cases")?,
+        None => Vec::new(),
+    };
+    let plots = report::write(&infos, &records, &hard, &out)?;
+    println!(
+        "report: {} ({} plots)",
+        out.join("report.html").display(),
+        plots.len()
+    );
+    Ok(())
+}
+
 fn verify(args: &[String]) -> Result<()> {
     let mut quick = false;
+    let mut hard = false;
     let mut only: Option<String> = None;
     let mut json: Option<PathBuf> = None;
+    let mut against: Option<String> = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--quick" => quick = true,
+            "--hard" => hard = true,
             "--case" => only = Some(it.next().context("--case needs a name")?.clone()),
             "--json" => json = Some(PathBuf::from(it.next().context("--json needs a path")?)),
-            other => bail!("unknown option {other:?} (allowed: --quick, --case NAME, --json PATH)"),
+            "--compare" => {
+                against = Some(
+                    it.next()
+                        .context("--compare needs a commit or a file")?
+                        .clone(),
+                )
+            }
+            other => bail!(
+                "unknown option {other:?} (allowed: --quick, --hard, --case NAME, --json PATH, --compare REV-or-FILE)"
+            ),
         }
     }
+    let out = root().join("target").join("verify");
+    std::fs::create_dir_all(&out)?;
+    if hard {
+        let records = hard::run(&root(), only.as_deref(), &out)?;
+        // redraw the report with the last verification results, if any
+        let read = |f: &str| std::fs::read_to_string(out.join(f)).ok();
+        let results: Vec<Record> = read("results.json")
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_default();
+        let infos: Vec<CaseInfo> = read("cases.json")
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_default();
+        report::write(&infos, &results, &records, &out)?;
+        let failed: Vec<&str> = records
+            .iter()
+            .filter(|r| !r.pass)
+            .map(|r| r.case.as_str())
+            .collect();
+        println!(
+            "hard: {} as expected, {} not; report: {}",
+            records.len() - failed.len(),
+            failed.len(),
+            out.join("report.md").display()
+        );
+        if !failed.is_empty() {
+            bail!("hard cases not as expected: {}", failed.join(", "));
+        }
+        return Ok(());
+    }
     let dir = root().join("cases").join("verification");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .with_context(|| format!("cannot list {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
-        .collect();
-    files.sort();
+    let files = ron_files(&dir)?;
     let mut records = Vec::new();
-    let mut report = String::from("# hfdem verification report\n\n");
+    let mut infos = Vec::new();
     let mut found = false;
     for file in &files {
-        let name = file
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("?")
-            .to_string();
+        let name = stem(file);
         if only.as_ref().is_some_and(|o| *o != name) {
             continue;
         }
         found = true;
         let text = std::fs::read_to_string(file)?;
-        let options = ron::Options::default().with_default_extension(
-            ron::extensions::Extensions::IMPLICIT_SOME
-                | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
-        );
-        let case: Case = options
+        let case: Case = ron_options()
             .from_str(&text)
             .map_err(|e| anyhow::anyhow!("{}:{}: {}", file.display(), e.span.start, e.code))?;
-        report.push_str(&format!(
-            "## {name}\n\n{}\n\nClosed form: {}\n\n",
-            case.description, case.closed_form
-        ));
-        report.push_str("| resolution | elements | steps | wall (s) | threads | metrics | tolerance | pass |\n|---|---|---|---|---|---|---|---|\n");
+        let mut info = CaseInfo {
+            name: name.clone(),
+            description: case.description.clone(),
+            closed_form: case.closed_form.clone(),
+            notes: Vec::new(),
+        };
         let resolutions: Vec<&Resolution> = if quick {
             case.resolutions.iter().take(1).collect()
         } else {
@@ -258,42 +344,7 @@ fn verify(args: &[String]) -> Result<()> {
                 fmt(&rec.metrics),
                 if rec.pass { "pass" } else { "FAIL" }
             );
-            report.push_str(&format!(
-                "| {} | {} | {} | {:.3} | {} | {} | {} | {} |\n",
-                rec.resolution,
-                rec.elements,
-                rec.steps,
-                rec.wall_s,
-                rec.threads,
-                fmt(&rec.metrics),
-                fmt(&rec.tolerance),
-                if rec.pass { "yes" } else { "**NO**" }
-            ));
             records.push(rec);
-        }
-        // Observed convergence order of each error metric between successive resolutions, from
-        // the mean shortest edge of the elements (round-off-level metrics left out).
-        let mine: Vec<&Record> = records.iter().filter(|r| r.case == name).collect();
-        if mine.len() > 1 {
-            let mut lines = Vec::new();
-            for metric in mine[0].metrics.keys().filter(|k| k.ends_with("_rel")) {
-                let orders: Vec<String> = mine
-                    .windows(2)
-                    .map(|w| {
-                        let (e0, e1) = (w[0].metrics[metric], w[1].metrics[metric]);
-                        let ratio = w[0].element_size / w[1].element_size;
-                        if e0 > 1e-9 && e1 > 1e-9 && ratio > 1.0 {
-                            format!("{:.2}", (e0 / e1).ln() / ratio.ln())
-                        } else {
-                            "–".into()
-                        }
-                    })
-                    .collect();
-                lines.push(format!("{metric}: {}", orders.join(", ")));
-            }
-            if !lines.is_empty() {
-                report.push_str(&format!("\nObserved order (log of the error ratio over log of the element-size ratio) between successive resolutions: {}\n", lines.join("; ")));
-            }
         }
         if let (Some(metric), false) = (&case.decreasing, quick) {
             let values: Vec<f64> = records
@@ -302,9 +353,9 @@ fn verify(args: &[String]) -> Result<()> {
                 .filter_map(|r| r.metrics.get(metric).copied())
                 .collect();
             let falls = values.windows(2).all(|w| w[1] < w[0]);
-            report.push_str(&format!(
-                "\n{metric} falls with each resolution: {}\n",
-                if falls { "yes" } else { "**NO**" }
+            info.notes.push(format!(
+                "{metric} falls with each resolution: {}",
+                if falls { "yes" } else { "NO" }
             ));
             println!(
                 "{name:<10} {metric} falls with each resolution: {}",
@@ -316,7 +367,7 @@ fn verify(args: &[String]) -> Result<()> {
                 }
             }
         }
-        report.push('\n');
+        infos.push(info);
     }
     if !found {
         bail!(
@@ -325,23 +376,43 @@ fn verify(args: &[String]) -> Result<()> {
             dir.display()
         );
     }
-    let out = root().join("target").join("verify");
-    std::fs::create_dir_all(&out)?;
     let json_path = json.unwrap_or_else(|| out.join("results.json"));
     hfdem::io::write_atomic(
         &json_path,
         serde_json::to_string_pretty(&records)?.as_bytes(),
     )?;
-    hfdem::io::write_atomic(out.join("report.md"), report.as_bytes())?;
+    hfdem::io::write_atomic(
+        out.join("cases.json"),
+        serde_json::to_string_pretty(&infos)?.as_bytes(),
+    )?;
+    let hard_records: Vec<HardRecord> = std::fs::read_to_string(out.join("hard.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    let plots = report::write(&infos, &records, &hard_records, &out)?;
+    let history = out.join("history.jsonl");
+    let baseline = against
+        .as_deref()
+        .map(|spec| report::baseline(spec, &history))
+        .transpose()?;
+    report::append_history(&out, &report::commit_id(&root()), &records)?;
+    if let (Some(spec), Some(before)) = (&against, &baseline) {
+        println!("compared with {spec}:");
+        for line in report::compare(&records, before) {
+            println!("  {line}");
+        }
+    }
     let failed: Vec<String> = records
         .iter()
         .filter(|r| !r.pass)
         .map(|r| format!("{}/{}", r.case, r.resolution))
         .collect();
     println!(
-        "results: {}  report: {}",
+        "results: {}  report: {} (and report.html, {} plots)  history: {}",
         json_path.display(),
-        out.join("report.md").display()
+        out.join("report.md").display(),
+        plots.len(),
+        history.display()
     );
     let passed = records.len() - failed.len();
     println!("verify: {passed} passed, {} failed", failed.len());
@@ -379,7 +450,10 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
     let mat = &scene.materials[0];
     let (young, poisson, density) = (mat.young.0, mat.poisson.0, mat.density.0);
     let mut metrics = BTreeMap::new();
-    let joint_metrics = joint_check(name, &case.check, &scene, &mut model, steps)?;
+    // steps of models run beside `model` (one per angle of the incline)
+    let mut side_steps = 0u64;
+    let mut curves: Vec<Curve> = Vec::new();
+    let joint_metrics = joint_check(name, &case.check, &scene, &mut model, steps, &mut curves)?;
     match &case.check {
         Check::JointDrive { .. }
         | Check::Tension { .. }
@@ -474,6 +548,21 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
                 }
             }
             let w0 = hfdem::analytic::sneddon_opening(0.0, *radius, p, young, poisson);
+            let numeric: Vec<[f64; 2]> = opening
+                .iter()
+                .map(|(&v, &w)| {
+                    let x = model.mesh.vertices[v as usize];
+                    [x[0].hypot(x[1]), w]
+                })
+                .collect();
+            curves.push(profile(
+                "opening of the pressurised crack",
+                "r (m)",
+                "opening w (m)",
+                numeric,
+                (0.0, *radius),
+                |r| hfdem::analytic::sneddon_opening(r, *radius, p, young, poisson),
+            ));
             metrics.insert("opening_l2_rel".into(), (e2 / r2).sqrt());
             metrics.insert("max_opening_rel".into(), (centre / w0 - 1.0).abs());
             metrics.insert("crack_vertices".into(), opening.len() as f64);
@@ -511,6 +600,7 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
                     }
                 }
                 m.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+                side_steps += m.integrator.steps;
                 let a = (cnt * stv - st * sv) / (cnt * stt - st * st);
                 if th.tan() > mu {
                     let exact = g * (th.sin() - mu * th.cos());
@@ -557,49 +647,77 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
                 "kinetic_energy_loss_rel".into(),
                 (1.0 - model.kinetic_energy() / ke0).abs(),
             );
+            // what the impact did not give back as motion stays as vibration: the total
+            // (kinetic + strain) energy after separation against the initial kinetic energy
+            metrics.insert(
+                "energy_drift_rel".into(),
+                ((model.kinetic_energy() + model.strain_energy()) / ke0 - 1.0).abs(),
+            );
             metrics.insert("v_left".into(), vl);
             metrics.insert("v_right".into(), vr);
             metrics.insert("contact_rebuilds".into(), c.stats.rebuilds as f64);
         }
         Check::Stack {
+            base,
             blocks,
             steps_after,
         } => {
             let c = scene.contact.as_ref().context("stack needs contact")?;
             let g = scene.gravity.map_or(0.0, |g| g[2].abs());
             let mut weights = Vec::new();
-            let mut area = 0.0;
+            let mut areas = Vec::new();
             for b in blocks {
                 let (w, a) = region_weight_and_base(&model, b, g)?;
                 weights.push(w);
-                area = a;
+                areas.push(a);
             }
-            // interface i carries the blocks from i up
+            // interface i (under block i, of its footprint) carries the blocks from i up
             let estimates: Vec<f64> = (0..weights.len())
-                .map(|i| weights[i..].iter().sum::<f64>() / (c.penalty.0 * area))
+                .map(|i| weights[i..].iter().sum::<f64>() / (c.penalty.0 * areas[i]))
                 .collect();
-            let expected = estimates.iter().sum::<f64>() / estimates.len() as f64;
             for _ in 0..steps {
                 model.step();
             }
-            // mean depth over the interfaces: the overlap volume Σ A_n d counts both surfaces of
-            // each interface (two passes), so it is divided by twice their area (not by the area
-            // of the nodes in contact, which flickers at the edges where d is ~0)
-            let interfaces = blocks.len() as f64;
-            let mean_depth = |m: &Model| {
-                m.contact
-                    .as_ref()
-                    .map_or(0.0, |c| c.stats.overlap_volume / (2.0 * interfaces * area))
+            // the penetration of each interface as a user sees it: the mean height of the
+            // support's top face under the block minus the mean height of the block's bottom
+            // face (area-weighted over their triangles), whatever the contact algorithm's own
+            // bookkeeping; the mean over the interfaces
+            let supports: Vec<&String> = std::iter::once(base).chain(blocks.iter()).collect();
+            let depths = |m: &Model| -> Result<Vec<f64>> {
+                let mut d = Vec::new();
+                for (i, b) in blocks.iter().enumerate() {
+                    let footprint = region_footprint(m, b)?;
+                    let bottom = face_mean_height(m, b, false, footprint)?;
+                    let top = face_mean_height(m, supports[i], true, footprint)?;
+                    d.push(top - bottom);
+                }
+                Ok(d)
             };
-            let d1 = mean_depth(&model);
+            let d1 = depths(&model)?;
             for _ in 0..*steps_after {
                 model.step();
             }
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-            let d2 = mean_depth(&model);
-            metrics.insert("penetration_rel".into(), (d1 / expected - 1.0).abs());
-            metrics.insert("drift_rel".into(), (d2 / d1 - 1.0).abs());
-            metrics.insert("mean_depth".into(), d1);
+            let d2 = depths(&model)?;
+            // the worst interface, not their mean (errors of opposite sign would cancel)
+            let worst = |f: &dyn Fn(usize) -> f64| (0..blocks.len()).map(f).fold(0.0, f64::max);
+            metrics.insert(
+                "penetration_rel".into(),
+                worst(&|i| (d1[i] / estimates[i] - 1.0).abs()),
+            );
+            metrics.insert("drift_rel".into(), worst(&|i| (d2[i] / d1[i] - 1.0).abs()));
+            for (i, b) in blocks.iter().enumerate() {
+                metrics.insert(format!("depth_{b}"), d1[i]);
+            }
+            // what is left moving, against the elastic energy stored in the contact springs
+            // (½ W d per interface): a chatter that damping does not remove shows here
+            let stored: f64 = (0..blocks.len())
+                .map(|i| 0.5 * weights[i..].iter().sum::<f64>() * estimates[i])
+                .sum();
+            metrics.insert(
+                "kinetic_over_contact_energy".into(),
+                model.kinetic_energy() / stored,
+            );
         }
         Check::Fragments { every, element } => {
             let c = scene.contact.as_ref().context("fragments needs contact")?;
@@ -831,12 +949,13 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         elements: model.tets.len(),
         joints: model.joints.as_ref().map_or(0, |j| j.len()),
         element_size: mean_shortest_edge(&model.mesh),
-        steps: model.integrator.steps,
+        steps: model.integrator.steps + side_steps,
         wall_s,
         threads: hfdem::mech::threads(),
         metrics,
         tolerance,
         pass,
+        curves,
     })
 }
 
@@ -847,6 +966,7 @@ fn joint_check(
     scene: &Scene,
     model: &mut Model,
     steps: u64,
+    curves: &mut Vec<Curve>,
 ) -> Result<BTreeMap<String, f64>> {
     let mut metrics = BTreeMap::new();
     let top_of = |model: &Model, top: &str| {
@@ -917,6 +1037,32 @@ fn joint_check(
                     .max_by(|&a, &b| h[a][k].total_cmp(&h[b][k]))
                     .unwrap_or(0)
             };
+            // the reaction curve: the traction the joints put on the block against the opening
+            // (slip for the shear drive), and the law's own traction along the measured path
+            {
+                let (col_x, col_y, x_label, y_label) = match mode {
+                    DriveMode::Slip => (1, 3, "mean slip (m)", "shear traction τ (Pa)"),
+                    _ => (0, 2, "mean opening (m)", "normal traction σ (Pa)"),
+                };
+                let hj = model.joints.as_ref().map(|j| j.joints[0].h).unwrap_or(1.0);
+                let mut st = hfdem::joint::PointState::default();
+                let stride = (h.len() / 400).max(1);
+                let (mut numeric, mut exact) = (Vec::new(), Vec::new());
+                for (i, r) in h.iter().enumerate() {
+                    let t = law.traction(r[0], [r[1], 0.0, 0.0], hj, &mut st);
+                    if i % stride == 0 || i + 1 == h.len() {
+                        numeric.push([r[col_x], r[col_y]]);
+                        exact.push([r[col_x], if col_y == 2 { t.normal } else { t.shear[0] }]);
+                    }
+                }
+                curves.push(Curve {
+                    name: "reaction curve of the joint layer".into(),
+                    x_label: x_label.into(),
+                    y_label: y_label.into(),
+                    numeric,
+                    exact,
+                });
+            }
             // pure modes: the softening branch from the peak dissipates G, the peak is the strength
             let pure = match mode {
                 DriveMode::Opening => Some((2, law.g_i(), law.tensile_strength())),
@@ -1037,6 +1183,14 @@ fn joint_check(
             let err = pressure_l2_rel(&model.mesh.vertices, &s.solver.pressure, 0.0, |x| {
                 hfdem::analytic::seepage_column(x[0], t, *length, c, p0)
             });
+            curves.push(profile(
+                &format!("pressure along the column at t = {t:.3e} s"),
+                "x (m)",
+                "p (Pa)",
+                vertex_values(&model.mesh.vertices, &s.solver.pressure, |x| x[0]),
+                (0.0, *length),
+                |x| hfdem::analytic::seepage_column(x, t, *length, c, p0),
+            ));
             metrics.insert("pressure_l2_rel".into(), err);
             metrics.insert("mass_balance_rel".into(), s.solver.balance.relative_error());
         }
@@ -1066,6 +1220,16 @@ fn joint_check(
                 let r = (x[0] * x[0] + x[1] * x[1]).sqrt();
                 hfdem::analytic::thiem_pressure(r, *well_radius, *outer_radius, pw, po)
             });
+            curves.push(profile(
+                "steady pressure around the well",
+                "r (m)",
+                "p (Pa)",
+                vertex_values(&model.mesh.vertices, &s.solver.pressure, |x| {
+                    x[0].hypot(x[1])
+                }),
+                (*well_radius, *outer_radius),
+                |r| hfdem::analytic::thiem_pressure(r, *well_radius, *outer_radius, pw, po),
+            ));
             metrics.insert("pressure_l2_rel".into(), err);
         }
         Check::Aniso { rate } => {
@@ -1152,6 +1316,14 @@ fn joint_check(
                     hfdem::analytic::terzaghi_pressure(hi[2] - x[2], t, h, cv, p0)
                 });
                 worst_p = worst_p.max(err);
+                curves.push(profile(
+                    &format!("pore pressure against depth at t = {t:.3e} s"),
+                    "depth below the drained top (m)",
+                    "p (Pa)",
+                    vertex_values(&model.mesh.vertices, &s.solver.pressure, |x| hi[2] - x[2]),
+                    (0.0, h),
+                    |z| hfdem::analytic::terzaghi_pressure(z, t, h, cv, p0),
+                ));
                 let pm = hfdem::analytic::terzaghi_mean_pressure(t, h, cv, p0);
                 let settle_exact = -(load - alpha * pm) * h / kv;
                 let settle = top_nodes
@@ -1414,6 +1586,80 @@ fn region_weight_and_base(model: &Model, region: &str, g: f64) -> Result<(f64, f
     Ok((mass * g, (hi[0] - lo[0]) * (hi[1] - lo[1])))
 }
 
+/// The horizontal box (x, y bounds) of a region's reference nodes.
+fn region_footprint(model: &Model, region: &str) -> Result<([f64; 2], [f64; 2])> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for n in region_nodes(model, region)? {
+        let x = model.state.reference[n as usize];
+        for k in 0..2 {
+            lo[k] = lo[k].min(x[k]);
+            hi[k] = hi[k].max(x[k]);
+        }
+    }
+    Ok((lo, hi))
+}
+
+/// The area-weighted mean current height of a region's top (or bottom) face: the faces of its
+/// tetrahedra that lie, in the reference, in the plane of its highest (lowest) nodes, with
+/// their centroid inside `footprint`.
+fn face_mean_height(
+    model: &Model,
+    region: &str,
+    top: bool,
+    footprint: ([f64; 2], [f64; 2]),
+) -> Result<f64> {
+    let r = model
+        .mesh
+        .region_index(region)
+        .with_context(|| format!("no region {region:?}"))?;
+    let nodes = region_nodes(model, region)?;
+    let z = |n: u32| model.state.reference[n as usize][2];
+    let level = nodes
+        .iter()
+        .map(|&n| if top { z(n) } else { -z(n) })
+        .fold(f64::NEG_INFINITY, f64::max);
+    let level = if top { level } else { -level };
+    let (lo, hi) = footprint;
+    let (mut sum, mut total) = (0.0, 0.0);
+    for (t, _) in model
+        .tets
+        .nodes
+        .iter()
+        .zip(&model.mesh.tet_region)
+        .filter(|(_, tr)| **tr == r)
+    {
+        for skip in 0..4 {
+            let f: Vec<u32> = (0..4).filter(|&i| i != skip).map(|i| t[i]).collect();
+            if f.iter().any(|&n| (z(n) - level).abs() > 1e-9) {
+                continue;
+            }
+            let p: Vec<[f64; 3]> = f
+                .iter()
+                .map(|&n| model.state.reference[n as usize])
+                .collect();
+            let c = [0, 1].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
+            if (0..2).any(|k| c[k] < lo[k] || c[k] > hi[k]) {
+                continue;
+            }
+            let a = 0.5
+                * ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                    - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]))
+                    .abs();
+            let h: f64 = f
+                .iter()
+                .map(|&n| model.state.position[n as usize][2])
+                .sum::<f64>()
+                / 3.0;
+            sum += a * h;
+            total += a;
+        }
+    }
+    if total <= 0.0 {
+        bail!("region {region:?} has no horizontal face at z = {level} under the block");
+    }
+    Ok(sum / total)
+}
+
 /// The held pressure of a fracture-flow boundary on `on`.
 fn held_fracture_pressure(ff: &hfdem::scene::FractureFlowSpec, on: &str) -> Result<f64> {
     ff.boundary
@@ -1451,6 +1697,45 @@ fn fracture_profile(model: &Model) -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
 /// The relative fluid-mass error of the whole model (fracture and matrix).
 fn fluid_balance_rel(model: &Model) -> f64 {
     model.fluid_balance().map_or(0.0, |b| b.relative_error())
+}
+
+/// A computed profile (`numeric`, x and value) against the closed form `exact` sampled at 101
+/// points over `range`.
+fn profile(
+    name: &str,
+    x_label: &str,
+    y_label: &str,
+    mut numeric: Vec<[f64; 2]>,
+    range: (f64, f64),
+    exact: impl Fn(f64) -> f64,
+) -> Curve {
+    numeric.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    let exact = (0..=100)
+        .map(|i| {
+            let x = range.0 + (range.1 - range.0) * i as f64 / 100.0;
+            [x, exact(x)]
+        })
+        .collect();
+    Curve {
+        name: name.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        numeric,
+        exact,
+    }
+}
+
+/// (coordinate, value) of every vertex, the coordinate given by `at`.
+fn vertex_values(
+    vertices: &[[f64; 3]],
+    values: &[f64],
+    at: impl Fn(&[f64; 3]) -> f64,
+) -> Vec<[f64; 2]> {
+    vertices
+        .iter()
+        .zip(values)
+        .map(|(x, v)| [at(x), *v])
+        .collect()
 }
 
 fn pressure_l2_rel(

@@ -1,0 +1,940 @@
+//! The verification report: `target/verify/report.md`, `report.html` beside it (opens from the
+//! disk, no server) and the plots under `plots/` (SVG, drawn with plotters), made from the
+//! result records and the case descriptions. Also the run history (`history.jsonl`, one line per
+//! record) and the comparison of a run with an earlier one (`--compare REV-or-FILE`).
+//!
+//! The plots: error against wall time for every case on one page (log–log, one line per case
+//! through its resolutions: the speed-against-error view); the convergence of each case's error
+//! metrics against the element size (cases with more than one mesh size); and each solution
+//! curve a case records against its closed form (opening profiles, pressure profiles, reaction
+//! curves, histories).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// A solution curve of one run against its closed form.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Curve {
+    /// What it shows, one line (the plot's title).
+    pub name: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// The computed points (x, y).
+    pub numeric: Vec<[f64; 2]>,
+    /// The closed form at (or through) the same range; empty when there is none.
+    pub exact: Vec<[f64; 2]>,
+}
+
+/// One case and resolution (DESIGN §4.1), with the curves it recorded.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Record {
+    pub case: String,
+    pub resolution: String,
+    pub elements: usize,
+    /// Mean shortest edge of the tetrahedra (m).
+    pub element_size: f64,
+    pub joints: usize,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub threads: usize,
+    pub metrics: BTreeMap<String, f64>,
+    pub tolerance: BTreeMap<String, f64>,
+    pub pass: bool,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub curves: Vec<Curve>,
+}
+
+/// What the report says about a case besides its records.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct CaseInfo {
+    pub name: String,
+    /// The problem in one paragraph.
+    pub description: String,
+    /// The closed form and its source.
+    pub closed_form: String,
+    /// Notes the harness adds (a metric that must fall with each resolution, and whether it did).
+    #[serde(default)]
+    pub notes: Vec<String>,
+}
+
+/// A hard case's outcome (`--hard`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct HardRecord {
+    pub case: String,
+    pub description: String,
+    /// `stable`, `refused` (the input was refused with a message), `stopped` (the run stopped
+    /// itself with a diagnostic) or `FAILED` (a crash, a hang or a NaN without a diagnostic, or
+    /// an outcome other than the expected one).
+    pub outcome: String,
+    /// The message of a refusal or a stop.
+    pub message: String,
+    /// Invariants of a stable run (fluid balance, speed against the wave speed, …).
+    pub metrics: BTreeMap<String, f64>,
+    pub wall_s: f64,
+    pub pass: bool,
+}
+
+/// The metric a case is judged by on the error-against-time page: of its toleranced relative
+/// errors, the one nearest its tolerance at the finest resolution.
+pub fn headline_metric(records: &[&Record]) -> Option<String> {
+    let last = records.last()?;
+    last.tolerance
+        .iter()
+        .filter(|(k, t)| k.ends_with("_rel") && **t > 0.0 && last.metrics.contains_key(*k))
+        .map(|(k, t)| (k.clone(), last.metrics[k] / t))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
+}
+
+fn cases_of(records: &[Record]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for r in records {
+        if !names.contains(&r.case) {
+            names.push(r.case.clone());
+        }
+    }
+    names
+}
+
+fn file_safe(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Log-scale bounds of positive values, widened to whole decades.
+fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| *v > 0.0 && v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (1e-3, 1.0);
+    }
+    let (lo, hi) = (
+        10f64.powf(lo.log10().floor()),
+        10f64.powf(hi.log10().ceil()),
+    );
+    if hi > lo {
+        (lo, hi)
+    } else {
+        (lo / 10.0, hi * 10.0)
+    }
+}
+
+fn linear(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        lo.abs().max(1.0) * 0.05
+    };
+    (lo - pad, hi + pad)
+}
+
+fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::anyhow!("plot: {e}")
+}
+
+/// A log–log plot of named series (points joined by lines), a hue per series.
+struct LogLog<'a> {
+    caption: &'a str,
+    x_desc: &'a str,
+    y_desc: &'a str,
+    size: (u32, u32),
+}
+
+fn plot_log_log(p: &LogLog, series: &[(String, Vec<(f64, f64)>)], path: &Path) -> Result<()> {
+    let (x0, x1) = decades(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)));
+    let (y0, y1) = decades(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)));
+    let root = SVGBackend::new(path, p.size).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(p.caption, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_desc)
+        .y_desc(p.y_desc)
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()
+        .map_err(plot_err)?;
+    let n = series.len().max(1) as f64;
+    for (i, (name, pts)) in series.iter().enumerate() {
+        // a hue per series, the lightness alternating so that neighbours differ
+        let colour = HSLColor(i as f64 / n, 0.75, if i % 2 == 0 { 0.38 } else { 0.55 });
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter().copied(),
+                ShapeStyle::from(&colour).stroke_width(2),
+            ))
+            .map_err(plot_err)?
+            .label(name.as_str())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
+            });
+        chart
+            .draw_series(pts.iter().map(|q| Circle::new(*q, 3, colour.filled())))
+            .map_err(plot_err)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 11))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Error against wall time of every case (log–log): one line per case through its resolutions.
+fn plot_error_vs_time(records: &[Record], path: &Path) -> Result<()> {
+    let series: Vec<(String, Vec<(f64, f64)>)> = cases_of(records)
+        .into_iter()
+        .filter_map(|c| {
+            let mine: Vec<&Record> = records.iter().filter(|r| r.case == c).collect();
+            let m = headline_metric(&mine)?;
+            let pts: Vec<(f64, f64)> = mine
+                .iter()
+                .filter_map(|r| {
+                    r.metrics
+                        .get(&m)
+                        .map(|e| (r.wall_s.max(1e-4), e.max(1e-16)))
+                })
+                .collect();
+            Some((format!("{c} ({m})"), pts))
+        })
+        .collect();
+    let p = LogLog {
+        caption: "Error against wall time, every case",
+        x_desc: "wall time (s)",
+        y_desc: "relative error (the case's metric nearest its tolerance)",
+        size: (1100, 750),
+    };
+    plot_log_log(&p, &series, path)
+}
+
+/// Each relative error metric of a case against the element size (log–log).
+fn plot_convergence(case: &str, records: &[&Record], path: &Path) -> Result<()> {
+    let series: Vec<(String, Vec<(f64, f64)>)> = records[0]
+        .metrics
+        .keys()
+        .filter(|k| k.ends_with("_rel"))
+        .map(|m| {
+            let pts = records
+                .iter()
+                .filter_map(|r| {
+                    let e = *r.metrics.get(m)?;
+                    (e > 0.0 && r.element_size > 0.0).then_some((r.element_size, e))
+                })
+                .collect();
+            (m.clone(), pts)
+        })
+        .filter(|s: &(String, Vec<(f64, f64)>)| !s.1.is_empty())
+        .collect();
+    let caption = format!("{case}: error against element size");
+    let p = LogLog {
+        caption: &caption,
+        x_desc: "mean shortest edge h (m)",
+        y_desc: "relative error",
+        size: (800, 560),
+    };
+    plot_log_log(&p, &series, path)
+}
+
+/// A tick label: plain for moderate values, scientific for large or small ones.
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-2..1e4).contains(&a) {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+/// A computed curve (points) against its closed form (line).
+fn plot_curve(title: &str, c: &Curve, path: &Path) -> Result<()> {
+    let all = || c.numeric.iter().chain(&c.exact);
+    let (x0, x1) = linear(all().map(|p| p[0]));
+    let (y0, y1) = linear(all().map(|p| p[1]));
+    let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(c.x_label.as_str())
+        .y_desc(c.y_label.as_str())
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .draw()
+        .map_err(plot_err)?;
+    if !c.exact.is_empty() {
+        chart
+            .draw_series(LineSeries::new(
+                c.exact.iter().map(|p| (p[0], p[1])),
+                ShapeStyle::from(&BLACK).stroke_width(2),
+            ))
+            .map_err(plot_err)?
+            .label("closed form")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
+    }
+    let colour = RGBColor(214, 39, 40);
+    chart
+        .draw_series(
+            c.numeric
+                .iter()
+                .map(|p| Circle::new((p[0], p[1]), 3, colour.filled())),
+        )
+        .map_err(plot_err)?
+        .label("hfdem")
+        .legend(move |(x, y)| Circle::new((x + 9, y), 3, colour.filled()));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+fn fmt_metrics(m: &BTreeMap<String, f64>) -> String {
+    m.iter()
+        .map(|(k, v)| format!("{k} = {v:.3e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Observed order of each relative error between successive resolutions:
+/// log(e₀/e₁) / log(h₀/h₁), "–" where a value is round-off or the size did not change.
+pub fn observed_orders(records: &[&Record]) -> Vec<(String, Vec<String>)> {
+    if records.len() < 2 {
+        return Vec::new();
+    }
+    records[0]
+        .metrics
+        .keys()
+        .filter(|k| k.ends_with("_rel"))
+        .map(|metric| {
+            let orders = records
+                .windows(2)
+                .map(|w| {
+                    let (e0, e1) = (
+                        w[0].metrics.get(metric).copied().unwrap_or(0.0),
+                        w[1].metrics.get(metric).copied().unwrap_or(0.0),
+                    );
+                    let ratio = w[0].element_size / w[1].element_size;
+                    if e0 > 1e-9 && e1 > 1e-9 && ratio > 1.0 + 1e-9 {
+                        format!("{:.2}", (e0 / e1).ln() / ratio.ln())
+                    } else {
+                        "–".into()
+                    }
+                })
+                .collect();
+            (metric.clone(), orders)
+        })
+        .collect()
+}
+
+/// A Markdown table row of `cells` and a last "pass" cell.
+fn md_row(cells: &[String], pass: bool) -> String {
+    format!(
+        "| {} | {} |\n",
+        cells
+            .iter()
+            .map(|c| c.replace('|', "\\|"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        if pass { "yes" } else { "**NO**" }
+    )
+}
+
+/// An HTML table row of `cells` (HTML already) and a last "pass" cell.
+fn html_row(cells: &[String], pass: bool) -> String {
+    let mut row = String::from("<tr>");
+    for c in cells {
+        row.push_str(&format!("<td>{c}</td>"));
+    }
+    row.push_str(if pass {
+        "<td>yes</td></tr>\n"
+    } else {
+        "<td class=\"fail\">NO</td></tr>\n"
+    });
+    row
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Writes `report.md`, `report.html` and `plots/*.svg` into `dir`; returns the plot files.
+pub fn write(
+    cases: &[CaseInfo],
+    records: &[Record],
+    hard: &[HardRecord],
+    dir: &Path,
+) -> Result<Vec<PathBuf>> {
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots).with_context(|| format!("cannot make {}", plots.display()))?;
+    // the plots of an earlier run that this one does not draw again would be stale
+    for e in std::fs::read_dir(&plots)?.flatten() {
+        if e.path().extension().is_some_and(|x| x == "svg") {
+            std::fs::remove_file(e.path())?;
+        }
+    }
+    let mut written = Vec::new();
+    let mut md = String::from("# hfdem verification report\n\n");
+    let mut html = String::from(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>hfdem verification report</title>\n<style>body{font-family:sans-serif;max-width:1150px;margin:auto;padding:1em}table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #aaa;padding:3px 6px}img{max-width:100%}.fail{color:#b00;font-weight:bold}</style></head><body>\n<h1>hfdem verification report</h1>\n",
+    );
+    // the summary table and the speed-against-error page
+    md.push_str("| case | resolution | elements | steps | wall (s) | headline error | tolerance | pass |\n|---|---|---|---|---|---|---|---|\n");
+    html.push_str("<h2>Summary</h2>\n<table><tr><th>case</th><th>resolution</th><th>elements</th><th>steps</th><th>wall (s)</th><th>headline error</th><th>tolerance</th><th>pass</th></tr>\n");
+    for c in cases_of(records) {
+        let mine: Vec<&Record> = records.iter().filter(|r| r.case == c).collect();
+        let m = headline_metric(&mine);
+        for r in &mine {
+            let (e, t) = m.as_ref().map_or(("–".into(), "–".into()), |m| {
+                (
+                    r.metrics
+                        .get(m)
+                        .map_or("–".into(), |v| format!("{m} = {v:.2e}")),
+                    r.tolerance
+                        .get(m)
+                        .map_or("–".into(), |v| format!("{v:.1e}")),
+                )
+            });
+            let mut cells = [
+                r.case.clone(),
+                r.resolution.clone(),
+                r.elements.to_string(),
+                r.steps.to_string(),
+                format!("{:.2}", r.wall_s),
+                e,
+                t,
+            ];
+            md.push_str(&md_row(&cells, r.pass));
+            cells[0] = format!("<a href=\"#{}\">{}</a>", file_safe(&r.case), r.case);
+            html.push_str(&html_row(&cells, r.pass));
+        }
+    }
+    html.push_str("</table>\n");
+    let evt = plots.join("error_vs_time.svg");
+    plot_error_vs_time(records, &evt)?;
+    written.push(evt);
+    md.push_str("\n![error against wall time](plots/error_vs_time.svg)\n\n");
+    html.push_str("<h2>Speed against error</h2>\n<img src=\"plots/error_vs_time.svg\" alt=\"error against wall time\">\n");
+    // each case
+    for c in cases_of(records) {
+        let mine: Vec<&Record> = records.iter().filter(|r| r.case == c).collect();
+        let info = cases.iter().find(|i| i.name == c);
+        md.push_str(&format!("## {c}\n\n"));
+        html.push_str(&format!("<h2 id=\"{}\">{c}</h2>\n", file_safe(&c)));
+        if let Some(i) = info {
+            md.push_str(&format!(
+                "{}\n\nClosed form: {}\n\n",
+                i.description, i.closed_form
+            ));
+            html.push_str(&format!(
+                "<p>{}</p>\n<p><b>Closed form:</b> {}</p>\n",
+                html_escape(&i.description),
+                html_escape(&i.closed_form)
+            ));
+        }
+        md.push_str("| resolution | elements | h (m) | steps | wall (s) | threads | metrics | tolerance | pass |\n|---|---|---|---|---|---|---|---|---|\n");
+        html.push_str("<table><tr><th>resolution</th><th>elements</th><th>h (m)</th><th>steps</th><th>wall (s)</th><th>threads</th><th>metrics</th><th>tolerance</th><th>pass</th></tr>\n");
+        for r in &mine {
+            let cells = [
+                r.resolution.clone(),
+                r.elements.to_string(),
+                format!("{:.3e}", r.element_size),
+                r.steps.to_string(),
+                format!("{:.3}", r.wall_s),
+                r.threads.to_string(),
+                fmt_metrics(&r.metrics),
+                fmt_metrics(&r.tolerance),
+            ];
+            md.push_str(&md_row(&cells, r.pass));
+            html.push_str(&html_row(&cells, r.pass));
+        }
+        html.push_str("</table>\n");
+        let orders = observed_orders(&mine);
+        if !orders.is_empty() {
+            let text = orders
+                .iter()
+                .map(|(m, o)| format!("{m}: {}", o.join(", ")))
+                .collect::<Vec<_>>()
+                .join("; ");
+            md.push_str(&format!(
+                "\nObserved order (log of the error ratio over log of the element-size ratio) between successive resolutions: {text}\n"
+            ));
+            html.push_str(&format!(
+                "<p>Observed order between successive resolutions: {}</p>\n",
+                html_escape(&text)
+            ));
+        }
+        for n in info.map_or(&[][..], |i| &i.notes[..]) {
+            md.push_str(&format!("\n{n}\n"));
+            html.push_str(&format!("<p>{}</p>\n", html_escape(n)));
+        }
+        let sizes: Vec<f64> = mine.iter().map(|r| r.element_size).collect();
+        let varies = sizes.windows(2).any(|w| (w[0] / w[1] - 1.0).abs() > 1e-6);
+        if mine.len() > 1 && varies {
+            let name = format!("convergence_{}.svg", file_safe(&c));
+            let path = plots.join(&name);
+            plot_convergence(&c, &mine, &path)?;
+            written.push(path);
+            md.push_str(&format!("\n![{c} convergence](plots/{name})\n"));
+            html.push_str(&format!(
+                "<img src=\"plots/{name}\" alt=\"{c} convergence\">\n"
+            ));
+        }
+        for r in &mine {
+            for (k, curve) in r.curves.iter().enumerate() {
+                let name = format!(
+                    "solution_{}_{}_{k}.svg",
+                    file_safe(&c),
+                    file_safe(&r.resolution)
+                );
+                let path = plots.join(&name);
+                plot_curve(
+                    &format!("{c} / {}: {}", r.resolution, curve.name),
+                    curve,
+                    &path,
+                )?;
+                written.push(path);
+                md.push_str(&format!(
+                    "\n![{c} {} {}](plots/{name})\n",
+                    r.resolution, curve.name
+                ));
+                html.push_str(&format!(
+                    "<img src=\"plots/{name}\" alt=\"{c} {}\">\n",
+                    html_escape(&curve.name)
+                ));
+            }
+        }
+        md.push('\n');
+    }
+    if !hard.is_empty() {
+        md.push_str("## Hard cases (`--hard`)\n\nEach runs stably (with its invariants) or is refused or stopped with a message; a crash, a hang or a NaN without a diagnostic fails.\n\n| case | outcome | message / invariants | wall (s) | as expected |\n|---|---|---|---|---|\n");
+        html.push_str("<h2>Hard cases</h2>\n<table><tr><th>case</th><th>what</th><th>outcome</th><th>message / invariants</th><th>wall (s)</th><th>as expected</th></tr>\n");
+        for h in hard {
+            let detail = if h.message.is_empty() {
+                fmt_metrics(&h.metrics)
+            } else {
+                h.message.replace('\n', " ")
+            };
+            md.push_str(&format!(
+                "| {} | {} | {} | {:.2} | {} |\n",
+                h.case,
+                h.outcome,
+                detail.replace('|', "\\|"),
+                h.wall_s,
+                if h.pass { "yes" } else { "**NO**" }
+            ));
+            html.push_str(&format!(
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td{}>{}</td></tr>\n",
+                h.case,
+                html_escape(&h.description),
+                h.outcome,
+                html_escape(&detail),
+                h.wall_s,
+                if h.pass { "" } else { " class=\"fail\"" },
+                if h.pass { "yes" } else { "NO" }
+            ));
+        }
+        html.push_str("</table>\n");
+    }
+    html.push_str("</body></html>\n");
+    hfdem::io::write_atomic(dir.join("report.md"), md.as_bytes())?;
+    hfdem::io::write_atomic(dir.join("report.html"), html.as_bytes())?;
+    Ok(written)
+}
+
+/// One line of `history.jsonl`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct HistoryLine {
+    pub commit: String,
+    /// Seconds since the Unix epoch.
+    pub date: u64,
+    pub case: String,
+    pub resolution: String,
+    pub wall_s: f64,
+    pub metrics: BTreeMap<String, f64>,
+    pub pass: bool,
+}
+
+/// The commit of the working tree (with `-dirty` when it has changes), or `unknown`.
+pub fn commit_id(root: &Path) -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(root)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match git(&["rev-parse", "HEAD"]) {
+        Some(c) => {
+            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
+                .is_some_and(|s| !s.is_empty());
+            if dirty { format!("{c}-dirty") } else { c }
+        }
+        None => "unknown".into(),
+    }
+}
+
+/// Appends one line per record to `history.jsonl` in `dir`.
+pub fn append_history(dir: &Path, commit: &str, records: &[Record]) -> Result<()> {
+    use std::io::Write;
+    let date = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let path = dir.join("history.jsonl");
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .with_context(|| format!("cannot open {}", path.display()))?;
+    for r in records {
+        let line = HistoryLine {
+            commit: commit.to_string(),
+            date,
+            case: r.case.clone(),
+            resolution: r.resolution.clone(),
+            wall_s: r.wall_s,
+            metrics: r.metrics.clone(),
+            pass: r.pass,
+        };
+        writeln!(f, "{}", serde_json::to_string(&line)?)?;
+    }
+    Ok(())
+}
+
+/// The earlier run to compare with: a results file (a JSON array of records), a history file,
+/// or a commit (its prefix) looked up in `history` — the last line of each case and resolution.
+pub fn baseline(spec: &str, history: &Path) -> Result<Vec<HistoryLine>> {
+    let path = Path::new(spec);
+    let from_lines = |text: &str, commit: Option<&str>| -> Result<Vec<HistoryLine>> {
+        let mut last: BTreeMap<(String, String), HistoryLine> = BTreeMap::new();
+        for (i, l) in text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+        {
+            let h: HistoryLine = serde_json::from_str(l)
+                .with_context(|| format!("history line {}: not a history record", i + 1))?;
+            if commit.is_none_or(|c| h.commit.starts_with(c)) {
+                last.insert((h.case.clone(), h.resolution.clone()), h);
+            }
+        }
+        Ok(last.into_values().collect())
+    };
+    if path.is_file() {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        if text.trim_start().starts_with('[') {
+            let records: Vec<Record> = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a results file", path.display()))?;
+            return Ok(records
+                .into_iter()
+                .map(|r| HistoryLine {
+                    commit: spec.to_string(),
+                    date: 0,
+                    case: r.case,
+                    resolution: r.resolution,
+                    wall_s: r.wall_s,
+                    metrics: r.metrics,
+                    pass: r.pass,
+                })
+                .collect());
+        }
+        return from_lines(&text, None);
+    }
+    let text = std::fs::read_to_string(history).with_context(|| {
+        format!(
+            "{spec:?} is not a file, and there is no history at {} to look the commit up in",
+            history.display()
+        )
+    })?;
+    let found = from_lines(&text, Some(spec))?;
+    if found.is_empty() {
+        anyhow::bail!(
+            "no run of a commit starting with {spec:?} in {}",
+            history.display()
+        );
+    }
+    Ok(found)
+}
+
+/// What got faster, slower, more or less accurate: wall time beyond ±10 %, a relative error
+/// beyond ±5 % of itself (and above round-off, 1e-12), a pass that became a failure.
+pub fn compare(now: &[Record], before: &[HistoryLine]) -> Vec<String> {
+    let mut lines = Vec::new();
+    for r in now {
+        let Some(b) = before
+            .iter()
+            .find(|b| b.case == r.case && b.resolution == r.resolution)
+        else {
+            lines.push(format!("{}/{}: new (no earlier run)", r.case, r.resolution));
+            continue;
+        };
+        let id = format!("{}/{}", r.case, r.resolution);
+        if b.wall_s > 0.0 {
+            let ratio = r.wall_s / b.wall_s;
+            if ratio < 0.9 {
+                lines.push(format!(
+                    "{id}: faster, {:.3} s → {:.3} s (×{ratio:.2})",
+                    b.wall_s, r.wall_s
+                ));
+            } else if ratio > 1.1 {
+                lines.push(format!(
+                    "{id}: slower, {:.3} s → {:.3} s (×{ratio:.2})",
+                    b.wall_s, r.wall_s
+                ));
+            }
+        }
+        for (k, v) in r.metrics.iter().filter(|(k, _)| k.ends_with("_rel")) {
+            let Some(old) = b.metrics.get(k) else {
+                continue;
+            };
+            if old.max(*v) < 1e-12 {
+                continue;
+            }
+            let change = (v - old) / old.abs().max(1e-300);
+            if change < -0.05 {
+                lines.push(format!("{id}: more accurate, {k} {old:.3e} → {v:.3e}"));
+            } else if change > 0.05 {
+                lines.push(format!("{id}: less accurate, {k} {old:.3e} → {v:.3e}"));
+            }
+        }
+        if b.pass && !r.pass {
+            lines.push(format!("{id}: now FAILS (passed before)"));
+        } else if !b.pass && r.pass {
+            lines.push(format!("{id}: now passes (failed before)"));
+        }
+    }
+    if lines.is_empty() {
+        lines.push("no change beyond ±10 % in time or ±5 % in error".into());
+    }
+    lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(case: &str, res: &str, h: f64, wall: f64, err: f64, curves: Vec<Curve>) -> Record {
+        Record {
+            case: case.into(),
+            resolution: res.into(),
+            elements: (1.0 / h.powi(3)) as usize,
+            element_size: h,
+            joints: 0,
+            steps: 100,
+            wall_s: wall,
+            threads: 2,
+            metrics: BTreeMap::from([("pressure_l2_rel".into(), err), ("mass_rel".into(), 1e-14)]),
+            tolerance: BTreeMap::from([("pressure_l2_rel".into(), 0.05)]),
+            pass: err < 0.05,
+            curves,
+        }
+    }
+
+    fn small_results() -> (Vec<CaseInfo>, Vec<Record>) {
+        let profile = Curve {
+            name: "pressure profile at t = 1 s".into(),
+            x_label: "z (m)".into(),
+            y_label: "p (Pa)".into(),
+            numeric: (0..=10)
+                .map(|i| [i as f64 * 0.1, (i as f64 * 0.1).powi(2)])
+                .collect(),
+            exact: (0..=50)
+                .map(|i| [i as f64 * 0.02, (i as f64 * 0.02).powi(2)])
+                .collect(),
+        };
+        let records = vec![
+            record("seep", "coarse", 0.1, 0.5, 0.04, vec![]),
+            record("seep", "fine", 0.05, 2.0, 0.01, vec![profile]),
+            record("joint", "one", 0.1, 0.2, 0.002, vec![]),
+        ];
+        let cases = vec![CaseInfo {
+            name: "seep".into(),
+            description: "A column <drained> at its top.".into(),
+            closed_form: "p = p₀ erfc(z / 2√(ct))".into(),
+            notes: vec![],
+        }];
+        (cases, records)
+    }
+
+    #[test]
+    fn the_report_draws_every_plot_from_a_small_results_file() {
+        let (cases, records) = small_results();
+        // through the JSON file, as `cargo xtask report` reads it
+        let text = serde_json::to_string(&records).unwrap();
+        let records: Vec<Record> = serde_json::from_str(&text).unwrap();
+        let dir = std::env::temp_dir().join(format!("hfdem-report-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let hard = vec![HardRecord {
+            case: "dt-too-large".into(),
+            description: "Δt 3× the stable step".into(),
+            outcome: "stopped".into(),
+            message: "unstable at step 5".into(),
+            metrics: BTreeMap::new(),
+            wall_s: 0.1,
+            pass: true,
+        }];
+        let plots = write(&cases, &records, &hard, &dir).unwrap();
+        let names: Vec<String> = plots
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        // the speed-against-error page, the convergence of the case with two sizes (not of
+        // the one-resolution case), the one solution curve
+        assert_eq!(
+            names,
+            [
+                "error_vs_time.svg",
+                "convergence_seep.svg",
+                "solution_seep_fine_0.svg"
+            ]
+        );
+        let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        for (p, n) in plots.iter().zip(&names) {
+            let svg = std::fs::read_to_string(p).unwrap();
+            assert!(svg.starts_with("<svg") && svg.contains("</svg>"), "{n}");
+            assert!(html.contains(&format!("plots/{n}")) && md.contains(&format!("plots/{n}")));
+        }
+        // the convergence plot has the measured line (its legend), the curve plot both series
+        let conv = std::fs::read_to_string(&plots[1]).unwrap();
+        assert!(conv.contains("pressure_l2_rel"));
+        let sol = std::fs::read_to_string(&plots[2]).unwrap();
+        assert!(sol.contains("closed form") && sol.contains("hfdem"));
+        // descriptions are escaped for the page; the hard case is listed
+        assert!(html.contains("&lt;drained&gt;") && html.contains("dt-too-large"));
+        assert!(md.contains("| dt-too-large | stopped | unstable at step 5"));
+        // the order between the two sizes: log(4) / log(2) = 2
+        let seep: Vec<&Record> = records.iter().filter(|r| r.case == "seep").collect();
+        let orders = observed_orders(&seep);
+        assert!(
+            orders
+                .iter()
+                .any(|(m, o)| m == "pressure_l2_rel" && o == &["2.00"])
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_comparison_names_what_changed() {
+        let (_, mut now) = small_results();
+        let before: Vec<HistoryLine> = now
+            .iter()
+            .map(|r| HistoryLine {
+                commit: "abc".into(),
+                date: 0,
+                case: r.case.clone(),
+                resolution: r.resolution.clone(),
+                wall_s: r.wall_s,
+                metrics: r.metrics.clone(),
+                pass: r.pass,
+            })
+            .collect();
+        assert_eq!(
+            compare(&now, &before),
+            ["no change beyond ±10 % in time or ±5 % in error"]
+        );
+        now[0].wall_s = 0.25; // faster
+        now[1].metrics.insert("pressure_l2_rel".into(), 0.02); // less accurate
+        now[2].pass = false;
+        let lines = compare(&now, &before);
+        assert!(
+            lines.iter().any(|l| l.starts_with("seep/coarse: faster")),
+            "{lines:?}"
+        );
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.starts_with("seep/fine: less accurate, pressure_l2_rel"))
+        );
+        assert!(
+            lines
+                .iter()
+                .any(|l| l == "joint/one: now FAILS (passed before)")
+        );
+        // the round-off-level metric is left out
+        assert!(!lines.iter().any(|l| l.contains("mass_rel")));
+    }
+
+    #[test]
+    fn a_baseline_is_found_by_commit_in_the_history_or_read_from_a_results_file() {
+        let dir = std::env::temp_dir().join(format!("hfdem-history-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (_, records) = small_results();
+        append_history(&dir, "1111aaaa", &records).unwrap();
+        let mut later = records.clone();
+        later[0].wall_s = 9.0;
+        append_history(&dir, "2222bbbb", &later).unwrap();
+        let h = dir.join("history.jsonl");
+        let b = baseline("1111", &h).unwrap();
+        assert_eq!(b.len(), 3);
+        assert!(b.iter().all(|l| l.commit == "1111aaaa"));
+        assert_eq!(
+            b.iter().find(|l| l.resolution == "coarse").unwrap().wall_s,
+            0.5
+        );
+        // the whole history: the last run of each case
+        let b = baseline(h.to_str().unwrap(), &h).unwrap();
+        assert_eq!(
+            b.iter().find(|l| l.resolution == "coarse").unwrap().wall_s,
+            9.0
+        );
+        // a results file
+        let f = dir.join("old.json");
+        std::fs::write(&f, serde_json::to_string(&records).unwrap()).unwrap();
+        assert_eq!(baseline(f.to_str().unwrap(), &h).unwrap().len(), 3);
+        let e = baseline("9999", &h).unwrap_err().to_string();
+        assert!(
+            e.contains("no run of a commit starting with \"9999\""),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
