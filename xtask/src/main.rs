@@ -300,6 +300,12 @@ fn verify(args: &[String]) -> Result<()> {
         }
         return Ok(());
     }
+    // the run to compare with, looked up before the cases run (a wrong name fails at once)
+    let history = out.join("history.jsonl");
+    let baseline = against
+        .as_deref()
+        .map(|spec| report::baseline(spec, &history))
+        .transpose()?;
     let dir = root().join("cases").join("verification");
     let files = ron_files(&dir)?;
     let mut records = Vec::new();
@@ -390,11 +396,6 @@ fn verify(args: &[String]) -> Result<()> {
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default();
     let plots = report::write(&infos, &records, &hard_records, &out)?;
-    let history = out.join("history.jsonl");
-    let baseline = against
-        .as_deref()
-        .map(|spec| report::baseline(spec, &history))
-        .transpose()?;
     report::append_history(&out, &report::commit_id(&root()), &records)?;
     if let (Some(spec), Some(before)) = (&against, &baseline) {
         println!("compared with {spec}:");

@@ -703,7 +703,7 @@ pub fn baseline(spec: &str, history: &Path) -> Result<Vec<HistoryLine>> {
     Ok(found)
 }
 
-/// What got faster, slower, more or less accurate: wall time beyond ±10 %, a relative error
+/// What got faster, slower, more or less accurate: wall time beyond ±10 % (and 10 ms), a relative error
 /// beyond ±5 % of itself (and above round-off, 1e-12), a pass that became a failure.
 pub fn compare(now: &[Record], before: &[HistoryLine]) -> Vec<String> {
     let mut lines = Vec::new();
@@ -716,7 +716,8 @@ pub fn compare(now: &[Record], before: &[HistoryLine]) -> Vec<String> {
             continue;
         };
         let id = format!("{}/{}", r.case, r.resolution);
-        if b.wall_s > 0.0 {
+        // (a change of less than 10 ms is noise on this machine, whatever its ratio)
+        if b.wall_s > 0.0 && (r.wall_s - b.wall_s).abs() >= 0.01 {
             let ratio = r.wall_s / b.wall_s;
             if ratio < 0.9 {
                 lines.push(format!(
@@ -881,6 +882,7 @@ mod tests {
             ["no change beyond ±10 % in time or ±5 % in error"]
         );
         now[0].wall_s = 0.25; // faster
+        now[2].wall_s = 0.21; // 10 % slower, but by less than 10 ms: noise
         now[1].metrics.insert("pressure_l2_rel".into(), 0.02); // less accurate
         now[2].pass = false;
         let lines = compare(&now, &before);
