@@ -7,7 +7,7 @@
 //! wall time, elements, steps, threads, and the solution curves), `cases.json`, the report
 //! (`report.md`, `report.html`, `plots/*.svg`; see `report.rs`), appends to `history.jsonl`, and
 //! exits non-zero when a case misses its tolerance. Tolerances live in the case files, not here.
-//! `--hard` runs the hard cases of `cases/hard/` instead (`hard.rs`).
+//! `--hard` runs the hard cases of `cases/hard/` too (`hard.rs`), into the same report.
 
 mod bench;
 mod hard;
@@ -273,33 +273,15 @@ fn verify(args: &[String]) -> Result<()> {
     }
     let out = root().join("target").join("verify");
     std::fs::create_dir_all(&out)?;
-    if hard {
-        let records = hard::run(&root(), only.as_deref(), &out)?;
-        // redraw the report with the last verification results, if any
-        let read = |f: &str| std::fs::read_to_string(out.join(f)).ok();
-        let results: Vec<Record> = read("results.json")
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .unwrap_or_default();
-        let infos: Vec<CaseInfo> = read("cases.json")
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .unwrap_or_default();
-        report::write(&infos, &results, &records, &out)?;
-        let failed: Vec<&str> = records
-            .iter()
-            .filter(|r| !r.pass)
-            .map(|r| r.case.as_str())
-            .collect();
-        println!(
-            "hard: {} as expected, {} not; report: {}",
-            records.len() - failed.len(),
-            failed.len(),
-            out.join("report.md").display()
-        );
-        if !failed.is_empty() {
-            bail!("hard cases not as expected: {}", failed.join(", "));
-        }
-        return Ok(());
-    }
+    // `--hard --case NAME` with NAME a hard case runs that one alone
+    let hard_only = hard
+        && only.as_ref().is_some_and(|o| {
+            root()
+                .join("cases")
+                .join("hard")
+                .join(format!("{o}.ron"))
+                .is_file()
+        });
     // the run to compare with, looked up before the cases run (a wrong name fails at once)
     let history = out.join("history.jsonl");
     let baseline = against
@@ -313,7 +295,7 @@ fn verify(args: &[String]) -> Result<()> {
     let mut found = false;
     for file in &files {
         let name = stem(file);
-        if only.as_ref().is_some_and(|o| *o != name) {
+        if hard_only || only.as_ref().is_some_and(|o| *o != name) {
             continue;
         }
         found = true;
@@ -375,11 +357,16 @@ fn verify(args: &[String]) -> Result<()> {
         }
         infos.push(info);
     }
-    if !found {
+    if !found && !hard_only {
         bail!(
-            "no verification case named {:?} in {}",
+            "no verification case named {:?} in {}{}",
             only.unwrap_or_default(),
-            dir.display()
+            dir.display(),
+            if hard {
+                " nor a hard case in cases/hard"
+            } else {
+                ""
+            }
         );
     }
     let json_path = json.unwrap_or_else(|| out.join("results.json"));
@@ -391,10 +378,16 @@ fn verify(args: &[String]) -> Result<()> {
         out.join("cases.json"),
         serde_json::to_string_pretty(&infos)?.as_bytes(),
     )?;
-    let hard_records: Vec<HardRecord> = std::fs::read_to_string(out.join("hard.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
+    // the hard cases of this run, or those of the last run that had them
+    let hard_records: Vec<HardRecord> = if hard {
+        let only_hard = if hard_only { only.as_deref() } else { None };
+        hard::run(&root(), only_hard, &out)?
+    } else {
+        std::fs::read_to_string(out.join("hard.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_default()
+    };
     let plots = report::write(&infos, &records, &hard_records, &out)?;
     report::append_history(&out, &report::commit_id(&root()), &records)?;
     if let (Some(spec), Some(before)) = (&against, &baseline) {
@@ -417,8 +410,30 @@ fn verify(args: &[String]) -> Result<()> {
     );
     let passed = records.len() - failed.len();
     println!("verify: {passed} passed, {} failed", failed.len());
+    let mut problems = Vec::new();
     if !failed.is_empty() {
-        bail!("cases missed their tolerance: {}", failed.join(", "));
+        problems.push(format!(
+            "cases missed their tolerance: {}",
+            failed.join(", ")
+        ));
+    }
+    if hard {
+        let odd: Vec<&str> = hard_records
+            .iter()
+            .filter(|r| !r.pass)
+            .map(|r| r.case.as_str())
+            .collect();
+        println!(
+            "hard: {} as expected, {} not",
+            hard_records.len() - odd.len(),
+            odd.len()
+        );
+        if !odd.is_empty() {
+            problems.push(format!("hard cases not as expected: {}", odd.join(", ")));
+        }
+    }
+    if !problems.is_empty() {
+        bail!("{}", problems.join("; "));
     }
     Ok(())
 }
@@ -1127,8 +1142,16 @@ fn joint_check(
             };
             let mut seen = 0;
             let mut cracked_at = None;
-            for _ in 0..steps {
+            // the Hondros centre stress of the load applied so far, against time
+            let every = (steps / 300).max(1);
+            let mut load = Vec::new();
+            for s in 0..steps {
                 model.step();
+                if s % every == 0 {
+                    let p = p_max * (model.time() / ramp).min(1.0);
+                    let sc = hfdem::analytic::hondros_centre_stress(p, half_angle.to_radians());
+                    load.push([model.time(), sc]);
+                }
                 let events: Vec<usize> = model.joints.as_ref().map_or(Vec::new(), |s| {
                     s.events[seen..].iter().map(|e| e.joint as usize).collect()
                 });
@@ -1145,6 +1168,14 @@ fn joint_check(
                 .law
                 .tensile_strength
                 .0;
+            let t_end = load.last().map_or(0.0, |p| p[0]);
+            curves.push(Curve {
+                name: "centre stress of the applied load until the splitting crack, against the tensile strength".into(),
+                x_label: "t (s)".into(),
+                y_label: "Hondros centre tension (Pa)".into(),
+                numeric: load,
+                exact: vec![[0.0, ft], [t_end, ft]],
+            });
             match cracked_at {
                 Some(t) => {
                     let p = p_max * (t / ramp).min(1.0);
@@ -1396,9 +1427,19 @@ fn joint_check(
             let (lo, hi) = model.mesh.bounding_box();
             let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
             let mut peak: f64 = 0.0;
-            for _ in 0..steps {
+            let every = (steps / 400).max(1);
+            let mut reaction = Vec::new();
+            for s in 0..steps {
                 model.step();
-                peak = peak.max(model.integrator.reactions[c][2] / area);
+                let r = model.integrator.reactions[c][2] / area;
+                peak = peak.max(r);
+                if s % every == 0 {
+                    let top_nodes = &model.integrator.constraints[c].nodes;
+                    let uz = top_nodes
+                        .first()
+                        .map_or(0.0, |&i| model.state.displacement(i as usize)[2]);
+                    reaction.push([uz, r]);
+                }
             }
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let ft = scene
@@ -1408,6 +1449,14 @@ fn joint_check(
                 .law
                 .tensile_strength
                 .0;
+            let u_end = reaction.last().map_or(0.0, |p| p[0]);
+            curves.push(Curve {
+                name: "reaction stress of the pulled bar against the tensile strength".into(),
+                x_label: "top displacement (m)".into(),
+                y_label: "reaction / area (Pa)".into(),
+                numeric: reaction,
+                exact: vec![[0.0, ft], [u_end, ft]],
+            });
             metrics.insert("peak_rel".into(), (peak - ft).abs() / ft);
             // one crack leaves two fragments; none (1) or more (3, …) both count as a miss
             let pieces = fragments(model);
