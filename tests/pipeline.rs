@@ -4,6 +4,9 @@
 mod support;
 use std::path::{Path, PathBuf};
 
+/// The elastic block under a top pressure (the first default scene).
+const BLOCK_SCENE: &str = include_str!("../cases/demos/block-pressure.ron");
+
 use hfdem::run::{RunError, RunOptions, run_scene_text};
 
 fn temp(name: &str) -> PathBuf {
@@ -46,11 +49,11 @@ fn b64_len(s: &str) -> usize {
 }
 
 #[test]
-fn default_scene_writes_a_pvd_of_whole_vtu_files() {
+fn the_elastic_block_writes_a_pvd_of_whole_vtu_files() {
     let out = temp("default");
     let summary = run_scene_text(
-        hfdem::DEFAULT_SCENE,
-        Path::new("default.ron"),
+        BLOCK_SCENE,
+        Path::new("block-pressure.ron"),
         &RunOptions {
             output_dir: Some(out.clone()),
             quiet: true,
@@ -436,4 +439,25 @@ fn a_non_manifold_fracture_surface_is_refused() {
             && e.contains("4 of its triangles share the edge"),
         "{e}"
     );
+}
+
+#[test]
+fn a_pre_existing_fracture_where_there_are_no_joints_is_refused() {
+    // joints only on the layer interface z = 0; a vertical disc at x = 0.25 meets none of them
+    let text = "Scene(\n    mesh: Box(min: (-0.5, -0.5, -0.5), max: (0.5, 0.5, 0.5), cells: (4, 4, 4), layer: Layer(axis: \"z\", at: 0.0, below: \"lower\", above: \"upper\")),\n    materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],\n    joints: Joints(interfaces: true,\n        law: JointLaw(penalty: 2e11, tensile_strength: 3e6, cohesion: 6e6, friction: 35, g_i: 50, g_ii: 250, residual_friction: 30),\n        pre_existing: [\n            Disc(center: (0, 0, 0), normal: (0, 0, 1), radius: 0.2, aperture: 1e-5),\n            Disc(center: (0.25, 0, 0), normal: (1, 0, 0), radius: 0.2, aperture: 1e-5),\n        ]),\n    time: Time(steps: 5),\n)\n";
+    let dir = temp("pre-nowhere");
+    let e = err_of(text, &dir.join("pre.ron"));
+    assert!(
+        e.contains("pre.ron")
+            && e.contains("pre-existing fracture 2")
+            && e.contains("(0.25, 0, 0)")
+            && e.contains("lies on no joint face"),
+        "{e}"
+    );
+    // the one on the interface alone is fine
+    let one = text.replace(
+        "            Disc(center: (0.25, 0, 0), normal: (1, 0, 0), radius: 0.2, aperture: 1e-5),\n",
+        "",
+    );
+    hfdem::run::prepare(&one, &dir.join("pre.ron")).expect("the interface disc has joints");
 }

@@ -72,6 +72,8 @@ pub enum CouplingError {
     Porous(#[from] hfdem_porous::PorousError),
     #[error("{0}")]
     Boundary(String),
+    #[error("{0}")]
+    PreExisting(String),
 }
 
 /// A pre-existing fracture: joints born broken, with an initial hydraulic aperture (m).
@@ -95,6 +97,31 @@ pub enum PreExisting {
     },
     /// The joints on a named surface of the mesh (index into `TetMesh::surfaces`).
     Surface { surface: u32, aperture: f64 },
+}
+
+impl PreExisting {
+    /// One line naming it, for messages.
+    pub fn describe(&self) -> String {
+        match self {
+            PreExisting::Disc {
+                center,
+                normal,
+                radius,
+                ..
+            } => format!(
+                "a disc of radius {radius} m at ({}, {}, {}) with normal ({}, {}, {})",
+                center[0], center[1], center[2], normal[0], normal[1], normal[2]
+            ),
+            PreExisting::Polygon { corners, .. } => {
+                format!(
+                    "a polygon of {} corners from {:?}",
+                    corners.len(),
+                    corners[0]
+                )
+            }
+            PreExisting::Surface { surface, .. } => format!("mesh surface {surface}"),
+        }
+    }
 }
 
 /// What the joint module needs.
@@ -444,7 +471,7 @@ impl Model {
                     .collect();
                 let n = list.len();
                 let mut set = JointSet::new(list, vec![jc.law], vec![0; n])?;
-                for pre in &jc.pre_existing {
+                for (k, pre) in jc.pre_existing.iter().enumerate() {
                     let (ids, aperture) = match pre {
                         PreExisting::Disc {
                             center,
@@ -465,6 +492,17 @@ impl Model {
                             (fdem.joints_on_surface(&mesh, *surface), *aperture)
                         }
                     };
+                    if ids.is_empty() {
+                        // asked for and silently absent would be worse than refused
+                        return Err(CouplingError::PreExisting(format!(
+                            "pre-existing fracture {} ({}) lies on no joint face: joints exist only \
+                             on the faces of fracturable regions and, with `interfaces`, between \
+                             regions; make a region it crosses fracturable, or mesh a layer or a \
+                             surface where it lies",
+                            k + 1,
+                            pre.describe()
+                        )));
+                    }
                     for j in ids {
                         set.set_pre_existing(j, aperture);
                     }
