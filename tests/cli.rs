@@ -21,12 +21,22 @@ fn hfdem(args: &[&str]) -> (bool, String) {
 fn check_prints_size_modules_and_stable_step() {
     let (ok, text) = hfdem(&["check"]);
     assert!(ok, "{text}");
+    // the default scene: the fully jointed block (every tetrahedron its own four nodes)
     assert!(
-        text.contains("model:       1331 nodes, 6000 tetrahedra, 0 joints"),
+        text.contains(
+            "model:       73728 nodes, 18432 tetrahedra, 35584 joints (144 pre-existing)"
+        ),
         "{text}"
     );
-    assert!(text.contains("modules:     mechanics"), "{text}");
-    assert!(text.contains("stable Δt:"), "{text}");
+    assert!(
+        text.contains("modules:     mechanics, joints, seepage, fracture-flow"),
+        "{text}"
+    );
+    assert!(
+        text.contains("stable Δt:") && text.contains("mass scaling:"),
+        "{text}"
+    );
+    assert!(text.contains("leak-off Exchange"), "{text}");
 }
 
 #[test]

@@ -2,6 +2,9 @@
 
 use std::path::Path;
 
+/// The elastic block under a top pressure (the first default scene).
+const BLOCK_SCENE: &str = include_str!("../cases/demos/block-pressure.ron");
+
 use hfdem::run::{RunOptions, prepare, run_scene_text};
 
 const LAW: &str = "JointLaw(penalty: 200e9, tensile_strength: 5e6, cohesion: 10e6, friction: 30, g_i: 100, g_ii: 500, residual_friction: 25)";
@@ -20,7 +23,7 @@ fn max_displacement(model: &hfdem::coupling::Model) -> f64 {
 
 #[test]
 fn elastic_scene_builds_no_joints() {
-    let (_, model) = prepare(hfdem::DEFAULT_SCENE, Path::new("default.ron")).unwrap();
+    let (_, model) = prepare(BLOCK_SCENE, Path::new("block-pressure.ron")).unwrap();
     assert_eq!(model.modules(), &["mechanics"]);
     assert!(model.joints.is_none() && model.fdem.is_none());
     assert_eq!(model.state.len(), model.mesh.vertices.len());
@@ -281,4 +284,30 @@ fn pre_existing_disc_and_polygon_on_a_graded_box() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("needs at least 3 corners"), "{e}");
+}
+
+#[test]
+fn the_default_scene_is_a_hydraulic_fracturing_run_with_leak_off_and_a_natural_fracture() {
+    // what `hfdem run` runs with no argument (DESIGN §1; the run itself, 45 s, is in .ci/run)
+    let (built, model) = prepare(hfdem::DEFAULT_SCENE, Path::new("default.ron")).unwrap();
+    assert_eq!(
+        model.modules(),
+        &["mechanics", "joints", "seepage", "fracture-flow"]
+    );
+    let f = model.fracture.as_ref().unwrap();
+    assert!(
+        matches!(f.config.leak_off, hfdem::coupling::LeakOff::Exchange(l) if l > 0.0),
+        "matrix leak-off"
+    );
+    let joints = model.joints.as_ref().unwrap();
+    // the flaw (z = 0) and the natural fracture (x = 0.25) are both in, born broken
+    let broken: Vec<[f64; 3]> = (0..joints.len())
+        .filter(|&j| joints.broken[j])
+        .map(|j| hfdem::joint::kinematics(&joints.joints[j], &model.state.reference).2)
+        .collect();
+    assert!(broken.iter().any(|c| c[2].abs() < 1e-9 && c[0].abs() < 0.1));
+    assert!(broken.iter().any(|c| (c[0] - 0.25).abs() < 1e-9));
+    // it finishes in under two minutes on 2 cores: ≈ 5 000 steps of 18 432 tetrahedra
+    let steps = hfdem::run::planned_steps(&built, model.dt());
+    assert!(steps < 6000 && model.tets.len() < 20_000, "{steps} steps");
 }
