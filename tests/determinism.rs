@@ -1,6 +1,7 @@
-//! Results do not depend on the thread count: a fully jointed block pulled until joints break, and
-//! the fracture-injection demo (joints, fracture flow, pressure on the crack faces), stepped in a
-//! pool of one thread and in one of two, end bitwise equal (positions, velocities, damage).
+//! Results do not depend on the thread count: a fully jointed block pulled until joints break, the
+//! fracture-injection demo (joints, fracture flow, pressure on the crack faces) and two blocks in
+//! frictional contact (the parallel narrow phase), stepped in a pool of one thread and in one of
+//! two, end bitwise equal (positions, velocities, damage, fracture pressure).
 
 use std::path::Path;
 
@@ -62,5 +63,30 @@ fn the_fracture_injection_demo_is_bitwise_the_same_on_one_and_two_threads() {
     let text = std::fs::read_to_string(file).expect("demo");
     let one = run(&text, 200, 1);
     let two = run(&text, 200, 2);
+    same(&one, &two);
+}
+
+#[test]
+fn two_blocks_in_frictional_contact_are_bitwise_the_same_on_one_and_two_threads() {
+    // ~2 700 candidate surface nodes: the narrow phase runs in parallel above 2 048
+    let text = "Scene(
+        mesh: Boxes([
+            Box(name: \"left\", min: (0, 0, 0), max: (0.1, 0.1, 0.1), cells: (14, 14, 14)),
+            Box(name: \"right\", min: (0.1001, 0.003, 0.002), max: (0.2001, 0.103, 0.102), cells: (14, 14, 14)),
+        ]),
+        materials: [Material(region: \"*\", density: 2500, young: 10e9, poisson: 0.25)],
+        contact: Contact(penalty: 1e12, friction: 30),
+        initial_velocity: [InitialVelocity(region: \"left\", value: (2, 0.5, 0))],
+        time: Time(steps: 10),
+    )";
+    let one = run(text, 400, 1);
+    let two = run(text, 400, 2);
+    let c = one.contact.as_ref().unwrap();
+    assert!(c.stats.nodes > 2048, "{} surface nodes", c.stats.nodes);
+    // the right block was hit: it moves
+    let hit = (0..one.state.len())
+        .filter(|&i| one.state.reference[i][0] > 0.1001)
+        .any(|i| one.state.velocity[i][0] > 0.1);
+    assert!(hit, "the blocks met");
     same(&one, &two);
 }

@@ -16,7 +16,9 @@
 //! with the weights of the closest point, so momentum is conserved exactly. An optional normal
 //! dashpot (a fraction of critical, never pulling). Coulomb friction: a tangential penalty spring
 //! of the same stiffness on the relative tangential displacement, capped at μ F_n, its force kept
-//! per node in contact (slip history).
+//! per node in contact (slip history). The narrow phase tests the candidate nodes in parallel
+//! (rayon, above 2 048 of them) and adds their forces in node order: the same bits on any number of
+//! threads.
 //!
 //! Three faults found by the incline and stack cases, and their cures: a tetrahedron touching
 //! the surface only at a vertex was no candidate, so a node pressed in just there lost its
@@ -40,8 +42,6 @@
 //! joint or the continuum holds them.
 //!
 //! Main types: [`ContactSet`], [`ContactParams`], [`ContactStats`].
-
-use std::collections::HashMap;
 
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Vector;
@@ -143,15 +143,42 @@ pub struct ContactSet {
     pairs: Vec<(u32, u32)>,
     /// Positions of the candidate nodes and of all nodes at the last rebuild.
     at_rebuild: Vec<[f64; 3]>,
-    /// Of each node in contact ((node, 0)): its tangential force (N) and the area it presses
-    /// with (m², fixed when the contact began).
-    history: HashMap<(u32, u32), ([f64; 3], f64)>,
+    /// Per node: its tangential force (N) and the area it presses with (m², fixed when the
+    /// contact began; 0: not in contact), and the pass that last wrote it.
+    history: Vec<([f64; 3], f64)>,
+    written: Vec<u64>,
+    /// The nodes with a history, and the number of passes so far.
+    in_contact: Vec<u32>,
+    passes: u64,
+    /// Where each candidate node's pairs start in `pairs` (one more entry than nodes).
+    #[serde(default)]
+    group_start: Vec<u32>,
+    /// The contacts found by the last pass (a buffer kept between steps).
+    #[serde(skip)]
+    hits: Vec<Option<Hit>>,
     pub stats: ContactStats,
-    /// The nodes in contact in the last pass (a buffer kept between steps).
-    seen: Vec<(u32, u32)>,
 }
 
 type V3 = [f64; 3];
+
+/// One node in contact: the node, the triangle it meets (nodes and the closest point's weights),
+/// the force on the node (N; the triangle takes −w f), its tangential part and pressing area (the
+/// history), and the depth and spring stiffness for the statistics.
+#[derive(Clone, Copy, Debug)]
+struct Hit {
+    node: u32,
+    tri: [u32; 3],
+    w: [f64; 3],
+    f: V3,
+    ft: V3,
+    area: f64,
+    depth: f64,
+    k_node: f64,
+}
+
+/// Below this many candidate nodes the narrow phase runs on one thread (the pool's start-up
+/// costs more than it saves).
+const PARALLEL_NODES: usize = 2048;
 
 /// The nearest surface triangle of a node: distance, closest point, tetrahedron, the triangle's
 /// local vertices and the point's weights on them.
@@ -264,6 +291,7 @@ impl ContactSet {
         node_vertex: Vec<u32>,
     ) -> Result<ContactSet, ContactError> {
         params.validate()?;
+        let n_nodes = node_vertex.len();
         Ok(ContactSet {
             params,
             tets,
@@ -276,9 +304,13 @@ impl ContactSet {
             share: Vec::new(),
             pairs: Vec::new(),
             at_rebuild: Vec::new(),
-            history: HashMap::new(),
+            history: vec![([0.0; 3], 0.0); n_nodes],
+            written: vec![0; n_nodes],
+            in_contact: Vec::new(),
+            passes: 0,
+            group_start: Vec::new(),
+            hits: Vec::new(),
             stats: ContactStats::default(),
-            seen: Vec::new(),
         })
     }
 
@@ -392,6 +424,13 @@ impl ContactSet {
             }
         }
         self.pairs.sort_unstable();
+        self.group_start = vec![0; self.cand_nodes.len() + 1];
+        for &(k, _) in &self.pairs {
+            self.group_start[k as usize + 1] += 1;
+        }
+        for k in 0..self.cand_nodes.len() {
+            self.group_start[k + 1] += self.group_start[k];
+        }
         self.at_rebuild = x.to_vec();
         self.stats.rebuilds += 1;
         self.stats.pairs = self.pairs.len();
@@ -413,7 +452,9 @@ impl ContactSet {
     }
 
     /// Adds the contact forces at positions `x` (velocities `v`, step `dt` for the tangential
-    /// slip increment) to `force`. Returns the number of pairs in contact.
+    /// slip increment) to `force`. Returns the number of pairs in contact. The nodes are tested
+    /// in parallel (each reads only the positions, velocities and its own history) and their
+    /// forces added in node order, so the result is the same on any number of threads.
     pub fn add_forces(
         &mut self,
         x: &[V3],
@@ -422,152 +463,185 @@ impl ContactSet {
         dt: f64,
         force: &mut [V3],
     ) -> usize {
-        let kn = self.params.penalty;
-        let mu = self.params.friction;
-        let mut active = 0;
-        let mut max_depth: f64 = 0.0;
-        let mut overlap = 0.0;
-        let mut contact_area = 0.0;
-        let mut pot = 0.0;
-        let mut seen = std::mem::take(&mut self.seen);
-        seen.clear();
-        let mut start = 0;
-        while start < self.pairs.len() {
-            // the pairs of one node (the list is sorted by node)
-            let k = self.pairs[start].0;
-            let mut end = start;
-            while end < self.pairs.len() && self.pairs[end].0 == k {
-                end += 1;
+        use rayon::prelude::*;
+        let mut hits = std::mem::take(&mut self.hits);
+        let nodes = self.cand_nodes.len();
+        if self.group_start.len() != nodes + 1 {
+            // a set restored from an older checkpoint: the groups from the sorted pairs
+            self.group_start = vec![0; nodes + 1];
+            for &(k, _) in &self.pairs {
+                self.group_start[k as usize + 1] += 1;
             }
-            let group = &self.pairs[start..end];
-            start = end;
-            let n = self.cand_nodes[k as usize];
-            let p = x[n as usize];
-            // inside some nearby tetrahedron of another body? (with a round-off tolerance: a node
-            // on an edge or a face of the other mesh, as on matching meshes, is inside; missing it
-            // would let it in unopposed and kick it out later, pumping energy)
-            let inside = group.iter().any(|&(_, t)| {
-                let xt = self.tets[t as usize].map(|i| x[i as usize]);
-                barycentric(xt, p).is_some_and(|l| l.iter().all(|&v| v >= -INSIDE_TOL))
-            });
-            if !inside {
-                continue;
+            for k in 0..nodes {
+                self.group_start[k + 1] += self.group_start[k];
             }
-            // the depth: the distance to the nearest surface triangle of the nearby tetrahedra
-            // (the closest point on a polyhedral surface moves continuously, so the potential
-            // ¼ k_n A d² is continuous and its forces conserve energy)
-            let mut best: Option<Nearest> = None;
-            let mut best_behind = false;
-            for &(_, t) in group {
-                let tet = self.tets[t as usize];
-                for i in 0..4 {
-                    if !self.surface_face[t as usize][i] {
-                        continue;
-                    }
-                    let local = [(i + 1) % 4, (i + 2) % 4, (i + 3) % 4];
-                    let tri = local.map(|j| x[tet[j] as usize]);
-                    let (q, w) = closest_on_triangle(p, tri);
-                    let d = sub(p, q);
-                    let dist = dot(d, d).sqrt();
-                    let nt = outward_normal(tri, x[tet[i] as usize]);
-                    // behind the triangle's plane: the way out has a part along its outward
-                    // normal (also when q lies on an edge or a vertex it shares)
-                    let behind = dot(sub(q, p), nt) > 0.0;
-                    if best.is_none_or(|b| dist < b.0) {
-                        best = Some((dist, q, t, local, w));
-                        best_behind = behind;
-                    }
-                }
-            }
-            // in front of the nearest triangle: a gap admitted by the round-off tolerance of
-            // the inside test, not an overlap (a force would pull the bodies together)
-            if !best_behind {
-                continue;
-            }
-            let Some((depth, q, t, local, w)) = best else {
-                continue;
-            };
-            if depth <= 0.0 || depth > self.params.buffer {
-                continue;
-            }
-            let tet = self.tets[t as usize];
-            let out = sub(q, p).map(|c| c / depth); // towards the surface: the way out
-            // two passes (each surface's nodes against the other's tetrahedra): each carries half
-            // the stiffness, so that face-to-face contact has the stated k_n
-            let key = (n, 0);
-            let held = self.history.get(&key).copied();
-            let area = match held {
-                Some((_, a)) => a,
-                None => {
-                    let tri = local.map(|j| x[tet[j] as usize]);
-                    let nt = outward_normal(tri, x[tet[(local[0] + 3) % 4] as usize]);
-                    self.pressing_area(k as usize, nt)
-                }
-            };
-            let k_node = 0.5 * kn * area;
-            let vp = v[n as usize];
-            let mut vb = [0.0; 3];
-            for a in 0..3 {
-                for c in 0..3 {
-                    vb[c] += w[a] * v[tet[local[a]] as usize][c];
-                }
-            }
-            let rel = sub(vp, vb);
-            let rn = dot(rel, out);
-            // the normal force: the spring and a dashpot on the approach speed (−rn), never a pull.
-            // The dashpot's critical value is that of the spring between the node and the
-            // point of the triangle (reduced mass m m_q / (m + m_q), m_q the weighted mass of the
-            // triangle's nodes): no larger than either side can take in an explicit step.
-            let m_q: f64 = (0..3).map(|a| w[a] * mass[tet[local[a]] as usize]).sum();
-            let m_n = mass[n as usize];
-            let m_red = if m_n + m_q > 0.0 {
-                m_n * m_q / (m_n + m_q)
-            } else {
-                0.0
-            };
-            let c_node = 2.0 * self.params.normal_damping * (k_node * m_red).sqrt();
-            let fn_mag = (k_node * depth - c_node * rn).max(0.0);
-            // friction: tangential relative displacement increment
-            let du: V3 = std::array::from_fn(|c| (rel[c] - rn * out[c]) * dt);
-            // keyed by the node (one contact each): a node that passes from one tetrahedron of
-            // the other body into the next keeps its friction and its area
-            let old = held.map_or([0.0; 3], |h| h.0);
-            let on = dot(old, out);
-            let mut ft: V3 = std::array::from_fn(|c| old[c] - on * out[c] - k_node * du[c]);
-            let ftm = dot(ft, ft).sqrt();
-            let cap = mu * fn_mag;
-            if ftm > cap {
-                ft = ft.map(|c| if ftm > 0.0 { c * cap / ftm } else { 0.0 });
-            }
-            seen.push(key);
-            self.history.insert(key, (ft, area));
-            let f: V3 = std::array::from_fn(|c| fn_mag * out[c] + ft[c]);
+        }
+        if nodes >= PARALLEL_NODES {
+            (0..nodes)
+                .into_par_iter()
+                .map(|k| self.hit(k, x, v, mass, dt))
+                .collect_into_vec(&mut hits);
+        } else {
+            hits.clear();
+            hits.extend((0..nodes).map(|k| self.hit(k, x, v, mass, dt)));
+        }
+        self.passes += 1;
+        let pass = self.passes;
+        let (mut active, mut max_depth, mut overlap, mut contact_area, mut pot) =
+            (0, 0.0f64, 0.0, 0.0, 0.0);
+        let mut now_in = std::mem::take(&mut self.in_contact);
+        for h in hits.iter().flatten() {
+            let n = h.node as usize;
             for c in 0..3 {
-                force[n as usize][c] += f[c];
+                force[n][c] += h.f[c];
             }
             for a in 0..3 {
                 for c in 0..3 {
-                    force[tet[local[a]] as usize][c] -= w[a] * f[c];
+                    force[h.tri[a] as usize][c] -= h.w[a] * h.f[c];
                 }
             }
+            if self.history[n].1 == 0.0 {
+                now_in.push(h.node);
+            }
+            self.history[n] = (h.ft, h.area);
+            self.written[n] = pass;
             active += 1;
-            max_depth = max_depth.max(depth);
-            overlap += area * depth;
-            pot += 0.5 * k_node * depth * depth;
-            contact_area += area;
+            max_depth = max_depth.max(h.depth);
+            overlap += h.area * h.depth;
+            pot += 0.5 * h.k_node * h.depth * h.depth;
+            contact_area += h.area;
         }
-        // pairs out of contact forget their friction
-        if self.history.len() > seen.len() {
-            seen.sort_unstable();
-            self.history.retain(|k, _| seen.binary_search(k).is_ok());
-        }
-        self.seen = seen;
+        // nodes out of contact forget their friction and their area
+        now_in.retain(|&n| {
+            let kept = self.written[n as usize] == pass;
+            if !kept {
+                self.history[n as usize] = ([0.0; 3], 0.0);
+            }
+            kept
+        });
+        self.in_contact = now_in;
+        self.hits = hits;
         self.stats.active = active;
         self.stats.max_depth = max_depth;
         self.stats.overlap_volume = overlap;
         self.stats.active_area = contact_area;
         self.stats.potential = pot;
         active
+    }
+
+    /// The contact of candidate node `k` at positions `x`, if it is in one.
+    fn hit(&self, k: usize, x: &[V3], v: &[V3], mass: &[f64], dt: f64) -> Option<Hit> {
+        let kn = self.params.penalty;
+        let mu = self.params.friction;
+        let group = &self.pairs[self.group_start[k] as usize..self.group_start[k + 1] as usize];
+        if group.is_empty() {
+            return None;
+        }
+        let n = self.cand_nodes[k];
+        let p = x[n as usize];
+        // inside some nearby tetrahedron of another body? (with a round-off tolerance: a node
+        // on an edge or a face of the other mesh, as on matching meshes, is inside; missing it
+        // would let it in unopposed and kick it out later, pumping energy)
+        let inside = group.iter().any(|&(_, t)| {
+            let xt = self.tets[t as usize].map(|i| x[i as usize]);
+            barycentric(xt, p).is_some_and(|l| l.iter().all(|&v| v >= -INSIDE_TOL))
+        });
+        if !inside {
+            return None;
+        }
+        // the depth: the distance to the nearest surface triangle of the nearby tetrahedra
+        // (the closest point on a polyhedral surface moves continuously, so the potential
+        // ¼ k_n A d² is continuous and its forces conserve energy)
+        let mut best: Option<Nearest> = None;
+        let mut best_behind = false;
+        for &(_, t) in group {
+            let tet = self.tets[t as usize];
+            for i in 0..4 {
+                if !self.surface_face[t as usize][i] {
+                    continue;
+                }
+                let local = [(i + 1) % 4, (i + 2) % 4, (i + 3) % 4];
+                let tri = local.map(|j| x[tet[j] as usize]);
+                let (q, w) = closest_on_triangle(p, tri);
+                let d = sub(p, q);
+                let dist = dot(d, d).sqrt();
+                let nt = outward_normal(tri, x[tet[i] as usize]);
+                // behind the triangle's plane: the way out has a part along its outward
+                // normal (also when q lies on an edge or a vertex it shares)
+                let behind = dot(sub(q, p), nt) > 0.0;
+                if best.is_none_or(|b| dist < b.0) {
+                    best = Some((dist, q, t, local, w));
+                    best_behind = behind;
+                }
+            }
+        }
+        // in front of the nearest triangle: a gap admitted by the round-off tolerance of the
+        // inside test, not an overlap (a force would pull the bodies together)
+        if !best_behind {
+            return None;
+        }
+        let (depth, q, t, local, w) = best?;
+        if depth <= 0.0 || depth > self.params.buffer {
+            return None;
+        }
+        let tet = self.tets[t as usize];
+        let tri_nodes = local.map(|j| tet[j]);
+        let out = sub(q, p).map(|c| c / depth); // towards the surface: the way out
+        // keyed by the node (one contact each): a node that passes from one tetrahedron of the
+        // other body into the next keeps its friction and its area
+        let (old, held_area) = self.history[n as usize];
+        let area = if held_area > 0.0 {
+            held_area
+        } else {
+            let tri = tri_nodes.map(|j| x[j as usize]);
+            let nt = outward_normal(tri, x[tet[(local[0] + 3) % 4] as usize]);
+            self.pressing_area(k, nt)
+        };
+        // two passes (each surface's nodes against the other's tetrahedra): each carries half
+        // the stiffness, so that face-to-face contact has the stated k_n
+        let k_node = 0.5 * kn * area;
+        let vp = v[n as usize];
+        let mut vb = [0.0; 3];
+        for a in 0..3 {
+            for c in 0..3 {
+                vb[c] += w[a] * v[tri_nodes[a] as usize][c];
+            }
+        }
+        let rel = sub(vp, vb);
+        let rn = dot(rel, out);
+        // the normal force: the spring and a dashpot on the approach speed (−rn), never a pull.
+        // The dashpot's critical value is that of the spring between the node and the point of
+        // the triangle (reduced mass m m_q / (m + m_q), m_q the weighted mass of the triangle's
+        // nodes): no larger than either side can take in an explicit step.
+        let m_q: f64 = (0..3).map(|a| w[a] * mass[tri_nodes[a] as usize]).sum();
+        let m_n = mass[n as usize];
+        let m_red = if m_n + m_q > 0.0 {
+            m_n * m_q / (m_n + m_q)
+        } else {
+            0.0
+        };
+        let c_node = 2.0 * self.params.normal_damping * (k_node * m_red).sqrt();
+        let fn_mag = (k_node * depth - c_node * rn).max(0.0);
+        // friction: the tangential spring on the relative tangential displacement increment,
+        // capped at μ F_n
+        let du: V3 = std::array::from_fn(|c| (rel[c] - rn * out[c]) * dt);
+        let on = dot(old, out);
+        let mut ft: V3 = std::array::from_fn(|c| old[c] - on * out[c] - k_node * du[c]);
+        let ftm = dot(ft, ft).sqrt();
+        let cap = mu * fn_mag;
+        if ftm > cap {
+            ft = ft.map(|c| if ftm > 0.0 { c * cap / ftm } else { 0.0 });
+        }
+        Some(Hit {
+            node: n,
+            tri: tri_nodes,
+            w,
+            f: std::array::from_fn(|c| fn_mag * out[c] + ft[c]),
+            ft,
+            area,
+            depth,
+            k_node,
+        })
     }
 
     /// The area candidate node `k` presses with on a face of outward normal `n` (any length):
@@ -704,7 +778,7 @@ mod tests {
             if step == 100 {
                 // stuck: the spring force is k A (slip so far), 100 steps of 1 µm
                 let spring = 0.5 * 1e12 / (2.0 * 3.0f64.sqrt()) * 100.0 * 1e-6;
-                let ft = c.history.values().next().map_or([0.0; 3], |h| h.0);
+                let ft = c.history[4].0;
                 below = (dot(ft, ft).sqrt() / spring - 1.0).abs() < 1e-9;
             }
             c.add_forces(&x, &v, &[1.0; 8], 1e-6, &mut f);
