@@ -70,6 +70,16 @@ fn run_one(name: &str, text: &str, file: &Path) -> Result<HardRecord> {
     let hard: Hard = crate::ron_options()
         .from_str(text)
         .map_err(|e| anyhow::anyhow!("{}:{}: {}", file.display(), e.span.start, e.code))?;
+    if let Some(bad) = hard
+        .invariants
+        .iter()
+        .find(|i| !["momentum", "energy"].contains(&i.as_str()))
+    {
+        anyhow::bail!(
+            "{}: unknown invariant {bad:?} (known: \"momentum\", \"energy\")",
+            file.display()
+        );
+    }
     let start = Instant::now();
     let mut rec = HardRecord {
         case: name.into(),
