@@ -21,15 +21,10 @@ fn coupled(c: &mut Criterion) {
     model.profile = Default::default();
     g.bench_function("default_scene_step", |b| b.iter(|| model.step()));
     g.finish();
-    let (total, shares) = model.profile.shares();
-    let line: Vec<String> = shares
-        .iter()
-        .map(|(name, s)| format!("{name} {:.1} %", 100.0 * s))
-        .collect();
     println!(
         "default scene step profile over {:.2} s of benchmark steps: {}",
-        total,
-        line.join(", ")
+        model.profile.shares().0,
+        model.profile.shares_line(1)
     );
 }
 

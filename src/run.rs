@@ -114,16 +114,12 @@ impl std::fmt::Display for RunSummary {
                 self.joints, self.broken_joints, self.break_events
             )?;
         }
-        let (total, shares) = self.profile.shares();
+        let (total, _) = self.profile.shares();
         if total > 0.0 {
-            let parts: Vec<String> = shares
-                .iter()
-                .map(|(n, s)| format!("{n} {:.0} %", 100.0 * s))
-                .collect();
             writeln!(
                 f,
                 "time:     {total:.2} s in the steps: {}",
-                parts.join(", ")
+                self.profile.shares_line(0)
             )?;
         }
         write!(

@@ -213,6 +213,19 @@ fn outward_normal(t: [V3; 3], opposite: V3) -> V3 {
     }
 }
 
+/// Where each of `nodes` candidate nodes' pairs start in `pairs` (sorted by node), one more
+/// entry than nodes.
+fn group_starts(pairs: &[(u32, u32)], nodes: usize) -> Vec<u32> {
+    let mut start = vec![0u32; nodes + 1];
+    for &(k, _) in pairs {
+        start[k as usize + 1] += 1;
+    }
+    for k in 0..nodes {
+        start[k + 1] += start[k];
+    }
+    start
+}
+
 /// The local vertex of tetrahedron `q` that is not on its face `f`.
 fn face_opposite(q: [u32; 4], f: &[u32; 3]) -> usize {
     (0..4).find(|&i| !f.contains(&q[i])).unwrap_or(0)
@@ -424,13 +437,7 @@ impl ContactSet {
             }
         }
         self.pairs.sort_unstable();
-        self.group_start = vec![0; self.cand_nodes.len() + 1];
-        for &(k, _) in &self.pairs {
-            self.group_start[k as usize + 1] += 1;
-        }
-        for k in 0..self.cand_nodes.len() {
-            self.group_start[k + 1] += self.group_start[k];
-        }
+        self.group_start = group_starts(&self.pairs, self.cand_nodes.len());
         self.at_rebuild = x.to_vec();
         self.stats.rebuilds += 1;
         self.stats.pairs = self.pairs.len();
@@ -468,13 +475,7 @@ impl ContactSet {
         let nodes = self.cand_nodes.len();
         if self.group_start.len() != nodes + 1 {
             // a set restored from an older checkpoint: the groups from the sorted pairs
-            self.group_start = vec![0; nodes + 1];
-            for &(k, _) in &self.pairs {
-                self.group_start[k as usize + 1] += 1;
-            }
-            for k in 0..nodes {
-                self.group_start[k + 1] += self.group_start[k];
-            }
+            self.group_start = group_starts(&self.pairs, nodes);
         }
         if nodes >= PARALLEL_NODES {
             (0..nodes)

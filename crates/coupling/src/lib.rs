@@ -348,6 +348,16 @@ impl StepProfile {
             .collect();
         (total, shares)
     }
+
+    /// The shares as one line, e.g. "mechanics 25 %, joints 57 %" (`decimals` after the point).
+    pub fn shares_line(&self, decimals: usize) -> String {
+        self.shares()
+            .1
+            .iter()
+            .map(|(n, s)| format!("{n} {:.*} %", decimals, 100.0 * s))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 }
 
 /// Adds the time since `*t` to `slot` and restarts `*t`.
