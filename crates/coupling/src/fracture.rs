@@ -20,6 +20,19 @@ pub enum LeakOff {
     Exchange(f64),
 }
 
+/// When a joint joins the fracture network (its faces take fluid and carry its pressure).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum NetworkRule {
+    /// Once it begins to soften (a point past its peak): the fluid reaches into the process
+    /// zone ahead of the broken crack and loads it, as in the toughness-regime solutions the
+    /// verification compares with. A dry process zone shields the tip: on the plane-strain
+    /// K-vertex case (`kgd-k`) the crack grew 10–20 % short with fluid in broken joints only.
+    #[default]
+    Damaged,
+    /// Once it is broken (all three points at D = 1): the crack tip and its process zone stay dry.
+    Broken,
+}
+
 /// What drives an injection.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Control {
@@ -59,6 +72,9 @@ pub struct FractureFlowConfig {
     /// network are ignored.
     pub pressure: Vec<(String, Vec<u32>, f64, Amplitude)>,
     pub leak_off: LeakOff,
+    /// When joints join the network.
+    #[serde(default)]
+    pub network: NetworkRule,
     pub implicit: bool,
     /// The solid is not stepped: apertures stay at a₀ and the model advances by the fluid step.
     pub rigid: bool,
@@ -85,10 +101,13 @@ pub struct FractureModule {
     held_matrix: Vec<u32>,
     /// Leak-off rate of the last step (m³/s); the volume so far is `flow.balance.leaked`.
     pub leak_rate: f64,
-    /// Faces added by joints that broke during the run.
+    /// Faces added by joints that joined the network during the run.
     pub grown: u64,
     /// Break events already looked at.
     events_seen: usize,
+    /// Softening onsets already looked at.
+    #[serde(default)]
+    onsets_seen: usize,
     /// The room the mechanical step leaves for the fluid's stiffness: ω²_allowed − ω²_solid
     /// (rad²/s²); infinite for a rigid solid.
     spare_omega2: f64,
@@ -151,7 +170,10 @@ impl FractureModule {
                 "fracture leak-off by pressure continuity needs matrix seepage: add a `seepage` section or set `leak_off: None`".into(),
             ));
         }
-        let network: Vec<usize> = (0..joints.len()).filter(|&j| joints.broken[j]).collect();
+        let damaged = config.network == NetworkRule::Damaged;
+        let network: Vec<usize> = (0..joints.len())
+            .filter(|&j| joints.broken[j] || (damaged && joints.softened[j]))
+            .collect();
         // network vertices, for point injections
         let mut net_vertices: Vec<u32> = network
             .iter()
@@ -252,6 +274,7 @@ impl FractureModule {
             leak_rate: 0.0,
             grown: 0,
             events_seen: joints.events.len(),
+            onsets_seen: joints.onsets.len(),
             spare_omega2: f64::INFINITY,
             capped: 0,
             capped_max: 0,
@@ -288,11 +311,16 @@ impl FractureModule {
     /// g_d(n) δ with g_d(n) = Σ A(1 + δ)/12 over the faces at n (δ = 1 at d's own corner), and the
     /// pressure by K_d g_d(n) δ / V_d: the fluid adds the stiffness H = Σ_d (K_d/V_d) g_d g_dᵀ,
     /// whose largest eigenvalue with the nodal masses is bounded by the Gershgorin row sums
-    /// ρ_n = Σ_d (K_d/V_d) g_d(n)/√m_n · Σ_n' g_d(n')/√m_n'. Where a row exceeds the room the step
-    /// leaves, the moduli of the vertices in it are scaled down by room/ρ (a fluid-compressibility
-    /// scaling, DESIGN §3.6: the volume balance stays exact, the pressure responds more softly to
-    /// the volume change); a scaled modulus never rises again, so the pressure–volume law stays
-    /// path-independent. Counted and reported.
+    /// ρ_n = Σ_d (K_d/V_d) g_d(n)/√m_n · s_d with s_d = Σ_n' g_d(n')/√m_n'. With the geometric row
+    /// G_n = Σ_d g_d(n) s_d/√m_n, a ratio K_d/V_d ≤ c_d = room / max_{n at d} G_n keeps every row
+    /// within the room the step leaves. So each vertex takes K_d = min(K_f, c_d V_d) (a
+    /// fluid-compressibility scaling, DESIGN §3.6: the volume balance stays exact, the pressure
+    /// responds more softly to the volume change where the crack is thin). The modulus is a
+    /// function of the vertex's own volume (c_d changes only with the geometry and the network),
+    /// so the pressure is a function of the state, p_d = K_d(V_d)(v_d/V_d − 1): a sealed crack
+    /// stores and returns energy along any path, and a vertex that joined thin takes K_f back as it
+    /// opens (a modulus kept at its thinnest value stored most of an injection by compression in a
+    /// crack whose tip joins the network while barely open). Counted and reported.
     fn bound_stiffness(&mut self, joints: &JointSet, x: &[[f64; 3]], mass: &[f64]) {
         let kf = self.config.params.bulk_modulus;
         let n_dof = self.flow.len();
@@ -335,8 +363,7 @@ impl FractureModule {
                 }
             }
         }
-        let (vol, k) = (self.flow.volumes(), self.flow.bulk());
-        // ρ_n, accumulated in node_area
+        // G_n, accumulated in node_area
         sc.touched.clear();
         for (area, dof, nodes) in &sc.faces {
             for i in 0..3 {
@@ -348,7 +375,7 @@ impl FractureModule {
                     for j in 0..3 {
                         let d = dof[j] as usize;
                         if !self.flow.is_held(d as u32) {
-                            self.node_area[n] += k[d] / vol[d] * area * w(i, j) * im * s[d];
+                            self.node_area[n] += area * w(i, j) * im * s[d];
                         }
                     }
                 }
@@ -372,12 +399,18 @@ impl FractureModule {
             self.node_area[n] = 0.0;
         }
         for d in 0..n_dof {
-            if self.flow.is_held(d as u32) || worst[d] <= self.spare_omega2 {
+            if self.flow.is_held(d as u32) {
                 continue;
             }
-            let scaled = self.flow.bulk()[d] * self.spare_omega2 / worst[d];
-            self.min_bulk_ratio = self.min_bulk_ratio.min(scaled / kf);
-            self.flow.set_bulk(d as u32, scaled);
+            let k = if worst[d] > 0.0 {
+                kf.min(self.spare_omega2 / worst[d] * self.flow.volumes()[d])
+            } else {
+                kf
+            };
+            if k < kf {
+                self.min_bulk_ratio = self.min_bulk_ratio.min(k / kf);
+            }
+            self.flow.set_bulk(d as u32, k);
         }
         self.capped = self.flow.bulk().iter().filter(|&&b| b < kf).count();
         self.capped_max = self.capped_max.max(self.capped);
@@ -411,11 +444,19 @@ impl FractureModule {
         }
     }
 
-    /// Joints broken since the last call join the network (dry; their volume is added now).
+    /// Joints broken (or, by the network rule, begun to soften) since the last call join the
+    /// network (dry; their volume is added now).
     pub(crate) fn grow(&mut self, fdem: &FdemMesh, joints: &JointSet, x: &[[f64; 3]]) {
-        // the break events are in time order: only those since the last call are new
-        for ev in &joints.events[self.events_seen.min(joints.events.len())..] {
-            let j = ev.joint as usize;
+        // the break events and the onsets are in time order: only those since the last call are new
+        let broken = joints.events[self.events_seen.min(joints.events.len())..]
+            .iter()
+            .map(|ev| ev.joint);
+        let onsets = match self.config.network {
+            NetworkRule::Damaged => &joints.onsets[self.onsets_seen.min(joints.onsets.len())..],
+            NetworkRule::Broken => &[],
+        };
+        for j in onsets.iter().copied().chain(broken) {
+            let j = j as usize;
             if !self.in_network[j] {
                 self.flow.add_face(
                     j as u32,
@@ -427,6 +468,7 @@ impl FractureModule {
             }
         }
         self.events_seen = joints.events.len();
+        self.onsets_seen = joints.onsets.len();
     }
 
     /// One fluid step over `dt` ending at time `t`: geometry from `x` (unless rigid), controls,

@@ -46,7 +46,9 @@
 
 mod fracture;
 
-pub use fracture::{Control, FractureFlowConfig, FractureModule, Injection, LeakOff, Site};
+pub use fracture::{
+    Control, FractureFlowConfig, FractureModule, Injection, LeakOff, NetworkRule, Site,
+};
 pub use hfdem_contact::ContactParams;
 pub use hfdem_fracflow::FlowParams;
 use hfdem_joint::{Joint, JointError, JointLaw, JointSet};

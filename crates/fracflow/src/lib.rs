@@ -215,10 +215,8 @@ pub struct FractureFlow {
     /// Fluid volume per degree of freedom (m³ at the reference density).
     fluid: Vec<f64>,
     /// Bulk modulus of the fluid at each degree of freedom (Pa): K_f, or less where the caller
-    /// scales it down (a fluid-compressibility scaling for a stable explicit coupling), and the
-    /// pressure offset q that keeps the pressure continuous when it changes.
+    /// scales it down (a fluid-compressibility scaling for a stable explicit coupling).
     bulk: Vec<f64>,
-    offset: Vec<f64>,
     /// Pressure per degree of freedom (Pa).
     pub pressure: Vec<f64>,
     /// Held pressure per degree of freedom (NaN where free).
@@ -281,7 +279,6 @@ impl FractureFlow {
             volume_end: Vec::new(),
             fluid: Vec::new(),
             bulk: Vec::new(),
-            offset: Vec::new(),
             pressure: Vec::new(),
             held: Vec::new(),
             source: Vec::new(),
@@ -305,7 +302,6 @@ impl FractureFlow {
         self.volume_old.push(cavity);
         self.fluid.push(0.0);
         self.bulk.push(self.params.bulk_modulus);
-        self.offset.push(0.0);
         self.pressure.push(self.params.cavitation);
         self.held.push(f64::NAN);
         self.source.push(0.0);
@@ -479,30 +475,25 @@ impl FractureFlow {
             return pc;
         }
         if v >= self.fluid_at(i, pc, vol) {
-            self.offset[i] + self.bulk[i] * (v / vol - 1.0)
+            self.bulk[i] * (v / vol - 1.0)
         } else {
             pc
         }
     }
 
     /// The fluid volume of degree of freedom `i` at pressure `p` in fracture volume `vol`:
-    /// v = V (1 + (p − q_i)/K_i), the linearised state with the pressure offset q_i.
+    /// v = V (1 + p/K_i), the linearised state.
     #[inline]
     fn fluid_at(&self, i: usize, p: f64, vol: f64) -> f64 {
-        vol * (1.0 + (p - self.offset[i]) / self.bulk[i])
+        vol * (1.0 + p / self.bulk[i])
     }
 
-    /// Sets the fluid bulk modulus of degree of freedom `d` to `k` (Pa), keeping its pressure:
-    /// the state relation is incremental, dp = K dv/V, so the offset takes up the change.
+    /// Sets the fluid bulk modulus of degree of freedom `d` to `k` (Pa). The pressure follows the
+    /// state law p = K (v/V − 1) with the new modulus: a caller that makes K a function of the
+    /// vertex's own volume V keeps the pressure a function of the state (no energy is made on a
+    /// closed path of the crack faces).
     pub fn set_bulk(&mut self, d: u32, k: f64) {
-        let i = d as usize;
-        if self.bulk[i] == k {
-            return;
-        }
-        let rel = self.fluid[i] / self.volume[i] - 1.0;
-        let p = self.offset[i] + self.bulk[i] * rel;
-        self.bulk[i] = k;
-        self.offset[i] = p - k * rel;
+        self.bulk[d as usize] = k;
     }
 
     /// The fluid bulk modulus in use at each degree of freedom (Pa).
@@ -824,7 +815,7 @@ impl FractureFlow {
             let r = r as usize;
             let g = self.exchange[i];
             entries.push((r, r, self.volume[i] / self.bulk[i] + dt * g));
-            rhs[(r, 0)] = self.fluid[i] - self.volume[i] * (1.0 - self.offset[i] / self.bulk[i])
+            rhs[(r, 0)] = self.fluid[i] - self.volume[i]
                 + dt * (self.source[i] + g * self.matrix_pressure[i]);
         }
         for f in &self.faces {

@@ -135,6 +135,15 @@ pub struct JointSet {
     pub break_time: Vec<f64>,
     /// Every break so far, in time order.
     pub events: Vec<BreakEvent>,
+    /// Whether each joint has begun to soften (a point past its peak, D > 0; broken and
+    /// pre-existing joints included).
+    #[serde(default)]
+    pub softened: Vec<bool>,
+    /// The joints in the order they began to soften during the run (pre-existing ones are not
+    /// listed): the process zone ahead of each crack tip, for a fracture network that takes the
+    /// fluid up to the tip.
+    #[serde(default)]
+    pub onsets: Vec<u32>,
     /// Per joint: the force buffer of the parallel pass and the work account of its points.
     history: Vec<JointHistory>,
     /// Per joint: the relative displacement at which it carries its initial (in-situ) traction.
@@ -149,6 +158,9 @@ struct JointHistory {
     /// All three points broken after the last pass (read by the scatter with the force, on the
     /// same cache line, so the scatter need not read the states again).
     all_broken: bool,
+    /// A point has begun to soften (D > 0), likewise.
+    #[serde(default)]
+    any_softened: bool,
     /// Cumulative work per unit area on each point (J/m²).
     work: [f64; 3],
     /// Relative displacement b − a and traction vector of each point at the last pass, for the
@@ -185,7 +197,7 @@ impl JointSet {
             + size_of::<[PointState; 3]>()
             + 2 * size_of::<JointHistory>()
             + size_of::<[[f64; 3]; 3]>()
-            + 2 * size_of::<bool>();
+            + 3 * size_of::<bool>();
         self.joints.len() * per_joint + nodes * 3 * size_of::<[f64; 3]>()
     }
 
@@ -219,6 +231,8 @@ impl JointSet {
             aperture0: vec![0.0; n],
             break_time: vec![f64::NAN; n],
             events: Vec::new(),
+            softened: vec![false; n],
+            onsets: Vec::new(),
             history: vec![JointHistory::default(); n],
             offset: vec![Offset::default(); n],
         })
@@ -237,6 +251,7 @@ impl JointSet {
         self.pre_existing[j] = true;
         self.broken[j] = true;
         self.break_time[j] = 0.0;
+        self.softened[j] = true;
         self.aperture0[j] = aperture;
         for s in &mut self.states[j] {
             s.damage = 1.0;
@@ -369,6 +384,7 @@ impl JointSet {
                 h.traction[i] = tv.map(|t| t as f32);
             }
             h.all_broken = st.iter().all(|s| s.is_broken());
+            h.any_softened = st.iter().any(|s| s.damage > 0.0);
         };
         if joints.len() >= PAR_MIN {
             self.states
@@ -383,7 +399,15 @@ impl JointSet {
                 .enumerate()
                 .for_each(pass);
         }
-        // Scatter in joint order (deterministic), then look for new breaks. (A parallel gather per
+        if self.softened.len() != self.joints.len() {
+            // a checkpoint from before the flags existed: rebuild them from the states
+            self.softened = self
+                .states
+                .iter()
+                .map(|st| st.iter().any(|s| s.damage > 0.0))
+                .collect();
+        }
+        // Scatter in joint order (deterministic), then look for new onsets and breaks. (A parallel gather per
         // node in joint order gives the same bits but was 29 % slower on the fully jointed box:
         // its reads of the joint buffers in node order miss the cache.)
         let mut new = 0;
@@ -394,6 +418,10 @@ impl JointSet {
                     force[joint.a[i] as usize][k] += h.force[i][k];
                     force[joint.b[i] as usize][k] -= h.force[i][k];
                 }
+            }
+            if h.any_softened && !self.softened[j] {
+                self.softened[j] = true;
+                self.onsets.push(j as u32);
             }
             if h.all_broken && !self.broken[j] {
                 self.broken[j] = true;

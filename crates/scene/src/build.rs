@@ -4,7 +4,7 @@ use std::path::Path;
 
 use hfdem_coupling::{
     Control, FlowParams, FractureFlowConfig, Injection, JointsConfig, LeakOff, MechanicsConfig,
-    ModelConfig, PreExisting, SeepageConfig, Site,
+    ModelConfig, NetworkRule, PreExisting, SeepageConfig, Site,
 };
 use hfdem_joint::JointLaw;
 use hfdem_mech::{
@@ -15,8 +15,8 @@ use hfdem_mesh::{TetMesh, Topology};
 
 use crate::{
     AmplitudeSpec, Boundary, DampingSpec, FractureBoundary, FractureFlowSpec, GradingSpec,
-    JointsSpec, LeakOffSpec, MeshSource, OutputSpec, PreExistingSpec, Scene, SceneError,
-    SeepageBoundary, SeepageSolver, SeepageSpec, SiteSpec, SolidMode, Strain, locate,
+    JointsSpec, LeakOffSpec, MeshSource, NetworkSpec, OutputSpec, PreExistingSpec, Scene,
+    SceneError, SeepageBoundary, SeepageSolver, SeepageSpec, SiteSpec, SolidMode, Strain, locate,
 };
 
 /// A scene made ready to run.
@@ -663,6 +663,10 @@ fn fracture_config(
         injections,
         pressure,
         leak_off,
+        network: match fs.network {
+            NetworkSpec::Damaged => NetworkRule::Damaged,
+            NetworkSpec::Broken => NetworkRule::Broken,
+        },
         implicit: fs.solver == SeepageSolver::Implicit,
         rigid: fs.solid == SolidMode::Rigid,
         dt: fs.dt.map(|d| d.0),

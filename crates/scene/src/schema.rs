@@ -593,6 +593,10 @@ pub struct FractureFlowSpec {
     /// `Continuity` (default with `seepage`), `Exchange(λ)` (m/(Pa·s)) or `None` (default without).
     #[serde(default)]
     pub leak_off: Option<LeakOffSpec>,
+    /// When a joint joins the network: `Damaged` (default: once it begins to soften, so the fluid
+    /// loads the process zone) or `Broken` (once fully broken; the process zone stays dry).
+    #[serde(default)]
+    pub network: NetworkSpec,
     /// `Implicit` (default) or `Explicit` (subcycled to its stable step).
     #[serde(default)]
     pub solver: SeepageSolver,
@@ -603,6 +607,15 @@ pub struct FractureFlowSpec {
     /// Fluid step (s) for a rigid solid (required with the implicit solver).
     #[serde(default)]
     pub dt: Option<Positive>,
+}
+
+/// When a joint joins the fracture network.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[serde(rename = "Network")]
+pub enum NetworkSpec {
+    #[default]
+    Damaged,
+    Broken,
 }
 
 /// Leak-off from the fracture into the matrix.
