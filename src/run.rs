@@ -61,6 +61,8 @@ pub struct RunSummary {
     pub damping_dissipation: f64,
     /// Where the step time went, by module.
     pub profile: hfdem_coupling::StepProfile,
+    /// The model's notes at the end (`Model::notes`).
+    pub notes: Vec<String>,
 }
 
 impl std::fmt::Display for RunSummary {
@@ -114,6 +116,9 @@ impl std::fmt::Display for RunSummary {
                 self.joints, self.broken_joints, self.break_events
             )?;
         }
+        for n in &self.notes {
+            writeln!(f, "note:     {n}")?;
+        }
         let (total, _) = self.profile.shares();
         if total > 0.0 {
             writeln!(
@@ -135,13 +140,56 @@ impl std::fmt::Display for RunSummary {
 pub fn prepare(text: &str, path: &Path) -> Result<(Built, Model), RunError> {
     let scene = hfdem_scene::parse(text, path)?;
     let built = hfdem_scene::build(&scene, text, path)?;
-    let model = Model::new(built.mesh.clone(), built.config.clone()).map_err(|source| {
+    let mut model = Model::new(built.mesh.clone(), built.config.clone()).map_err(|source| {
         SceneError::Model {
             path: path.to_path_buf(),
             source,
         }
     })?;
+    if let Some(w) = continuity_warning(&built, &model) {
+        model.warnings.push(w);
+    }
     Ok((built, model))
+}
+
+/// Leak-off by pressure continuity holds a matrix vertex at the fracture pressure as soon as the
+/// fracture above it is full, so that vertex's whole control volume (a cell's worth of rock) takes
+/// its storage from the fracture at once, where the pressure would diffuse only √(cT) into the
+/// rock over the run. When that length is small against the cells the leak-off is overestimated
+/// (measured: on a 1/12 m mesh with k = 1e-21 m² half the injected fluid went into the "tight"
+/// matrix). Warns, with the numbers, when the median tetrahedron's √(cT) is below a fifth of its
+/// size (c = k_max/(μS), h the edge of the regular tetrahedron of its volume).
+fn continuity_warning(built: &Built, model: &Model) -> Option<String> {
+    let f = model.fracture.as_ref()?;
+    if f.config.leak_off != hfdem_coupling::LeakOff::Continuity {
+        return None;
+    }
+    let sc = built.config.seepage.as_ref()?;
+    let duration = built.end.or(built.steps.map(|n| n as f64 * model.dt()))?;
+    let mut ratio: Vec<(f64, f64, f64)> = sc
+        .media
+        .iter()
+        .zip(&model.tets.volume)
+        .filter(|(m, _)| m.storage > 0.0)
+        .map(|(m, &v)| {
+            let k = m.permeability[..3].iter().cloned().fold(0.0, f64::max);
+            let length = (k / (m.viscosity * m.storage) * duration).sqrt();
+            let h = (6.0 * std::f64::consts::SQRT_2 * v).cbrt();
+            (length / h, length, h)
+        })
+        .collect();
+    if ratio.is_empty() {
+        return None;
+    }
+    let mid = ratio.len() / 2;
+    ratio.select_nth_unstable_by(mid, |a, b| a.0.total_cmp(&b.0));
+    let (r, length, h) = ratio[mid];
+    (r < 0.2).then(|| {
+        format!(
+            "leak-off by pressure continuity on a coarse matrix: over the run the pore pressure diffuses √(cT) ≈ {length:.2e} m into the rock, against cells of ≈ {h:.2e} m (median tetrahedron); a wet fracture vertex draws on the storage of its whole cell at once, so the leak-off is overestimated, up to ≈ {:.0}×: refine the mesh at the fracture, or use `leak_off: Exchange(λ)`",
+            1.0 / r.max(1e-12)
+        )
+    })
 }
 
 /// Reads a scene file and runs it.
@@ -455,6 +503,7 @@ impl Runner {
             external_work: m.integrator.energy.external_work,
             damping_dissipation: m.integrator.energy.damping_dissipation,
             profile: m.profile,
+            notes: m.notes(),
         })
     }
 }

@@ -237,6 +237,117 @@ fn the_network_grows_as_joints_break_and_new_faces_join_dry() {
 }
 
 #[test]
+fn joints_join_the_network_once_they_soften_or_with_the_broken_rule_once_broken() {
+    // the growth scene above: with the default rule (Damaged) every joint in the network has a
+    // softened point, and some are in it before they broke; with `network: Broken` only broken
+    // joints join, and fewer of them in the same time
+    let scene = |rule: &str| {
+        format!(
+            "Scene(
+        mesh: Box(max: (0.4, 0.4, 0.4), cells: (4, 4, 4)),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        damping: Critical(0.5),
+        joints: Joints(fracturable: [\"*\"],
+            law: JointLaw(penalty: 2e11, tensile_strength: 1e5, cohesion: 2e5, friction: 30, g_i: 1, g_ii: 5, residual_friction: 30),
+            pre_existing: [Disc(center: (0.2, 0.2, 0.2), normal: (0, 0, 1), radius: 0.12, aperture: 1e-5)]),
+        fracture_flow: FractureFlow(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+            initial_pressure: 0, {rule}
+            injection: [Injection(at: Point(0.2, 0.2, 0.2), pressure: 5e6, amplitude: Ramp(duration: 1e-4))]),
+        time: Time(steps: 10),
+    )"
+        )
+    };
+    let run = |rule: &str| {
+        let mut m = model(&scene(rule));
+        for _ in 0..400 {
+            m.step();
+        }
+        m.check().unwrap();
+        let j = m.joints.as_ref().unwrap();
+        let tags: Vec<usize> = m
+            .fracture
+            .as_ref()
+            .unwrap()
+            .flow
+            .face_tags()
+            .map(|t| t as usize)
+            .collect();
+        let unbroken = tags.iter().filter(|&&t| !j.broken[t]).count();
+        assert!(tags.iter().all(|&t| j.softened[t]));
+        (tags.len(), unbroken)
+    };
+    let (damaged, damaged_unbroken) = run("");
+    let (broken, broken_unbroken) = run("network: Broken,");
+    assert_eq!(
+        broken_unbroken, 0,
+        "an unbroken joint joined under the Broken rule"
+    );
+    assert!(
+        damaged_unbroken > 0,
+        "no softening joint joined under the Damaged rule"
+    );
+    assert!(
+        damaged > broken,
+        "{damaged} faces (Damaged) against {broken} (Broken)"
+    );
+}
+
+#[test]
+fn leak_off_none_is_honoured_with_a_matrix() {
+    // `leak_off: None` once read as "not given" (implicit Some) and became Continuity
+    let seepage = "seepage: Seepage(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+        media: [Medium(region: \"*\", porosity: 0.1, permeability: (1e-14, 1e-14, 1e-14))], solver: Implicit, solid: Coupled),";
+    let m = model(&layered(
+        0.5,
+        1e-4,
+        "initial_pressure: 1e5, leak_off: None",
+        seepage,
+    ));
+    let f = m.fracture.as_ref().unwrap();
+    assert_eq!(f.config.leak_off, hfdem::coupling::LeakOff::None);
+    let m = model(&layered(0.5, 1e-4, "initial_pressure: 1e5", seepage));
+    let f = m.fracture.as_ref().unwrap();
+    assert_eq!(f.config.leak_off, hfdem::coupling::LeakOff::Continuity);
+}
+
+#[test]
+fn a_strong_exchange_far_above_its_explicit_limit_stays_stable_and_is_reported() {
+    // λ = 1e-7 m/(Pa·s) into a permeable matrix with the density scaled by 1e4: g Δt is 15 times
+    // the storage of a vertex pair, where the staggered exchange grew without bound; the
+    // exchange is limited to the pair's exact relaxation, and the run notes that the fracture
+    // never filled
+    let text = "Scene(
+        mesh: Box(min: (-0.5, -0.5, -0.5), max: (0.5, 0.5, 0.5), cells: (6, 6, 6), layer: Layer(axis: \"z\", at: 0.0, below: \"lower\", above: \"upper\")),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        damping: Critical(0.5),
+        joints: Joints(interfaces: true, law: JointLaw(penalty: 2e11, tensile_strength: 3e6, cohesion: 6e6, friction: 35, g_i: 50, g_ii: 250, residual_friction: 30),
+            pre_existing: [Disc(center: (0, 0, 0), normal: (0, 0, 1), radius: 0.3, aperture: 1e-5)]),
+        boundary: [Fixed(on: \"zmin\", axes: \"xyz\")],
+        seepage: Seepage(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+            media: [Medium(region: \"*\", porosity: 0.1, permeability: (1e-12, 1e-12, 1e-12))],
+            boundary: [Pressure(on: \"xmax\", value: 0)], solver: Implicit, solid: Coupled),
+        fracture_flow: FractureFlow(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+            injection: [Injection(at: Point(0, 0, 0), rate: 1e-6)], leak_off: Exchange(1e-7)),
+        time: Time(end: 1.0, safety: 0.5, mass_scaling: 1e4),
+    )";
+    let mut m = model(text);
+    assert!(m.notes().is_empty());
+    for _ in 0..1800 {
+        m.step();
+    }
+    m.check().unwrap();
+    assert!(
+        m.kinetic_energy() < 1e-6,
+        "kinetic {:.3e} J",
+        m.kinetic_energy()
+    );
+    let b = m.fluid_balance().unwrap();
+    assert!(b.relative_error() < 1e-9, "{b:?}");
+    let notes = m.notes().join("\n");
+    assert!(notes.contains("the fracture never filled"), "{notes}");
+}
+
+#[test]
 fn bad_fracture_flow_input_is_refused_with_the_reason_and_place() {
     let ok = layered(0.5, 1e-4, "initial_pressure: 0", "");
     model(&ok);

@@ -49,6 +49,9 @@ enum Expect {
     Refused { contains: String },
     /// Stopped by the run's own checks with a message containing `contains`.
     Stopped { contains: String },
+    /// Runs to the end like `Stable`, and the model's notes (`Model::notes`, which the run
+    /// summary prints) report something containing `contains`.
+    Reported { contains: String },
 }
 
 /// The scene text of a hard-case file (what `scene:` holds), preceded by as many blank lines
@@ -173,7 +176,7 @@ fn run_one(name: &str, text: &str, file: &Path) -> Result<HardRecord> {
             m.insert("fluid_balance_rel".to_string(), b.relative_error());
         }
         m.insert("kinetic_energy".to_string(), model.kinetic_energy());
-        ("stable".to_string(), String::new(), m)
+        ("stable".to_string(), model.notes().join("; "), m)
     }));
     match outcome {
         Ok((o, msg, m)) => {
@@ -199,6 +202,9 @@ fn run_one(name: &str, text: &str, file: &Path) -> Result<HardRecord> {
         .all(|(k, b)| rec.metrics.get(k).is_some_and(|v| v.is_finite() && v <= b));
     rec.pass = match &hard.expect {
         Expect::Stable => rec.outcome == "stable" && within,
+        Expect::Reported { contains } => {
+            rec.outcome == "stable" && within && rec.message.contains(contains)
+        }
         Expect::Refused { contains } => rec.outcome == "refused" && rec.message.contains(contains),
         Expect::Stopped { contains } => rec.outcome == "stopped" && rec.message.contains(contains),
     };
@@ -218,12 +224,18 @@ pub fn run(root: &Path, only: Option<&str>, out: &Path) -> Result<Vec<HardRecord
         }
         let text = std::fs::read_to_string(file)?;
         let rec = run_one(&name, &text, file)?;
-        let detail = if rec.message.is_empty() {
-            rec.metrics
+        let detail = if rec.message.is_empty() || rec.outcome == "stable" {
+            let metrics = rec
+                .metrics
                 .iter()
                 .map(|(k, v)| format!("{k} = {v:.3e}"))
                 .collect::<Vec<_>>()
-                .join(", ")
+                .join(", ");
+            if rec.message.is_empty() {
+                metrics
+            } else {
+                format!("{metrics}; note: {}", rec.message)
+            }
         } else {
             rec.message.lines().next().unwrap_or("").to_string()
         };

@@ -150,6 +150,23 @@ enum Check {
     /// Pieces falling onto a base: the deepest penetration at every `every` steps against a tenth
     /// of the element size `element`, and the settled mean penetration.
     Fragments { every: u64, element: f64 },
+    /// A toughness-dominated hydraulic fracture on the plane z = 0 driven by the scene's first
+    /// injection (rate control), against the K-vertex: its size, the opening at the injection
+    /// point and the net pressure at `samples` times over the second half of the injection.
+    HydraulicFracture { geometry: Geometry, samples: usize },
+}
+
+/// A K-vertex solution: (E', K', Q, t) → size, opening, net pressure.
+type VertexSolution = fn(f64, f64, f64, f64) -> hfdem::analytic::FractureVertex;
+
+/// The shape of a hydraulic-fracture case.
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+enum Geometry {
+    /// Plane strain: a slab `thickness` thick with rollers on its faces, half symmetry about
+    /// x = 0 (the model holds one wing: Q = 2 × rate / thickness per unit height).
+    Kgd { thickness: f64 },
+    /// Penny-shaped about the z axis, quarter symmetry about x = 0 and y = 0 (Q = 4 × rate).
+    Radial,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -480,6 +497,18 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         | Check::Aniso { .. }
         | Check::Terzaghi { .. }
         | Check::Mandel { .. } => {}
+        Check::HydraulicFracture { geometry, samples } => {
+            hydraulic_fracture(
+                name,
+                &scene,
+                &mut model,
+                steps,
+                *geometry,
+                *samples,
+                &mut metrics,
+                &mut curves,
+            )?;
+        }
         Check::Plates { length, width } => {
             let ff = scene
                 .fracture_flow
@@ -1747,6 +1776,176 @@ fn fracture_profile(model: &Model) -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
 /// The relative fluid-mass error of the whole model (fracture and matrix).
 fn fluid_balance_rel(model: &Model) -> f64 {
     model.fluid_balance().map_or(0.0, |b| b.relative_error())
+}
+
+/// Runs a toughness-dominated hydraulic fracture (`Check::HydraulicFracture`) and measures it
+/// against the K-vertex. K' from G_I = K_Ic²/E'. The fracture is measured from the joint points
+/// (each a third of its joint's area): the broken area (D = 1) and the area of the process zone's
+/// front (D > 0) give a broken size and a front size (KGD: area / thickness; radial: the radius of
+/// the quarter disc of that area); the size compared is the middle of the process zone between
+/// them (the tip of the equivalent LEFM crack lies inside the cohesive zone); both ends and the
+/// zone's length relative to the size are reported. The opening is that of the joint points at
+/// the mesh vertex nearest the injection point; the net pressure is the injection pressure less
+/// the normal in-situ stress on the plane.
+#[allow(clippy::too_many_arguments)]
+fn hydraulic_fracture(
+    name: &str,
+    scene: &Scene,
+    model: &mut Model,
+    steps: u64,
+    geometry: Geometry,
+    samples: usize,
+    metrics: &mut BTreeMap<String, f64>,
+    curves: &mut Vec<Curve>,
+) -> Result<()> {
+    let ff = scene
+        .fracture_flow
+        .as_ref()
+        .context("a hydraulic fracture needs fracture_flow")?;
+    let inj = ff
+        .injection
+        .first()
+        .context("a hydraulic fracture needs an injection")?;
+    let rate = inj
+        .rate
+        .context("the hydraulic-fracture case needs a rate-controlled injection")?;
+    let hfdem::scene::SiteSpec::Point(at) = inj.at else {
+        bail!("{name}: the injection must be at a Point");
+    };
+    let law = &scene.joints.as_ref().context("joints")?.law;
+    let mat = &scene.materials[0];
+    let ep = hfdem::analytic::plane_strain_modulus(mat.young.0, mat.poisson.0);
+    let k_ic = (law.g_i.0 * ep).sqrt();
+    let kp = hfdem::analytic::toughness_scale(k_ic);
+    let sigma0 = scene.in_situ.first().map_or(0.0, |s| -s.stress[2]);
+    let end = scene.time.end.context("the case needs time.end")?.0;
+    let (q, exact): (f64, VertexSolution) = match geometry {
+        Geometry::Kgd { thickness } => (2.0 * rate / thickness, hfdem::analytic::kgd_k_vertex),
+        Geometry::Radial => (4.0 * rate, hfdem::analytic::radial_k_vertex),
+    };
+    let size_of = |area: f64| match geometry {
+        Geometry::Kgd { thickness } => area / thickness,
+        Geometry::Radial => (4.0 * area / std::f64::consts::PI).sqrt(),
+    };
+    let well = (0..model.mesh.vertices.len())
+        .min_by(|&a, &b| {
+            let d = |v: usize| {
+                let x = model.mesh.vertices[v];
+                (0..3).map(|k| (x[k] - at[k]).powi(2)).sum::<f64>()
+            };
+            d(a).total_cmp(&d(b))
+        })
+        .context("an empty mesh")? as u32;
+    // what one sample measures: (broken size, front size, opening at the well, net pressure)
+    let measure = |model: &Model| -> Result<[f64; 4]> {
+        let joints = model.joints.as_ref().context("joints")?;
+        let fdem = model.fdem.as_ref().context("split")?;
+        let (mut broken, mut front, mut w, mut nw) = (0.0, 0.0, 0.0, 0usize);
+        for (j, jt) in joints.joints.iter().enumerate() {
+            let (_, area, _, pts) = hfdem::joint::kinematics(jt, &model.state.position);
+            for (i, st) in joints.states[j].iter().enumerate() {
+                if st.damage >= 1.0 {
+                    broken += area / 3.0;
+                }
+                if st.damage > 0.0 {
+                    front += area / 3.0;
+                }
+                if fdem.node_vertex[jt.a[i] as usize] == well {
+                    w += pts[i].opening;
+                    nw += 1;
+                }
+            }
+        }
+        let f = model.fracture.as_ref().context("fracture module")?;
+        Ok([
+            size_of(broken),
+            size_of(front),
+            w / nw.max(1) as f64,
+            f.injection_pressure() - sigma0,
+        ])
+    };
+    let total = samples.max(1) * 2;
+    let mut next = 1usize;
+    let mut series: Vec<(f64, [f64; 4])> = Vec::new();
+    for _ in 0..steps {
+        model.step();
+        if next <= total && model.time() >= end * next as f64 / total as f64 - 1e-12 {
+            series.push((model.time(), measure(model)?));
+            next += 1;
+        }
+    }
+    model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let mut worst = [0.0f64; 5];
+    for &(t, [b, fr, w, p]) in series.iter().filter(|(t, _)| *t >= 0.5 * end - 1e-12) {
+        let k = exact(ep, kp, q, t);
+        let mid = 0.5 * (b + fr);
+        let errs = [
+            mid / k.size - 1.0,
+            w / k.opening - 1.0,
+            p / k.net_pressure - 1.0,
+            b / k.size - 1.0,
+            fr / k.size - 1.0,
+        ];
+        for (e, v) in worst.iter_mut().zip(errs) {
+            if v.abs() > e.abs() {
+                *e = v;
+            }
+        }
+    }
+    let size = match geometry {
+        Geometry::Kgd { .. } => "half_length",
+        Geometry::Radial => "radius",
+    };
+    metrics.insert(format!("{size}_rel"), worst[0].abs());
+    metrics.insert("opening_rel".into(), worst[1].abs());
+    metrics.insert("pressure_rel".into(), worst[2].abs());
+    // signed: where the broken crack and the process zone's front lie against the K-vertex
+    metrics.insert(format!("broken_{size}_err"), worst[3]);
+    metrics.insert(format!("front_{size}_err"), worst[4]);
+    if let Some(&(t, [b, fr, _, _])) = series.last() {
+        metrics.insert(
+            "process_zone_over_size".into(),
+            (fr - b) / exact(ep, kp, q, t).size,
+        );
+    }
+    metrics.insert("mass_balance_rel".into(), fluid_balance_rel(model));
+    let label = match geometry {
+        Geometry::Kgd { .. } => "half-length ℓ (m)",
+        Geometry::Radial => "radius R (m)",
+    };
+    let lo = end / total as f64;
+    let curve = |title: &str,
+                 y: &str,
+                 pick: fn(&[f64; 4]) -> f64,
+                 of: fn(&hfdem::analytic::FractureVertex) -> f64| {
+        profile(
+            title,
+            "t (s)",
+            y,
+            series.iter().map(|(t, m)| [*t, pick(m)]).collect(),
+            (lo, end),
+            |t| of(&exact(ep, kp, q, t)),
+        )
+    };
+    curves.push(curve(
+        "fracture size (middle of the process zone) against the K-vertex",
+        label,
+        |m| 0.5 * (m[0] + m[1]),
+        |k| k.size,
+    ));
+    curves.push(curve(
+        "opening at the injection point against the K-vertex",
+        "w₀ (m)",
+        |m| m[2],
+        |k| k.opening,
+    ));
+    curves.push(curve(
+        "net pressure at the injection point against the K-vertex",
+        "p − σ₀ (Pa)",
+        |m| m[3],
+        |k| k.net_pressure,
+    ));
+    Ok(())
 }
 
 /// A computed profile (`numeric`, x and value) against the closed form `exact` sampled at 101

@@ -286,6 +286,54 @@ pub fn sneddon_opening(r: f64, r_crack: f64, p: f64, young: f64, poisson: f64) -
         * (1.0 - rho * rho).sqrt()
 }
 
+/// A hydraulic fracture's size, opening at the injection point and net pressure at one time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FractureVertex {
+    /// Half-length (plane strain) or radius (radial), m.
+    pub size: f64,
+    /// Opening at the injection point, m.
+    pub opening: f64,
+    /// Net pressure p − σ₀, Pa (uniform: the toughness-dominated fluid pressure).
+    pub net_pressure: f64,
+}
+
+/// E' = E/(1 − ν²), the plane-strain modulus.
+pub fn plane_strain_modulus(young: f64, poisson: f64) -> f64 {
+    young / (1.0 - poisson * poisson)
+}
+
+/// K' = √(32/π) K_Ic, the toughness scale of the hydraulic-fracture solutions.
+pub fn toughness_scale(k_ic: f64) -> f64 {
+    (32.0 / std::f64::consts::PI).sqrt() * k_ic
+}
+
+/// The toughness-dominated (K-vertex) plane-strain (KGD) hydraulic fracture driven by an
+/// injection rate `q` per unit height into both wings (m²/s), at time `t` (s): ℓ = 0.9324
+/// (E'Qt/K')^{2/3}, w₀ = 0.6828 (K'²Qt/E'²)^{1/3}, p = 0.1831 (K'⁴/(E'Qt))^{1/3} (zero viscosity,
+/// zero leak-off; Spence & Sharp 1985, Garagash & Detournay 2005; Detournay 2016, Annu. Rev.
+/// Fluid Mech. 48, Table 1). `e_prime` = E', `k_prime` = K'.
+pub fn kgd_k_vertex(e_prime: f64, k_prime: f64, q: f64, t: f64) -> FractureVertex {
+    let qt = q * t;
+    FractureVertex {
+        size: 0.9324 * (e_prime * qt / k_prime).powf(2.0 / 3.0),
+        opening: 0.6828 * (k_prime * k_prime * qt / (e_prime * e_prime)).powf(1.0 / 3.0),
+        net_pressure: 0.1831 * (k_prime.powi(4) / (e_prime * qt)).powf(1.0 / 3.0),
+    }
+}
+
+/// The toughness-dominated (K-vertex) radial (penny-shaped) hydraulic fracture driven by an
+/// injection rate `q` (m³/s) at time `t` (s): R = 0.8546 (E'Qt/K')^{2/5}, w₀ = 0.6537
+/// (K'⁴Qt/E'⁴)^{1/5}, p = 0.3004 (K'⁶/(E'Qt))^{1/5} (zero viscosity, zero leak-off; Savitski &
+/// Detournay 2002, Int. J. Solids Struct. 39; Detournay 2016, Table 1).
+pub fn radial_k_vertex(e_prime: f64, k_prime: f64, q: f64, t: f64) -> FractureVertex {
+    let qt = q * t;
+    FractureVertex {
+        size: 0.8546 * (e_prime * qt / k_prime).powf(0.4),
+        opening: 0.6537 * (k_prime.powi(4) * qt / e_prime.powi(4)).powf(0.2),
+        net_pressure: 0.3004 * (k_prime.powi(6) / (e_prime * qt)).powf(0.2),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -394,5 +442,26 @@ mod tests {
         let eps = -1e-4;
         let (em, num) = uniaxial_moduli(e * eps, eps, -nu * eps);
         assert!((em - e).abs() < 1e-3 && (num - nu).abs() < 1e-15);
+    }
+
+    #[test]
+    fn k_vertex_solutions_hold_their_volume_and_griffith_balance() {
+        // a uniformly pressurised crack: its volume is the injected one and K_I = K_Ic
+        let (ep, kic, t) = (20.8e9, 1e6, 0.7);
+        let kp = toughness_scale(kic);
+        let pi = std::f64::consts::PI;
+        // plane strain, both wings: V = π ℓ w₀ / 2 (elliptic profile), K_I = p √(π ℓ), w₀ = 4pℓ/E'
+        let q = 2.24e-4;
+        let k = kgd_k_vertex(ep, kp, q, t);
+        assert!((pi * k.size * k.opening / 2.0 / (q * t) - 1.0).abs() < 1e-3);
+        assert!((k.net_pressure * (pi * k.size).sqrt() / kic - 1.0).abs() < 1e-3);
+        assert!((4.0 * k.net_pressure * k.size / ep / k.opening - 1.0).abs() < 1e-3);
+        // radial: V = 16 p R³/(3E'), K_I = 2p √(R/π), w₀ = 8pR/(πE')
+        let q = 1e-4;
+        let r = radial_k_vertex(ep, kp, q, t);
+        let v = 16.0 * r.net_pressure * r.size.powi(3) / (3.0 * ep);
+        assert!((v / (q * t) - 1.0).abs() < 1e-3);
+        assert!((2.0 * r.net_pressure * (r.size / pi).sqrt() / kic - 1.0).abs() < 1e-3);
+        assert!((8.0 * r.net_pressure * r.size / (pi * ep) / r.opening - 1.0).abs() < 1e-3);
     }
 }

@@ -496,9 +496,31 @@ impl FractureModule {
         if let (Some(l), Some(m)) = (exchange, matrix.as_ref()) {
             let mut area = std::mem::take(&mut self.area_scratch);
             self.flow.dof_area_into(&mut area);
+            // The exchange is implicit in the fracture pressure but takes the matrix pressure of
+            // the step's start, and the matrix receives it as a source: staggered, it overshoots
+            // (and grows without bound) once g Δt exceeds the storage of the pair. So each
+            // vertex exchanges what the two reservoirs, of compliances C_f = V/K and
+            // C_m = S V_v in series (C = C_f C_m/(C_f + C_m)), would exchange over the step
+            // through the conductance g = 2λA: the exact relaxation C(1 − e^{−gΔt/C})Δp, that is
+            // g_eff = C(1 − e^{−gΔt/C})/Δt ≤ g (→ g when gΔt ≪ C). Found by the
+            // `leakoff-outpaces-injection` hard case: with density scaling (Δt × 100) the plain
+            // exchange blew up in 50 steps.
             for d in 0..self.flow.len() {
-                self.flow.exchange[d] = 2.0 * l * area[d];
                 let v = self.flow.dof_vertex[d] as usize;
+                let g = 2.0 * l * area[d];
+                let cf = self.flow.volumes()[d] / self.flow.bulk()[d];
+                let cm = m.solver.storage[v];
+                let c = if cf > 0.0 && cm > 0.0 {
+                    cf * cm / (cf + cm)
+                } else {
+                    cf.max(cm)
+                };
+                let x = g * dt / c;
+                self.flow.exchange[d] = if c > 0.0 && x > 1e-12 {
+                    c * (-(-x).exp_m1()) / dt
+                } else {
+                    g
+                };
                 self.flow.matrix_pressure[d] = m.solver.pressure[v];
             }
             self.area_scratch = area;
@@ -567,6 +589,30 @@ impl FractureModule {
             }
             self.leak_rate = total / dt;
         }
+    }
+
+    /// A note on the run so far when something a user would not expect happened: a
+    /// rate-controlled injection into a fracture that stays mostly dry (its fluid fills less than
+    /// half its volume) while most of the injected fluid has left into the matrix — the leak-off
+    /// outpaces the injection, so the fracture carries almost no pressure and cannot grow. (Only
+    /// full vertices leak here, so such a fracture fills at the well and nowhere else.)
+    pub fn note(&self) -> Option<String> {
+        let rate = self
+            .config
+            .injections
+            .iter()
+            .any(|i| matches!(i.control, Control::Rate { .. }));
+        let b = &self.flow.balance;
+        let volume = self.flow.fracture_volume();
+        let filled = if volume > 0.0 { b.stored / volume } else { 0.0 };
+        (rate && b.injected > 0.0 && b.leaked > 0.5 * b.injected && filled < 0.5).then(|| {
+            format!(
+                "the fracture never filled: its fluid fills {:.1} % of its volume while {:.0} % of the {:.3e} m³ injected leaked off into the matrix; the leak-off outpaces the injection, so the fracture carries almost no pressure (raise the rate, or lower the matrix permeability or the leak-off coefficient)",
+                100.0 * filled,
+                100.0 * b.leaked / b.injected,
+                b.injected
+            )
+        })
     }
 
     /// Adds the fluid pressure on both faces of every network joint to `force` (consistent nodal

@@ -1002,6 +1002,13 @@ impl Model {
         self.profile = prof;
     }
 
+    /// Notes on the run so far: what happened that a user would not expect and should know
+    /// (not errors: the run is sound). Today: a fracture that never filled because the leak-off
+    /// outpaces the injection.
+    pub fn notes(&self) -> Vec<String> {
+        self.fracture.iter().filter_map(|f| f.note()).collect()
+    }
+
     /// The fluid account of the whole model (fracture and matrix together), when it has a fluid.
     pub fn fluid_balance(&self) -> Option<FluidBalance> {
         if self.seepage.is_none() && self.fracture.is_none() {

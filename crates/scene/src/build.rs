@@ -642,9 +642,9 @@ fn fracture_config(
         pressure.push((on.clone(), vertices, *value, amplitude(a)));
     }
     let leak_off = match fs.leak_off {
-        None if scene.seepage.is_some() => LeakOff::Continuity,
-        None | Some(LeakOffSpec::None) => LeakOff::None,
-        Some(LeakOffSpec::Continuity) => {
+        LeakOffSpec::Auto if scene.seepage.is_some() => LeakOff::Continuity,
+        LeakOffSpec::Auto | LeakOffSpec::None => LeakOff::None,
+        LeakOffSpec::Continuity => {
             if scene.seepage.is_none() {
                 return Err(invalid(
                     path,
@@ -655,7 +655,7 @@ fn fracture_config(
             }
             LeakOff::Continuity
         }
-        Some(LeakOffSpec::Exchange(l)) => LeakOff::Exchange(l.0),
+        LeakOffSpec::Exchange(l) => LeakOff::Exchange(l.0),
     };
     Ok(FractureFlowConfig {
         params,

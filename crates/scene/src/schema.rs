@@ -591,8 +591,10 @@ pub struct FractureFlowSpec {
     #[serde(default)]
     pub boundary: Vec<FractureBoundary>,
     /// `Continuity` (default with `seepage`), `Exchange(λ)` (m/(Pa·s)) or `None` (default without).
+    /// (Not an `Option`: with implicit `Some`, `leak_off: None` would read as "not given" and
+    /// turn into the default, `Continuity`, with a matrix.)
     #[serde(default)]
-    pub leak_off: Option<LeakOffSpec>,
+    pub leak_off: LeakOffSpec,
     /// When a joint joins the network: `Damaged` (default: once it begins to soften, so the fluid
     /// loads the process zone) or `Broken` (once fully broken; the process zone stays dry).
     #[serde(default)]
@@ -619,9 +621,12 @@ pub enum NetworkSpec {
 }
 
 /// Leak-off from the fracture into the matrix.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
 #[serde(rename = "LeakOff")]
 pub enum LeakOffSpec {
+    /// Not given: `Continuity` with a `seepage` section, else `None`.
+    #[default]
+    Auto,
     None,
     /// The matrix takes the fracture pressure where the fracture is full.
     Continuity,
