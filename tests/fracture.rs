@@ -348,6 +348,44 @@ fn a_strong_exchange_far_above_its_explicit_limit_stays_stable_and_is_reported()
 }
 
 #[test]
+fn an_injection_through_a_surface_loads_its_wall() {
+    // a cavity injection through the face x = 0 of a block held at x = 1 (rollers elsewhere):
+    // its pressure pushes that face, uniaxial compression u = pL/E
+    let text = format!(
+        "Scene(
+        mesh: Box(max: (1, 0.5, 1), cells: (4, 2, 4), layer: Layer(axis: \"z\", at: 0.5, below: \"lower\", above: \"upper\")),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        strain: Small,
+        damping: Critical(1.0),
+        joints: Joints(interfaces: true, law: {LAW}),
+        boundary: [Fixed(on: \"xmax\", axes: \"x\"), Fixed(on: \"ymin\", axes: \"y\"), Fixed(on: \"zmin\", axes: \"z\")],
+        fracture_flow: FractureFlow(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+            injection: [Injection(at: Surface(\"xmin\"), cavity: 1e-3, pressure: 1e6, amplitude: SmoothRamp(duration: 1e-3))]),
+        time: Time(steps: 10),
+    )"
+    );
+    let mut m = model(&text);
+    for _ in 0..6000 {
+        m.step();
+    }
+    m.check().unwrap();
+    let (mut u, mut n) = (0.0, 0);
+    for i in 0..m.state.len() {
+        if m.state.reference[i][0].abs() < 1e-9 {
+            u += m.state.displacement(i)[0];
+            n += 1;
+        }
+    }
+    let exact = 1e6 * 1.0 / 20e9;
+    let rel = (u / n as f64 / exact - 1.0).abs();
+    assert!(
+        rel < 0.02,
+        "face displacement {:.4e} m against pL/E = {exact:.4e} m",
+        u / n as f64
+    );
+}
+
+#[test]
 fn bad_fracture_flow_input_is_refused_with_the_reason_and_place() {
     let ok = layered(0.5, 1e-4, "initial_pressure: 0", "");
     model(&ok);

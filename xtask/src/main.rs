@@ -61,6 +61,11 @@ struct Resolution {
     /// `cells` is then ignored.
     #[serde(default)]
     mesh: Option<String>,
+    /// Override of the principal in-situ stresses (σ_xx, σ_yy, σ_zz; Pa, tension positive) of
+    /// the first `in_situ` entry, and of the pressures held on the faces `xmax` and `ymax`
+    /// (−σ_xx, −σ_yy) that keep them: one stress state per resolution.
+    #[serde(default)]
+    stress: Option<[f64; 3]>,
 }
 
 #[derive(Deserialize, Clone)]
@@ -150,6 +155,13 @@ enum Check {
     /// Pieces falling onto a base: the deepest penetration at every `every` steps against a tenth
     /// of the element size `element`, and the settled mean penetration.
     Fragments { every: u64, element: f64 },
+    /// Breakdown of a borehole (vertical, along z; its wall the surface the first injection names)
+    /// pressurised by a rate-controlled injection under σ_h = −σ_xx and σ_H = −σ_yy of the scene's
+    /// in-situ stress: the peak injection pressure against Hubbert–Willis, P_b = 3σ_h − σ_H + T
+    /// (T = the joints' f_t, no pore pressure), and the orientation of the broken joints: the angle
+    /// between the σ_h axis and the principal direction of Σ A n⊗n over them (0 when the fracture
+    /// runs along σ_H).
+    Breakdown,
     /// A toughness-dominated hydraulic fracture on the plane z = 0 driven by the scene's first
     /// injection (rate control), against the K-vertex: its size, the opening at the injection
     /// point and the net pressure at `samples` times over the second half of the injection.
@@ -475,6 +487,22 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
     if let Some(s) = res.mass_scaling {
         scene.time.mass_scaling = Some(hfdem::scene::Positive(s));
     }
+    if let Some(st) = res.stress {
+        let situ = scene
+            .in_situ
+            .first_mut()
+            .with_context(|| format!("{name}/{}: `stress` needs an in_situ entry", res.name))?;
+        situ.stress[..3].copy_from_slice(&st);
+        for b in &mut scene.boundary {
+            if let Boundary::Pressure { on, value, .. } = b {
+                match on.as_str() {
+                    "xmax" => *value = -st[0],
+                    "ymax" => *value = -st[1],
+                    _ => {}
+                }
+            }
+        }
+    }
     let start = Instant::now();
     let built = hfdem::scene::build(&scene, text, file)?;
     let mut model = Model::new(built.mesh.clone(), built.config.clone())
@@ -497,6 +525,9 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         | Check::Aniso { .. }
         | Check::Terzaghi { .. }
         | Check::Mandel { .. } => {}
+        Check::Breakdown => {
+            breakdown(name, &scene, &mut model, steps, &mut metrics, &mut curves)?;
+        }
         Check::HydraulicFracture { geometry, samples } => {
             hydraulic_fracture(
                 name,
@@ -1776,6 +1807,83 @@ fn fracture_profile(model: &Model) -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
 /// The relative fluid-mass error of the whole model (fracture and matrix).
 fn fluid_balance_rel(model: &Model) -> f64 {
     model.fluid_balance().map_or(0.0, |b| b.relative_error())
+}
+
+/// Runs a borehole breakdown (`Check::Breakdown`): the peak of the injection pressure over every
+/// step against Hubbert–Willis, and the orientation of the broken joints at the end.
+fn breakdown(
+    name: &str,
+    scene: &Scene,
+    model: &mut Model,
+    steps: u64,
+    metrics: &mut BTreeMap<String, f64>,
+    curves: &mut Vec<Curve>,
+) -> Result<()> {
+    let st = scene
+        .in_situ
+        .first()
+        .context("breakdown needs an in-situ stress")?
+        .stress;
+    let (sigma_h, sigma_hh) = (-st[0], -st[1]);
+    let t = scene
+        .joints
+        .as_ref()
+        .context("breakdown needs joints")?
+        .law
+        .tensile_strength
+        .0;
+    let hubbert_willis = 3.0 * sigma_h - sigma_hh + t;
+    let (mut peak, mut peak_t) = (f64::NEG_INFINITY, 0.0);
+    let every = (steps / 200).max(1);
+    let mut series = Vec::new();
+    for s in 1..=steps {
+        model.step();
+        let p = model
+            .fracture
+            .as_ref()
+            .context("fracture module")?
+            .injection_pressure();
+        if p > peak {
+            (peak, peak_t) = (p, model.time());
+        }
+        if s % every == 0 {
+            series.push([model.time(), p]);
+        }
+    }
+    model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    // the orientation tensor of the broken joints in the plane of the borehole's cross-section
+    let joints = model.joints.as_ref().context("joints")?;
+    let (mut nxx, mut nyy, mut nxy, mut area) = (0.0, 0.0, 0.0, 0.0);
+    for (j, jt) in joints.joints.iter().enumerate() {
+        if joints.broken[j] && !joints.pre_existing[j] {
+            let (n, a, _, _) = hfdem::joint::kinematics(jt, &model.state.position);
+            nxx += a * n[0] * n[0];
+            nyy += a * n[1] * n[1];
+            nxy += a * n[0] * n[1];
+            area += a;
+        }
+    }
+    // principal direction of [[nxx, nxy], [nxy, nyy]] with the larger eigenvalue
+    let angle = 0.5 * (2.0 * nxy).atan2(nxx - nyy);
+    metrics.insert("breakdown_rel".into(), (peak / hubbert_willis - 1.0).abs());
+    metrics.insert("breakdown_pressure".into(), peak);
+    metrics.insert("hubbert_willis".into(), hubbert_willis);
+    metrics.insert("breakdown_time".into(), peak_t);
+    metrics.insert("mass_balance_rel".into(), fluid_balance_rel(model));
+    metrics.insert("broken_area".into(), area);
+    if area > 0.0 {
+        metrics.insert("normal_angle_deg".into(), angle.to_degrees().abs());
+    }
+    let end = model.time();
+    curves.push(profile(
+        "injection pressure against Hubbert–Willis's breakdown pressure",
+        "t (s)",
+        "p (Pa)",
+        series,
+        (0.0, end),
+        |_| hubbert_willis,
+    ));
+    Ok(())
 }
 
 /// Runs a toughness-dominated hydraulic fracture (`Check::HydraulicFracture`) and measures it

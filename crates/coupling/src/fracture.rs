@@ -59,6 +59,10 @@ pub struct Injection {
     /// Extra volume of the injection point (m³; a cavity or the wellbore), 0 for none.
     pub cavity: f64,
     pub control: Control,
+    /// Boundary faces (mesh vertices, oriented out of the rock) that the injection's pressure
+    /// loads: the wall of a borehole or cavity. Empty for none.
+    #[serde(default)]
+    pub wall: Vec<[u32; 3]>,
 }
 
 /// What the fracture-flow module needs.
@@ -97,6 +101,10 @@ pub struct FractureModule {
     in_network: Vec<bool>,
     /// Mesh vertices of each cavity degree of freedom (plain vertices are `flow.dof_vertex`).
     cavity_vertices: Vec<(u32, Vec<u32>)>,
+    /// Per injection with a wall: its degree of freedom and the wall's faces on split nodes
+    /// (oriented out of the rock), loaded by its pressure.
+    #[serde(default)]
+    walls: Vec<(u32, Vec<[u32; 3]>)>,
     /// Matrix vertices this module holds at the fracture pressure (continuity leak-off).
     held_matrix: Vec<u32>,
     /// Leak-off rate of the last step (m³/s); the volume so far is `flow.balance.leaked`.
@@ -162,6 +170,7 @@ impl FractureModule {
         x: &[[f64; 3]],
         vertices: &[[f64; 3]],
         has_matrix: bool,
+        wall_nodes: Vec<Vec<[u32; 3]>>,
     ) -> Result<FractureModule, CouplingError> {
         let mut flow =
             FractureFlow::new(config.params).map_err(|e| CouplingError::Boundary(e.to_string()))?;
@@ -262,6 +271,12 @@ impl FractureModule {
         if let Some(p) = config.initial_pressure {
             flow.fill(p);
         }
+        let walls = injection_dof
+            .iter()
+            .zip(wall_nodes)
+            .filter(|(_, w)| !w.is_empty())
+            .map(|(&d, w)| (d, w))
+            .collect();
         let mut m = FractureModule {
             flow,
             config,
@@ -270,6 +285,7 @@ impl FractureModule {
             failure: None,
             in_network,
             cavity_vertices,
+            walls,
             held_matrix: Vec::new(),
             leak_rate: 0.0,
             grown: 0,
@@ -617,7 +633,8 @@ impl FractureModule {
 
     /// Adds the fluid pressure on both faces of every network joint to `force` (consistent nodal
     /// forces of the linear pressure over each face, along the face normal: F_a = A(2p_a + p_b +
-    /// p_c)/12, pushing the faces apart).
+    /// p_c)/12, pushing the faces apart), and the pressure of each injection with a wall on that
+    /// wall (p A/3 per corner, into the rock, on the current geometry).
     pub(crate) fn add_pressure_forces(
         &self,
         joints: &JointSet,
@@ -635,6 +652,31 @@ impl FractureModule {
                 for k in 0..3 {
                     force[jt.a[i] as usize][k] -= f * n[k];
                     force[jt.b[i] as usize][k] += f * n[k];
+                }
+            }
+        }
+        for (d, faces) in &self.walls {
+            let p = self.flow.pressure[*d as usize];
+            if p == 0.0 {
+                continue;
+            }
+            for f in faces {
+                let [a, b, c] = f.map(|n| x[n as usize]);
+                let (u, v) = (
+                    [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                    [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+                );
+                // a third of p times the area vector ½ u × v (outward) to each corner, inwards
+                let s = -p / 6.0;
+                let fv = [
+                    s * (u[1] * v[2] - u[2] * v[1]),
+                    s * (u[2] * v[0] - u[0] * v[2]),
+                    s * (u[0] * v[1] - u[1] * v[0]),
+                ];
+                for &n in f {
+                    for k in 0..3 {
+                        force[n as usize][k] += fv[k];
+                    }
                 }
             }
         }

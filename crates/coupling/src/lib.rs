@@ -454,6 +454,8 @@ impl Model {
         let mut modules = vec!["mechanics"];
         let mut overstressed = 0usize;
         let mut platens = m.platens;
+        // per injection: the wall faces its pressure loads, on split nodes
+        let mut wall_nodes: Vec<Vec<[u32; 3]>> = Vec::new();
         let (nodes, tet_nodes, fdem, joints, constraints, face_loads) = match &cfg.joints {
             None => (
                 mesh.vertices.clone(),
@@ -553,6 +555,24 @@ impl Model {
                     carry_boundaries(&mesh, &topo, &fdem, as_constraints, Vec::new())?;
                 for (p, c) in platens.iter_mut().zip(carried) {
                     p.nodes = c.nodes;
+                }
+                // the walls the injections' pressures load, on the split nodes like face loads
+                if let Some(fc) = &cfg.fracture {
+                    let walls = fc
+                        .injections
+                        .iter()
+                        .map(|inj| {
+                            FaceLoad::new(
+                                inj.name.clone(),
+                                inj.wall.clone(),
+                                hfdem_mech::FaceLoadKind::Pressure(0.0),
+                                hfdem_mech::Amplitude::Constant,
+                                &mesh.vertices,
+                            )
+                        })
+                        .collect();
+                    let (_, walls) = carry_boundaries(&mesh, &topo, &fdem, Vec::new(), walls)?;
+                    wall_nodes = walls.into_iter().map(|w| w.faces).collect();
                 }
                 modules.push("joints");
                 (
@@ -756,6 +776,7 @@ impl Model {
                     &state.position,
                     &mesh.vertices,
                     seepage.is_some(),
+                    wall_nodes,
                 )?;
                 modules.push("fracture-flow");
                 Some(module)

@@ -535,6 +535,7 @@ fn fracture_config(
     let outside = |p: &[f64; 3]| (0..3).any(|k| p[k] < lo[k] || p[k] > hi[k]);
     let mut injections = Vec::new();
     for inj in &fs.injection {
+        let mut wall = Vec::new();
         let site = match &inj.at {
             SiteSpec::Point(at) => {
                 if outside(at) {
@@ -590,11 +591,26 @@ fn fracture_config(
                 }
                 Site::Vertices(near)
             }
-            SiteSpec::Surface(on) => Site::Vertices(
-                surface_vertices(mesh, topo, on)
-                    .filter(|v| !v.is_empty())
-                    .ok_or_else(|| unknown(on, "injection"))?,
-            ),
+            SiteSpec::Surface(on) => {
+                // the pressure of an injection through a surface loads the surface's boundary
+                // faces: the wall of the borehole or cavity it stands for
+                wall = surface_faces(mesh, topo, on)
+                    .unwrap_or_default()
+                    .into_iter()
+                    .filter(|f| {
+                        let mut key = *f;
+                        key.sort_unstable();
+                        topo.faces
+                            .binary_search_by(|g| g.vertices.cmp(&key))
+                            .is_ok_and(|i| topo.faces[i].is_boundary())
+                    })
+                    .collect();
+                Site::Vertices(
+                    surface_vertices(mesh, topo, on)
+                        .filter(|v| !v.is_empty())
+                        .ok_or_else(|| unknown(on, "injection"))?,
+                )
+            }
         };
         let amp = amplitude(&inj.amplitude);
         let control = match (inj.rate, inj.pressure) {
@@ -623,6 +639,7 @@ fn fracture_config(
             site,
             cavity: inj.cavity.0,
             control,
+            wall,
         });
     }
     let mut pressure = Vec::new();
