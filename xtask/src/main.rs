@@ -62,8 +62,8 @@ struct Resolution {
     #[serde(default)]
     mesh: Option<String>,
     /// Override of the principal in-situ stresses (σ_xx, σ_yy, σ_zz; Pa, tension positive) of
-    /// the first `in_situ` entry, and of the pressures held on the faces `xmax` and `ymax`
-    /// (−σ_xx, −σ_yy) that keep them: one stress state per resolution.
+    /// the first `in_situ` entry, and of the pressures held on the faces `xmax`, `ymax` and `zmax`
+    /// (−σ_xx, −σ_yy, −σ_zz) that keep them: one stress state per resolution.
     #[serde(default)]
     stress: Option<[f64; 3]>,
 }
@@ -162,6 +162,12 @@ enum Check {
     /// between the σ_h axis and the principal direction of Σ A n⊗n over them (0 when the fracture
     /// runs along σ_H).
     Breakdown,
+    /// A hydraulic fracture on z = 0 growing along x into a pre-existing frictional interface on
+    /// the plane x = `interface_x` (normal x): whether it crosses (a joint on z = 0 beyond the
+    /// interface, by more than `beyond` m, breaks) against the Renshaw–Pollard criterion with
+    /// σ_H = −σ_xx across the interface, σ_h = −σ_zz across the fracture, T₀ = f_t and the
+    /// interface's friction μ = tan(residual friction).
+    Crossing { interface_x: f64, beyond: f64 },
     /// A toughness-dominated hydraulic fracture on the plane z = 0 driven by the scene's first
     /// injection (rate control), against the K-vertex: its size, the opening at the injection
     /// point and the net pressure at `samples` times over the second half of the injection.
@@ -498,6 +504,7 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
                 match on.as_str() {
                     "xmax" => *value = -st[0],
                     "ymax" => *value = -st[1],
+                    "zmax" => *value = -st[2],
                     _ => {}
                 }
             }
@@ -525,6 +532,49 @@ fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) 
         | Check::Aniso { .. }
         | Check::Terzaghi { .. }
         | Check::Mandel { .. } => {}
+        Check::Crossing {
+            interface_x,
+            beyond,
+        } => {
+            let st = scene
+                .in_situ
+                .first()
+                .context("crossing needs an in-situ stress")?
+                .stress;
+            let law = &scene.joints.as_ref().context("crossing needs joints")?.law;
+            let (sigma_hh, sigma_h, t0) = (-st[0], -st[2], law.tensile_strength.0);
+            let mu = law.residual_friction.0.to_radians().tan();
+            // Renshaw & Pollard 1995 (Int. J. Rock Mech. 32:237): an orthogonal frictional
+            // interface is crossed when −σ_xx/(T₀ − σ_zz) > (0.35 + 0.35/μ)/1.06 (tension positive)
+            let threshold = (0.35 + 0.35 / mu) / 1.06;
+            let ratio = sigma_hh / (t0 + sigma_h);
+            for _ in 0..steps {
+                model.step();
+            }
+            model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let joints = model.joints.as_ref().context("joints")?;
+            let (mut crossed, mut reach) = (false, f64::NEG_INFINITY);
+            for (j, jt) in joints.joints.iter().enumerate() {
+                if joints.broken[j] && !joints.pre_existing[j] {
+                    let (n, _, c, _) = hfdem::joint::kinematics(jt, &model.state.position);
+                    // the fracture plane's joints (normal along z)
+                    if n[2].abs() > 0.9 {
+                        reach = reach.max(c[0]);
+                        crossed |= c[0] > interface_x + beyond;
+                    }
+                }
+            }
+            let predicted = ratio > threshold;
+            metrics.insert("stress_ratio_over_threshold".into(), ratio / threshold);
+            metrics.insert("crossed".into(), f64::from(u8::from(crossed)));
+            metrics.insert("predicted".into(), f64::from(u8::from(predicted)));
+            metrics.insert(
+                "disagreement".into(),
+                f64::from(u8::from(crossed != predicted)),
+            );
+            metrics.insert("reach".into(), reach);
+            metrics.insert("mass_balance_rel".into(), fluid_balance_rel(&model));
+        }
         Check::Breakdown => {
             breakdown(name, &scene, &mut model, steps, &mut metrics, &mut curves)?;
         }
