@@ -520,7 +520,9 @@ impl FractureModule {
             // through the conductance g = 2λA: the exact relaxation C(1 − e^{−gΔt/C})Δp, that is
             // g_eff = C(1 − e^{−gΔt/C})/Δt ≤ g (→ g when gΔt ≪ C). Found by the
             // `leakoff-outpaces-injection` hard case: with density scaling (Δt × 100) the plain
-            // exchange blew up in 50 steps.
+            // exchange blew up in 50 steps. The limit counts the matrix vertex's own storage, not
+            // its conduction to its neighbours within the step: where gΔt exceeds that storage
+            // the leak-off is underestimated (it is then bounded by what the matrix can take).
             for d in 0..self.flow.len() {
                 let v = self.flow.dof_vertex[d] as usize;
                 let g = 2.0 * l * area[d];
