@@ -1,8 +1,9 @@
 //! `cargo xtask verify --hard`: the hard cases of `cases/hard/` (DESIGN §4 and the issues): scenes
 //! built to stress the numerics. Each must run stably (its invariants are recorded: the fluid
 //! balance, the fastest node against the P-wave speed, the step against the stable one), or be
-//! refused at input, or stop itself with a diagnostic — whichever the case expects. A panic, a run
-//! past its wall-time limit, or a non-finite state without a diagnostic fails.
+//! refused at input, or stop itself with a diagnostic, or run stably and report something in
+//! the model's notes — whichever the case expects. A panic, a run past its wall-time limit, or a
+//! non-finite state without a diagnostic fails.
 
 use std::collections::BTreeMap;
 use std::path::Path;
