@@ -208,10 +208,11 @@ fn injection_into_an_already_open_network_conserves_mass_every_step() {
     assert!((f.injected_volume() - 1e-6 * t).abs() < 1e-9 * 1e-6 * t);
 }
 
-#[test]
-fn the_network_grows_as_joints_break_and_new_faces_join_dry() {
-    // a fracturable block with a pre-existing crack, pressurised beyond the joint strength
-    let text = "Scene(
+/// A fracturable block with a pre-existing crack, pressurised beyond the joint strength; `rule`
+/// is spliced into the fracture-flow section (e.g. `network: Broken,`).
+fn growth_scene(rule: &str) -> String {
+    format!(
+        "Scene(
         mesh: Box(max: (0.4, 0.4, 0.4), cells: (4, 4, 4)),
         materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
         damping: Critical(0.5),
@@ -219,11 +220,16 @@ fn the_network_grows_as_joints_break_and_new_faces_join_dry() {
             law: JointLaw(penalty: 2e11, tensile_strength: 1e5, cohesion: 2e5, friction: 30, g_i: 1, g_ii: 5, residual_friction: 30),
             pre_existing: [Disc(center: (0.2, 0.2, 0.2), normal: (0, 0, 1), radius: 0.12, aperture: 1e-5)]),
         fracture_flow: FractureFlow(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
-            initial_pressure: 0,
+            initial_pressure: 0, {rule}
             injection: [Injection(at: Point(0.2, 0.2, 0.2), pressure: 5e6, amplitude: Ramp(duration: 1e-4))]),
         time: Time(steps: 10),
-    )";
-    let mut m = model(text);
+    )"
+    )
+}
+
+#[test]
+fn the_network_grows_as_joints_break_and_new_faces_join_dry() {
+    let mut m = model(&growth_scene(""));
     let faces0 = m.fracture.as_ref().unwrap().flow.face_count();
     for _ in 0..3000 {
         m.step();
@@ -238,27 +244,11 @@ fn the_network_grows_as_joints_break_and_new_faces_join_dry() {
 
 #[test]
 fn joints_join_the_network_once_they_soften_or_with_the_broken_rule_once_broken() {
-    // the growth scene above: with the default rule (Damaged) every joint in the network has a
+    // the growth scene: with the default rule (Damaged) every joint in the network has a
     // softened point, and some are in it before they broke; with `network: Broken` only broken
     // joints join, and fewer of them in the same time
-    let scene = |rule: &str| {
-        format!(
-            "Scene(
-        mesh: Box(max: (0.4, 0.4, 0.4), cells: (4, 4, 4)),
-        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
-        damping: Critical(0.5),
-        joints: Joints(fracturable: [\"*\"],
-            law: JointLaw(penalty: 2e11, tensile_strength: 1e5, cohesion: 2e5, friction: 30, g_i: 1, g_ii: 5, residual_friction: 30),
-            pre_existing: [Disc(center: (0.2, 0.2, 0.2), normal: (0, 0, 1), radius: 0.12, aperture: 1e-5)]),
-        fracture_flow: FractureFlow(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
-            initial_pressure: 0, {rule}
-            injection: [Injection(at: Point(0.2, 0.2, 0.2), pressure: 5e6, amplitude: Ramp(duration: 1e-4))]),
-        time: Time(steps: 10),
-    )"
-        )
-    };
     let run = |rule: &str| {
-        let mut m = model(&scene(rule));
+        let mut m = model(&growth_scene(rule));
         for _ in 0..400 {
             m.step();
         }
