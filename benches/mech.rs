@@ -7,12 +7,16 @@
 //!   the ≈2·10⁵ box on one thread; one whole step each, and the joint pass alone at ≈2·10⁵.
 //!   Ids read `t{threads}_tets{n}_joints{m}` (`cargo xtask bench` reads them back).
 //!
+//! - `mesh-order`: the ≈2·10⁵ fully jointed box in the generator's order, in a shuffled order,
+//!   and shuffled then renumbered along the Hilbert curve: what the renumbering buys.
+//!
 //! Throughput is in tetrahedra (tetrahedron-steps per second), joints counted beside.
 //! Run: `cargo bench --bench mech`, or `cargo xtask bench` for the results file.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use hfdem::coupling::{JointsConfig, MechanicsConfig, Model, ModelConfig};
 use hfdem::joint::JointLaw;
 use hfdem::mech::{Amplitude, Constraint, Damping, Material};
+use hfdem::mesh::TetMesh;
 use hfdem::mesh::generate::{BoxSpec, box_mesh};
 
 fn model() -> Model {
@@ -22,13 +26,56 @@ fn model() -> Model {
 /// A box of `cells` hexahedra (six tetrahedra each), 1 m wide, clamped below and pressed from
 /// above, fully jointed when `jointed`.
 fn build(cells: [usize; 3], jointed: bool) -> Model {
-    let mesh = box_mesh(&BoxSpec {
+    build_from(box_of(cells), jointed)
+}
+
+/// The jittered box of `cells` hexahedra, 1 m wide.
+fn box_of(cells: [usize; 3]) -> TetMesh {
+    box_mesh(&BoxSpec {
         max: [1.0, 1.0, cells[2] as f64 / cells[0] as f64],
         cells,
         jitter: 0.25,
         ..BoxSpec::default()
     })
-    .expect("mesh");
+    .expect("mesh")
+}
+
+/// The mesh with its tetrahedra and vertices in a pseudo-random order (a fixed seed): what a
+/// mesh written without regard to locality looks like to the step.
+fn shuffled(mut mesh: TetMesh) -> TetMesh {
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = |n: usize| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed % n as u64) as usize
+    };
+    let mut perm = |n: usize| {
+        let mut p: Vec<u32> = (0..n as u32).collect();
+        for i in (1..n).rev() {
+            p.swap(i, next(i + 1));
+        }
+        p
+    };
+    let tets = perm(mesh.tets.len());
+    let verts = perm(mesh.vertices.len());
+    let mut new_vertex = vec![0u32; verts.len()];
+    for (new, &old) in verts.iter().enumerate() {
+        new_vertex[old as usize] = new as u32;
+    }
+    mesh.vertices = verts.iter().map(|&v| mesh.vertices[v as usize]).collect();
+    mesh.tets = tets
+        .iter()
+        .map(|&t| mesh.tets[t as usize].map(|v| new_vertex[v as usize]))
+        .collect();
+    mesh.tet_region = tets.iter().map(|&t| mesh.tet_region[t as usize]).collect();
+    for f in &mut mesh.faces {
+        f.vertices = f.vertices.map(|v| new_vertex[v as usize]);
+    }
+    mesh
+}
+
+fn build_from(mesh: TetMesh, jointed: bool) -> Model {
     let rock = Material::new(2700.0, 20e9, 0.25).expect("material");
     let mut mech = MechanicsConfig::elastic(vec![rock; mesh.tets.len()]);
     mech.damping = Damping::Critical { fraction: 0.5 };
@@ -139,5 +186,29 @@ fn bench_jointed(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench, bench_jointed);
+fn bench_order(c: &mut Criterion) {
+    let threads = rayon::current_num_threads();
+    // the same ≈2·10⁵ box in three orders: the generator's (lexicographic), shuffled, and shuffled
+    // then renumbered along the Hilbert curve (what a scene does to every mesh)
+    let mut g = c.benchmark_group("mesh-order");
+    g.sample_size(10);
+    let generator = box_of([32, 32, 32]);
+    let mut hilbert = shuffled(generator.clone());
+    hilbert.renumber_along_hilbert();
+    for (name, mesh) in [
+        ("generator", generator.clone()),
+        ("shuffled", shuffled(generator)),
+        ("hilbert", hilbert),
+    ] {
+        let mut m = build_from(mesh, true);
+        for _ in 0..10 {
+            m.step();
+        }
+        g.throughput(Throughput::Elements(m.tets.len() as u64));
+        g.bench_function(format!("{name}_t{threads}"), |b| b.iter(|| m.step()));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_jointed, bench_order);
 criterion_main!(benches);

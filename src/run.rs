@@ -269,6 +269,9 @@ pub struct Progress {
     pub series: CsvSeries,
     pub outputs: usize,
     pub events_written: usize,
+    /// Each tetrahedron's number in the mesh file (written as the `source_element` cell field).
+    #[serde(default)]
+    pub source_element: Vec<u32>,
 }
 
 impl Runner {
@@ -325,6 +328,7 @@ impl Runner {
                 series: CsvSeries::new(header),
                 outputs: 0,
                 events_written: 0,
+                source_element: built.source_tet.clone(),
             },
         }
     }
@@ -395,7 +399,15 @@ impl Runner {
         }
         if p.vtu {
             let file = format!("fields_{:05}.vtu", p.outputs);
-            write_vtu(self.dir.join(&file), &fields_grid(m))?;
+            let mut grid = fields_grid(m);
+            if p.source_element.len() == m.mesh.tets.len() {
+                grid.cell_data.push(DataArray::i32(
+                    "source_element",
+                    1,
+                    p.source_element.iter().map(|&t| t as i32).collect(),
+                ));
+            }
+            write_vtu(self.dir.join(&file), &grid)?;
             p.pvd.add(m.time(), file, 0);
             if m.joints.is_some() {
                 let file = format!("cracks_{:05}.vtu", p.outputs);

@@ -461,3 +461,95 @@ fn a_pre_existing_fracture_where_there_are_no_joints_is_refused() {
     );
     hfdem::run::prepare(&one, &dir.join("pre.ron")).expect("the interface disc has joints");
 }
+
+#[test]
+fn renumbering_the_mesh_changes_only_the_order_of_sums_and_names_the_source_cells() {
+    // the elastic block and the fracture-injection demo (joints, fracture flow), each run with the
+    // mesh as the generator gives it and renumbered along the Hilbert curve (the default)
+    // tolerance relative: the elastic block agrees to round-off; in the fracturing run the
+    // softening joints amplify the different rounding (measured 3.7e-9 on the external work
+    // after 400 steps)
+    for (name, text, steps, tol) in [
+        ("block", BLOCK_SCENE, None, 1e-9),
+        (
+            "fracture",
+            include_str!("../cases/demos/fracture-injection.ron"),
+            Some(400),
+            1e-6,
+        ),
+    ] {
+        let run = |order: &str| {
+            let out = temp(&format!("order-{name}-{order}"));
+            let mut t = text.replacen("mesh:", &format!("mesh_order: {order},\n    mesh:"), 1);
+            if let Some(n) = steps {
+                // the first of `end` and `steps` ends the run
+                t = t.replacen("Time(", &format!("Time(steps: {n}, "), 1);
+            }
+            let s = run_scene_text(
+                &t,
+                Path::new("cases/demos/x.ron"),
+                &RunOptions {
+                    output_dir: Some(out.clone()),
+                    quiet: true,
+                    ..Default::default()
+                },
+            )
+            .unwrap_or_else(|e| panic!("{name} {order}: {e}"));
+            (s, out)
+        };
+        let (a, _) = run("AsGiven");
+        let (b, out) = run("Hilbert");
+        assert_eq!(
+            (a.steps, a.tets, a.nodes, a.joints),
+            (b.steps, b.tets, b.nodes, b.joints)
+        );
+        assert_eq!(a.broken_joints, b.broken_joints, "{name}");
+        // energies against the work done on the body (a body at rest has a kinetic energy of
+        // round-off); volumes against themselves
+        let work = a.external_work.abs().max(a.strain_energy.abs());
+        let close_to = |x: f64, y: f64, scale: f64, what: &str| {
+            assert!(
+                (x - y).abs() <= tol * scale,
+                "{name}: {what} {x:e} (as given) vs {y:e} (Hilbert)"
+            );
+        };
+        let close = |x: f64, y: f64, what: &str| close_to(x, y, work, what);
+        close(a.strain_energy, b.strain_energy, "strain energy");
+        close(a.kinetic_energy, b.kinetic_energy, "kinetic energy");
+        close(a.external_work, b.external_work, "external work");
+        if let (Some(fa), Some(fb)) = (a.fracture, b.fracture) {
+            close_to(fa.0, fb.0, fa.0.abs(), "injected volume");
+            close_to(fa.1, fb.1, fa.1.abs(), "fracture volume");
+        }
+        // the cells name their number in the source: a permutation of 0..tets
+        let vtu = std::fs::read_to_string(out.join("fields_00000.vtu")).unwrap();
+        assert!(
+            vtu.contains("Name=\"source_element\""),
+            "{name}: no source_element field"
+        );
+    }
+}
+
+#[test]
+fn auto_order_renumbers_a_mesh_file_and_keeps_a_generated_box() {
+    let dir = temp("auto-order");
+    std::fs::copy(
+        hfdem::mesh::gmsh::fixture_dir().join("two_boxes_v41.msh"),
+        dir.join("m.msh"),
+    )
+    .unwrap();
+    let source = |mesh: &str, order: &str| {
+        let text =
+            scene(mesh, ROCK, "").replacen("mesh:", &format!("mesh_order: {order}, mesh:"), 1);
+        let scene: hfdem::scene::Scene = hfdem::scene::parse(&text, dir.join("s.ron")).unwrap();
+        let built = hfdem::scene::build(&scene, &text, &dir.join("s.ron")).unwrap();
+        let identity: Vec<u32> = (0..built.mesh.tets.len() as u32).collect();
+        (built.source_tet == identity, built.source_tet.len())
+    };
+    let file = "File(path: \"m.msh\")";
+    assert!(!source(file, "Auto").0, "a mesh file is renumbered");
+    assert!(source(file, "AsGiven").0);
+    assert!(source(BOX, "Auto").0, "a generated box keeps its order");
+    let (same, n) = source("Box(cells: (4, 4, 4))", "Hilbert");
+    assert!(!same && n == 4 * 4 * 4 * 6, "Hilbert renumbers a box too");
+}

@@ -209,3 +209,72 @@ fn a_point_source_fills_a_closed_box_at_its_rate() {
     .to_string();
     assert!(e.contains("outside the mesh"), "{e}");
 }
+
+/// A free, fully jointed block whose pore pressure is raised to `p` on all its faces (a very
+/// permeable rock: the inside follows): its total stress stays zero, so its skeleton carries the
+/// effective stress αp in tension. Returns the broken joints at the end.
+fn jointed_block_under_pore_pressure(p: f64, on_joints: bool) -> usize {
+    let faces = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"]
+        .map(|f| {
+            format!("Pressure(on: \"{f}\", value: {p}, amplitude: SmoothRamp(duration: 4e-3))")
+        })
+        .join(", ");
+    let text = format!(
+        "Scene(
+        mesh: Box(cells: (2, 2, 2), jitter: 0.1),
+        materials: [Material(region: \"*\", density: 2500, young: 10e9, poisson: 0.25)],
+        damping: Critical(0.5),
+        joints: Joints(
+            fracturable: [\"*\"],
+            law: JointLaw(penalty: 1e12, tensile_strength: 1e6, cohesion: 3e6, friction: 30, g_i: 10, g_ii: 100, residual_friction: 30),
+        ),
+        seepage: Seepage(
+            fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+            media: [Medium(region: \"*\", porosity: 0.1, permeability: (1e-8, 1e-8, 1e-8))],
+            boundary: [{faces}],
+            solver: Implicit,
+            solid: Coupled,
+            pore_pressure_on_joints: {on_joints},
+        ),
+        boundary: [Fixed(on: \"xmin\", axes: \"x\"), Fixed(on: \"ymin\", axes: \"y\"), Fixed(on: \"zmin\", axes: \"z\")],
+        time: Time(end: 1e-2),
+        output: Output(vtu: false, series: false),
+    )"
+    );
+    let out = std::env::temp_dir().join(format!(
+        "hfdem-pp-joints-{}-{p}-{on_joints}",
+        std::process::id()
+    ));
+    let s = run_scene_text(
+        &text,
+        Path::new("pp.ron"),
+        &RunOptions {
+            output_dir: Some(out),
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("p = {p}, on joints {on_joints}: {e}"));
+    s.broken_joints
+}
+
+#[test]
+fn pore_pressure_on_the_joints_breaks_them_by_the_effective_stress() {
+    // f_t = 1 MPa. With the pore pressure on the joints, a pore pressure above f_t in a rock under
+    // no total stress breaks it (the effective stress αp is tension), one well below does not;
+    // without it the joints carry the total traction, zero here, and nothing breaks.
+    assert!(
+        jointed_block_under_pore_pressure(3e6, true) > 0,
+        "3 f_t on the joints"
+    );
+    assert_eq!(
+        jointed_block_under_pore_pressure(0.4e6, true),
+        0,
+        "0.4 f_t on the joints"
+    );
+    assert_eq!(
+        jointed_block_under_pore_pressure(3e6, false),
+        0,
+        "total traction only"
+    );
+}

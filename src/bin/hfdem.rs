@@ -129,10 +129,15 @@ fn real_main() -> anyhow::Result<()> {
         Command::Check { scene } => {
             let (text, path) = scene_text(&scene)?;
             let (built, model) = hfdem::run::prepare(&text, &path)?;
-            let q = hfdem::mesh::quality::report(
+            let mut q = hfdem::mesh::quality::report(
                 &model.mesh,
                 hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG,
             );
+            // name the slivers by their number in the mesh file, not the renumbered one
+            for s in &mut q.slivers {
+                s.0 = built.source_tet.get(s.0).map_or(s.0, |&t| t as usize);
+            }
+            q.slivers.sort_by_key(|s| s.0);
             println!("scene:       {}", path.display());
             let joints = model.joints.as_ref();
             println!(

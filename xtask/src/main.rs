@@ -1,8 +1,9 @@
 //! `cargo xtask` — project tasks for hfdem.
 //!
-//! `cargo xtask verify [--quick] [--case NAME] [--json PATH] [--compare REV-or-FILE]` runs the
-//! verification cases of `cases/verification/` (DESIGN §4): each case is a scene at several
-//! resolutions compared with a closed form from `hfdem-analytic`. It writes
+//! `cargo xtask verify [--quick] [--case NAME] [--json PATH] [--compare REV-or-FILE]
+//! [--mesh-order hilbert|as-given]` runs the verification cases of `cases/verification/` (DESIGN
+//! §4): each case is a scene at several resolutions compared with a closed form from
+//! `hfdem-analytic` (`--mesh-order` overrides every scene's memory order of the mesh). It writes
 //! `target/verify/results.json` (one record per case and resolution: error metrics, tolerances,
 //! wall time, elements, steps, threads, and the solution curves), `cases.json`, the report
 //! (`report.md`, `report.html`, `plots/*.svg`; see `report.rs`), appends to `history.jsonl`, and
@@ -21,7 +22,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use hfdem::coupling::Model;
-use hfdem::scene::{AmplitudeSpec, Boundary, MeshSource, PreExistingSpec, Scene, Strain};
+use hfdem::scene::{
+    AmplitudeSpec, Boundary, MeshSource, PreExistingSpec, Scene, SolidMode, Strain,
+};
 use serde::Deserialize;
 
 /// A verification case file.
@@ -236,7 +239,7 @@ fn main() -> Result<()> {
         Some("report") => redraw_report(),
         _ => {
             eprintln!(
-                "usage: cargo xtask verify [--quick] [--hard] [--case NAME] [--json PATH] [--compare REV-or-FILE]\n       cargo xtask report       (redraw target/verify/report.* from its JSON files)\n       cargo xtask bench [--no-run]"
+                "usage: cargo xtask verify [--quick] [--hard] [--case NAME] [--json PATH] [--compare REV-or-FILE] [--mesh-order hilbert|as-given]\n       cargo xtask report       (redraw target/verify/report.* from its JSON files)\n       cargo xtask bench [--no-run]"
             );
             bail!("unknown or missing task")
         }
@@ -287,6 +290,7 @@ fn verify(args: &[String]) -> Result<()> {
     let mut only: Option<String> = None;
     let mut json: Option<PathBuf> = None;
     let mut against: Option<String> = None;
+    let mut order: Option<hfdem::scene::MeshOrder> = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -301,8 +305,15 @@ fn verify(args: &[String]) -> Result<()> {
                         .clone(),
                 )
             }
+            "--mesh-order" => {
+                order = Some(match it.next().map(String::as_str) {
+                    Some("hilbert") => hfdem::scene::MeshOrder::Hilbert,
+                    Some("as-given") => hfdem::scene::MeshOrder::AsGiven,
+                    other => bail!("--mesh-order needs `hilbert` or `as-given`, not {other:?}"),
+                })
+            }
             other => bail!(
-                "unknown option {other:?} (allowed: --quick, --hard, --case NAME, --json PATH, --compare REV-or-FILE)"
+                "unknown option {other:?} (allowed: --quick, --hard, --case NAME, --json PATH, --compare REV-or-FILE, --mesh-order hilbert|as-given)"
             ),
         }
     }
@@ -350,7 +361,7 @@ fn verify(args: &[String]) -> Result<()> {
             case.resolutions.iter().collect()
         };
         for res in resolutions {
-            let rec = run_case(&name, &case, res, &text, file)?;
+            let rec = run_case(&name, &case, res, &text, file, order)?;
             let fmt = |m: &BTreeMap<String, f64>| {
                 m.iter()
                     .map(|(k, v)| format!("{k} = {v:.3e}"))
@@ -473,8 +484,20 @@ fn verify(args: &[String]) -> Result<()> {
     Ok(())
 }
 
-fn run_case(name: &str, case: &Case, res: &Resolution, text: &str, file: &Path) -> Result<Record> {
+/// Runs one resolution of a case; `order` replaces the scene's `mesh_order` (to time a case with
+/// and without the renumbering).
+fn run_case(
+    name: &str,
+    case: &Case,
+    res: &Resolution,
+    text: &str,
+    file: &Path,
+    order: Option<hfdem::scene::MeshOrder>,
+) -> Result<Record> {
     let mut scene = case.scene.clone();
+    if let Some(o) = order {
+        scene.mesh_order = o;
+    }
     match (&mut scene.mesh, &res.mesh) {
         (MeshSource::File { path }, Some(file)) => *path = file.clone(),
         (MeshSource::Box(b), None) => b.cells = res.cells,
@@ -1882,7 +1905,29 @@ fn breakdown(
         .law
         .tensile_strength
         .0;
-    let hubbert_willis = 3.0 * sigma_h - sigma_hh + t;
+    let hubbert_willis = hfdem::analytic::hubbert_willis(sigma_h, sigma_hh, t);
+    // a coupled permeable rock: the wall leaks into the matrix, Haimson–Fairhurst
+    let permeable = scene
+        .seepage
+        .as_ref()
+        .filter(|s| s.solid == SolidMode::Coupled);
+    let closed_form = match permeable {
+        Some(sp) => {
+            let alpha = sp.media.first().and_then(|m| m.biot).map_or(1.0, |b| b.0);
+            let nu = scene.materials[0].poisson.0;
+            let hf = hfdem::analytic::haimson_fairhurst(
+                sigma_h,
+                sigma_hh,
+                t,
+                sp.initial_pressure,
+                alpha,
+                nu,
+            );
+            metrics.insert("haimson_fairhurst".into(), hf);
+            hf
+        }
+        None => hubbert_willis,
+    };
     let (mut peak, mut peak_t) = (f64::NEG_INFINITY, 0.0);
     let every = (steps / 200).max(1);
     let mut series = Vec::new();
@@ -1915,7 +1960,7 @@ fn breakdown(
     }
     // principal direction of [[nxx, nxy], [nxy, nyy]] with the larger eigenvalue
     let angle = 0.5 * (2.0 * nxy).atan2(nxx - nyy);
-    metrics.insert("breakdown_rel".into(), (peak / hubbert_willis - 1.0).abs());
+    metrics.insert("breakdown_rel".into(), (peak / closed_form - 1.0).abs());
     metrics.insert("breakdown_pressure".into(), peak);
     metrics.insert("hubbert_willis".into(), hubbert_willis);
     metrics.insert("breakdown_time".into(), peak_t);
@@ -1926,12 +1971,16 @@ fn breakdown(
     }
     let end = model.time();
     curves.push(profile(
-        "injection pressure against Hubbert–Willis's breakdown pressure",
+        if permeable.is_some() {
+            "injection pressure against Haimson–Fairhurst's breakdown pressure"
+        } else {
+            "injection pressure against Hubbert–Willis's breakdown pressure"
+        },
         "t (s)",
         "p (Pa)",
         series,
         (0.0, end),
-        |_| hubbert_willis,
+        |_| closed_form,
     ));
     Ok(())
 }

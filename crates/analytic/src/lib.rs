@@ -334,9 +334,48 @@ pub fn radial_k_vertex(e_prime: f64, k_prime: f64, q: f64, t: f64) -> FractureVe
     }
 }
 
+/// Breakdown pressure of a borehole in impermeable rock (Hubbert & Willis 1957): the hoop stress
+/// at the wall, 3σ_h − σ_H − p (compression positive), reaches the tensile strength −T:
+/// P_b = 3σ_h − σ_H + T. Stresses as positive compressions (Pa).
+pub fn hubbert_willis(sigma_h: f64, sigma_hh: f64, tensile_strength: f64) -> f64 {
+    3.0 * sigma_h - sigma_hh + tensile_strength
+}
+
+/// Breakdown pressure of a borehole whose wall lets the fluid into a poroelastic rock (Haimson &
+/// Fairhurst 1967): the pore pressure at the wall equals the borehole pressure p and adds the
+/// poroelastic hoop compression 2η(p − p₀), η = α(1 − 2ν)/(2(1 − ν)); the effective hoop stress
+/// 3σ_h − σ_H − p + 2η(p − p₀) − p reaches −T at P_b = (3σ_h − σ_H + T − 2ηp₀)/(2 − 2η).
+/// Stresses as positive compressions, `p0` the initial pore pressure (Pa), `alpha` Biot's α.
+pub fn haimson_fairhurst(
+    sigma_h: f64,
+    sigma_hh: f64,
+    tensile_strength: f64,
+    p0: f64,
+    alpha: f64,
+    poisson: f64,
+) -> f64 {
+    let eta = alpha * (1.0 - 2.0 * poisson) / (2.0 * (1.0 - poisson));
+    (3.0 * sigma_h - sigma_hh + tensile_strength - 2.0 * eta * p0) / (2.0 - 2.0 * eta)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn breakdown_pressures_satisfy_their_wall_criteria() {
+        let (sh, s_h, t, nu) = (5e6, 10e6, 5e6, 0.25);
+        assert_eq!(hubbert_willis(sh, s_h, t), 10e6);
+        // α = 1, ν = 1/4: η = 1/3 and P_b = 10 MPa / (4/3)
+        assert!((haimson_fairhurst(sh, s_h, t, 0.0, 1.0, nu) - 7.5e6).abs() < 1e-6);
+        // the effective hoop stress at P_b is −T, whatever p₀
+        for p0 in [0.0, 1e6, 3e6] {
+            let p = haimson_fairhurst(sh, s_h, t, p0, 0.8, nu);
+            let eta = 0.8 * (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu));
+            let hoop = 3.0 * sh - s_h - p + 2.0 * eta * (p - p0) - p;
+            assert!((hoop + t).abs() < 1e-6 * t, "p0 {p0}: {hoop}");
+        }
+    }
 
     #[test]
     fn svk_reduces_to_linear_for_small_strain() {

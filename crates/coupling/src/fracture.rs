@@ -2,7 +2,7 @@
 //! matrix and the fluid pressure on the crack faces (DESIGN §3.5, §3.6 steps 4–5).
 
 use hfdem_fracflow::{FaceGeometry, FlowParams, FractureFlow};
-use hfdem_joint::{JointSet, kinematics};
+use hfdem_joint::{Joint, JointSet, kinematics};
 use hfdem_mech::Amplitude;
 use hfdem_mesh::fdem::FdemMesh;
 
@@ -158,6 +158,23 @@ pub(crate) fn face_geometry(joints: &JointSet, j: usize, x: &[[f64; 3]]) -> Face
 
 fn vertices_of(fdem: &FdemMesh, joints: &JointSet, j: usize) -> [u32; 3] {
     joints.joints[j].a.map(|n| fdem.node_vertex[n as usize])
+}
+
+/// Adds to `force` the consistent nodal forces F_a = A(2p_a + p_b + p_c)/12 of a linear pressure
+/// `p` (Pa, at the joint's three corners) on both faces of joint `jt`, along its normal, pushing
+/// the faces apart. Nothing for a zero pressure.
+pub(crate) fn push_faces_apart(jt: &Joint, x: &[[f64; 3]], p: [f64; 3], force: &mut [[f64; 3]]) {
+    if p.iter().all(|&q| q == 0.0) {
+        return;
+    }
+    let (n, area, _, _) = kinematics(jt, x);
+    for i in 0..3 {
+        let f = area / 12.0 * (2.0 * p[i] + p[(i + 1) % 3] + p[(i + 2) % 3]);
+        for k in 0..3 {
+            force[jt.a[i] as usize][k] -= f * n[k];
+            force[jt.b[i] as usize][k] += f * n[k];
+        }
+    }
 }
 
 impl FractureModule {
@@ -644,18 +661,7 @@ impl FractureModule {
         force: &mut [[f64; 3]],
     ) {
         for (j, _, p) in self.flow.face_pressures() {
-            if p.iter().all(|&q| q == 0.0) {
-                continue;
-            }
-            let jt = &joints.joints[j as usize];
-            let (n, area, _, _) = kinematics(jt, x);
-            for i in 0..3 {
-                let f = area / 12.0 * (2.0 * p[i] + p[(i + 1) % 3] + p[(i + 2) % 3]);
-                for k in 0..3 {
-                    force[jt.a[i] as usize][k] -= f * n[k];
-                    force[jt.b[i] as usize][k] += f * n[k];
-                }
-            }
+            push_faces_apart(&joints.joints[j as usize], x, p, force);
         }
         for (d, faces) in &self.walls {
             let p = self.flow.pressure[*d as usize];
@@ -682,6 +688,11 @@ impl FractureModule {
                 }
             }
         }
+    }
+
+    /// Whether each joint is in the fracture network.
+    pub fn in_network(&self) -> &[bool] {
+        &self.in_network
     }
 
     /// The pressure at the first injection (Pa), or NaN without one.

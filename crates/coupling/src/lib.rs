@@ -17,7 +17,9 @@
 //! One step (DESIGN §3.6; contact still to come):
 //! 1. clear the nodal forces;
 //! 2. add the tetrahedron forces (elastic + prestress), the joint forces (damage, breaks and their
-//!    events), the Biot pore-pressure forces, the fracture pressure on the crack faces, then face
+//!    events), the Biot pore-pressure forces (and, with `pore_pressure_on_joints`, the pore
+//!    pressure on the faces of the joints outside the network), the fracture pressure on the crack
+//!    faces, then face
 //!    loads and gravity;
 //! 3. central-difference update of velocities and positions with damping and constraints;
 //! 4. with fracture flow: new broken joints join the network, apertures from the new positions,
@@ -206,6 +208,10 @@ pub struct SeepageConfig {
     pub biot: Vec<f64>,
     /// Point sources: (mesh vertex, m³/s; negative for a sink).
     pub sources: Vec<(u32, f64)>,
+    /// The pore pressure (α p) also pushes apart the faces of every joint outside the fracture
+    /// network (coupled solid with joints): the joints carry the effective traction.
+    #[serde(default)]
+    pub pore_pressure_on_joints: bool,
 }
 
 /// The matrix-seepage module of a model.
@@ -965,6 +971,19 @@ impl Model {
                     &s.solver.pressure,
                     &mut self.state.force,
                 );
+                if let (true, Some(js), Some(fdem)) =
+                    (s.config.pore_pressure_on_joints, &self.joints, &self.fdem)
+                {
+                    add_joint_pore_pressure(
+                        js,
+                        fdem,
+                        &s.config.biot,
+                        &s.solver.pressure,
+                        self.fracture.as_ref().map(|f| f.in_network()),
+                        &self.state.position,
+                        &mut self.state.force,
+                    );
+                }
                 lap(&mut prof.matrix_flow, &mut clock);
             }
             self.integrator.add_external_forces(&mut self.state);
@@ -1221,6 +1240,34 @@ fn add_biot_forces(
             force[n[2] as usize][k] += w * g[1];
             force[n[3] as usize][k] += w * g[2];
         }
+    }
+}
+
+/// The pore pressure on the joints (effective stress). Biot's −αpI in the tetrahedra presses on
+/// the joints between them by αp, so that without this a joint carries the total traction σ·n and
+/// a rise of the pore pressure closes it. Here each joint outside the fracture network (`skip`)
+/// gets αp back on its two faces — α the mean of its two tetrahedra's, p the matrix pressure at its
+/// three vertices, the consistent nodal forces A(2p_a + p_b + p_c)/12 along its normal, pushing the
+/// faces apart — and then carries the effective traction σ'·n = σ·n + αp n: it softens and breaks
+/// by the effective stress, as the Haimson–Fairhurst breakdown of a permeable wall assumes.
+/// Network joints carry the fracture fluid's pressure instead (`FractureModule`).
+fn add_joint_pore_pressure(
+    joints: &JointSet,
+    fdem: &FdemMesh,
+    biot: &[f64],
+    pressure: &[f64],
+    skip: Option<&[bool]>,
+    x: &[[f64; 3]],
+    force: &mut [[f64; 3]],
+) {
+    for (j, (jt, face)) in joints.joints.iter().zip(&fdem.joints).enumerate() {
+        if skip.is_some_and(|s| s[j]) {
+            continue;
+        }
+        let alpha = 0.5 * (biot[face.tet_a as usize] + biot[face.tet_b as usize]);
+        let p: [f64; 3] =
+            std::array::from_fn(|i| alpha * pressure[fdem.node_vertex[jt.a[i] as usize] as usize]);
+        fracture::push_faces_apart(jt, x, p, force);
     }
 }
 

@@ -5,7 +5,8 @@
 //! triangles (named surfaces for boundary conditions); its [`Topology`] (faces, face → tetrahedra,
 //! boundary faces, vertex → tetrahedra); a Gmsh reader ([`gmsh::read_msh`]) for `.msh` 4.1 ASCII and
 //! binary and 2.2 ASCII with physical groups by name; generators for structured, jittered and graded
-//! boxes ([`generate`]); and a [`quality`] report that names sliver elements.
+//! boxes ([`generate`]); a [`quality`] report that names sliver elements; and renumbering for
+//! memory locality along a Hilbert curve ([`TetMesh::renumber_along_hilbert`]).
 //!
 //! It also owns the FDEM split ([`fdem::split`]): fracturable regions get their own nodes per
 //! tetrahedron and a paired 6-node joint on every internal face, and joints can be selected on a
@@ -29,9 +30,11 @@
 pub mod fdem;
 pub mod generate;
 pub mod gmsh;
+mod order;
 pub mod quality;
 mod tetmesh;
 mod topology;
 
+pub use order::hilbert_index;
 pub use tetmesh::{MeshError, TaggedFace, TetMesh, tet_volume};
 pub use topology::{Face, LOCAL_FACES, Topology};

@@ -15,8 +15,9 @@ use hfdem_mesh::{TetMesh, Topology};
 
 use crate::{
     AmplitudeSpec, Boundary, DampingSpec, FractureBoundary, FractureFlowSpec, GradingSpec,
-    JointsSpec, LeakOffSpec, MeshSource, NetworkSpec, OutputSpec, PreExistingSpec, Scene,
-    SceneError, SeepageBoundary, SeepageSolver, SeepageSpec, SiteSpec, SolidMode, Strain, locate,
+    JointsSpec, LeakOffSpec, MeshOrder, MeshSource, NetworkSpec, OutputSpec, PreExistingSpec,
+    Scene, SceneError, SeepageBoundary, SeepageSolver, SeepageSpec, SiteSpec, SolidMode, Strain,
+    locate,
 };
 
 /// A scene made ready to run.
@@ -29,6 +30,9 @@ pub struct Built {
     /// Step count, if given.
     pub steps: Option<u64>,
     pub output: OutputSpec,
+    /// For each tetrahedron of `mesh`, its number in the mesh file or generator (the mesh is
+    /// renumbered for locality unless `mesh_order: AsGiven`).
+    pub source_tet: Vec<u32>,
 }
 
 /// The box faces a boundary condition may name on any mesh.
@@ -447,6 +451,7 @@ fn seepage_config(
         dt: sp.dt.map(|d| d.0),
         biot,
         sources,
+        pore_pressure_on_joints: sp.pore_pressure_on_joints,
     })
 }
 
@@ -701,7 +706,17 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             "time needs `end` (s) or `steps` (or both)".into(),
         ));
     }
-    let mesh = load_mesh(scene, text, path)?;
+    let mut mesh = load_mesh(scene, text, path)?;
+    let renumber = match scene.mesh_order {
+        MeshOrder::Auto => matches!(scene.mesh, MeshSource::File { .. }),
+        MeshOrder::Hilbert => true,
+        MeshOrder::AsGiven => false,
+    };
+    let source_tet = if renumber {
+        mesh.renumber_along_hilbert()
+    } else {
+        (0..mesh.tets.len() as u32).collect()
+    };
     let topo = Topology::build(&mesh);
     // Materials by region: a named region first, then "*".
     let regions = &mesh.regions;
@@ -1094,5 +1109,6 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
         end: scene.time.end.map(|e| e.0),
         steps: scene.time.steps,
         output: scene.output.clone(),
+        source_tet,
     })
 }

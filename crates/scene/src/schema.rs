@@ -79,6 +79,13 @@ pub struct Scene {
     #[serde(default)]
     pub title: String,
     pub mesh: MeshSource,
+    /// The order of the mesh's tetrahedra and vertices in memory: `Auto` (default) renumbers a
+    /// mesh file along a Hilbert curve and keeps the box generator's order (already local);
+    /// `Hilbert` renumbers any mesh (the results are the same up to the order of floating-point
+    /// sums; the VTU's `source_element` field gives each cell's number in the source);
+    /// `AsGiven` keeps the file's or the generator's order.
+    #[serde(default)]
+    pub mesh_order: MeshOrder,
     pub materials: Vec<MaterialSpec>,
     #[serde(default)]
     pub strain: Strain,
@@ -112,6 +119,19 @@ pub struct Scene {
     pub time: TimeSpec,
     #[serde(default)]
     pub output: OutputSpec,
+}
+
+/// The order of a mesh's elements and vertices in memory (see [`Scene::mesh_order`]).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum MeshOrder {
+    /// `Hilbert` for a mesh file, `AsGiven` for the box generator, whose lexicographic order
+    /// steps as fast as the renumbered one (`cargo bench --bench mech -- mesh-order`).
+    #[default]
+    Auto,
+    /// Renumbered along a Hilbert curve through the element centroids.
+    Hilbert,
+    /// The order of the mesh file or of the box generator.
+    AsGiven,
 }
 
 /// Where the mesh comes from.
@@ -431,6 +451,12 @@ pub struct SeepageSpec {
     /// exceeds the stable step.
     #[serde(default)]
     pub dt: Option<Positive>,
+    /// With `solid: Coupled` and joints: the pore pressure also acts on the two faces of every
+    /// joint outside the fracture network (α p, α the mean of its two tetrahedra's), so that an
+    /// intact joint carries the effective traction σ'·n and softens by it. Off by default: the
+    /// joints then carry the total traction, Biot's −αpI in the tetrahedra pressing on them.
+    #[serde(default)]
+    pub pore_pressure_on_joints: bool,
 }
 
 /// The pore fluid.
