@@ -189,7 +189,7 @@ fn bench_jointed(c: &mut Criterion) {
 fn bench_order(c: &mut Criterion) {
     let threads = rayon::current_num_threads();
     // the same ≈2·10⁵ box in three orders: the generator's (lexicographic), shuffled, and shuffled
-    // then renumbered along the Hilbert curve (what a scene does to every mesh)
+    // then renumbered along the Hilbert curve (what a scene does to a mesh file)
     let mut g = c.benchmark_group("mesh-order");
     g.sample_size(10);
     let generator = box_of([32, 32, 32]);

@@ -210,9 +210,9 @@ fn a_point_source_fills_a_closed_box_at_its_rate() {
     assert!(e.contains("outside the mesh"), "{e}");
 }
 
-/// A free, fully jointed block whose pore pressure is raised to `p` on all its faces (a very
-/// permeable rock: the inside follows): its total stress stays zero, so its skeleton carries the
-/// effective stress αp in tension. Returns the broken joints at the end.
+/// A fully jointed block on rollers (free to expand) whose pore pressure is raised to `p` on all
+/// its faces (a very permeable rock: the inside follows): its total stress stays zero, so its
+/// skeleton carries the effective stress αp in tension. Returns the broken joints at the end.
 fn jointed_block_under_pore_pressure(p: f64, on_joints: bool) -> usize {
     let faces = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"]
         .map(|f| {

@@ -19,8 +19,7 @@
 //! 2. add the tetrahedron forces (elastic + prestress), the joint forces (damage, breaks and their
 //!    events), the Biot pore-pressure forces (and, with `pore_pressure_on_joints`, the pore
 //!    pressure on the faces of the joints outside the network), the fracture pressure on the crack
-//!    faces, then face
-//!    loads and gravity;
+//!    faces, then face loads and gravity;
 //! 3. central-difference update of velocities and positions with damping and constraints;
 //! 4. with fracture flow: new broken joints join the network, apertures from the new positions,
 //!    the fracture-flow step, then the matrix with the leak-off between them; without it, seepage:

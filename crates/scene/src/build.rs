@@ -30,8 +30,8 @@ pub struct Built {
     /// Step count, if given.
     pub steps: Option<u64>,
     pub output: OutputSpec,
-    /// For each tetrahedron of `mesh`, its number in the mesh file or generator (the mesh is
-    /// renumbered for locality unless `mesh_order: AsGiven`).
+    /// For each tetrahedron of `mesh`, its number in the mesh file or generator (a mesh file is
+    /// renumbered for locality by default; see [`MeshOrder`]).
     pub source_tet: Vec<u32>,
 }
 
