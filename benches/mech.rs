@@ -59,19 +59,7 @@ fn shuffled(mut mesh: TetMesh) -> TetMesh {
     };
     let tets = perm(mesh.tets.len());
     let verts = perm(mesh.vertices.len());
-    let mut new_vertex = vec![0u32; verts.len()];
-    for (new, &old) in verts.iter().enumerate() {
-        new_vertex[old as usize] = new as u32;
-    }
-    mesh.vertices = verts.iter().map(|&v| mesh.vertices[v as usize]).collect();
-    mesh.tets = tets
-        .iter()
-        .map(|&t| mesh.tets[t as usize].map(|v| new_vertex[v as usize]))
-        .collect();
-    mesh.tet_region = tets.iter().map(|&t| mesh.tet_region[t as usize]).collect();
-    for f in &mut mesh.faces {
-        f.vertices = f.vertices.map(|v| new_vertex[v as usize]);
-    }
+    mesh.permute(&tets, &verts);
     mesh
 }
 

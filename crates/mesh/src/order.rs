@@ -96,35 +96,41 @@ impl TetMesh {
         keyed.sort_by_key(|&(k, _)| k);
         let source: Vec<u32> = keyed.into_iter().map(|(_, t)| t).collect();
 
-        let mut new_vertex = vec![u32::MAX; self.vertices.len()];
+        // vertices by first use in the new tetrahedron order
+        let mut used = vec![false; self.vertices.len()];
         let mut order: Vec<u32> = Vec::with_capacity(self.vertices.len());
         for &t in &source {
             for &v in &self.tets[t as usize] {
-                if new_vertex[v as usize] == u32::MAX {
-                    new_vertex[v as usize] = order.len() as u32;
+                if !std::mem::replace(&mut used[v as usize], true) {
                     order.push(v);
                 }
             }
         }
-        for v in 0..self.vertices.len() {
-            if new_vertex[v] == u32::MAX {
-                new_vertex[v] = order.len() as u32;
-                order.push(v as u32);
-            }
+        order.extend((0..self.vertices.len() as u32).filter(|&v| !used[v as usize]));
+        self.permute(&source, &order);
+        source
+    }
+
+    /// Puts the mesh in a new order: new tetrahedron `i` is old `tets[i]`, new vertex `i` is old
+    /// `vertices[i]` (both permutations); region tags and tagged faces follow.
+    pub fn permute(&mut self, tets: &[u32], vertices: &[u32]) {
+        debug_assert!(tets.len() == self.tets.len() && vertices.len() == self.vertices.len());
+        let mut new_vertex = vec![0u32; vertices.len()];
+        for (new, &old) in vertices.iter().enumerate() {
+            new_vertex[old as usize] = new as u32;
         }
-        self.vertices = order.iter().map(|&v| self.vertices[v as usize]).collect();
-        self.tets = source
+        self.vertices = vertices
+            .iter()
+            .map(|&v| self.vertices[v as usize])
+            .collect();
+        self.tets = tets
             .iter()
             .map(|&t| self.tets[t as usize].map(|v| new_vertex[v as usize]))
             .collect();
-        self.tet_region = source
-            .iter()
-            .map(|&t| self.tet_region[t as usize])
-            .collect();
+        self.tet_region = tets.iter().map(|&t| self.tet_region[t as usize]).collect();
         for f in &mut self.faces {
             f.vertices = f.vertices.map(|v| new_vertex[v as usize]);
         }
-        source
     }
 }
 
