@@ -171,14 +171,27 @@ enum Check {
     /// σ_H = −σ_xx across the interface, σ_h = −σ_zz across the fracture, T₀ = f_t and the
     /// interface's friction μ = tan(residual friction).
     Crossing { interface_x: f64, beyond: f64 },
-    /// A toughness-dominated hydraulic fracture on the plane z = 0 driven by the scene's first
-    /// injection (rate control), against the K-vertex: its size, the opening at the injection
-    /// point and the net pressure at `samples` times over the second half of the injection.
-    HydraulicFracture { geometry: Geometry, samples: usize },
+    /// A hydraulic fracture on the plane z = 0 driven by the scene's first injection (rate
+    /// control), against the vertex solution of its `regime`: its size, the opening at the
+    /// injection point and (K-vertex) the net pressure at `samples` times over the second half of
+    /// the injection.
+    HydraulicFracture {
+        geometry: Geometry,
+        samples: usize,
+        #[serde(default)]
+        regime: Regime,
+    },
 }
 
-/// A K-vertex solution: (E', K', Q, t) → size, opening, net pressure.
-type VertexSolution = fn(f64, f64, f64, f64) -> hfdem::analytic::FractureVertex;
+/// Which limit of hydraulic-fracture propagation a case is compared with.
+#[derive(Deserialize, Clone, Copy, PartialEq, Default)]
+enum Regime {
+    /// Toughness-dominated (the K-vertex: zero viscosity).
+    #[default]
+    Toughness,
+    /// Viscosity-dominated (the M-vertex: zero toughness; radial only).
+    Viscosity,
+}
 
 /// The shape of a hydraulic-fracture case.
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -601,13 +614,17 @@ fn run_case(
         Check::Breakdown => {
             breakdown(name, &scene, &mut model, steps, &mut metrics, &mut curves)?;
         }
-        Check::HydraulicFracture { geometry, samples } => {
+        Check::HydraulicFracture {
+            geometry,
+            samples,
+            regime,
+        } => {
             hydraulic_fracture(
                 name,
                 &scene,
                 &mut model,
                 steps,
-                *geometry,
+                (*geometry, *regime),
                 *samples,
                 &mut metrics,
                 &mut curves,
@@ -1985,8 +2002,10 @@ fn breakdown(
     Ok(())
 }
 
-/// Runs a toughness-dominated hydraulic fracture (`Check::HydraulicFracture`) and measures it
-/// against the K-vertex. K' from G_I = K_Ic²/E'. The fracture is measured from the joint points
+/// Runs a hydraulic fracture (`Check::HydraulicFracture`) and measures it against the K-vertex
+/// (toughness regime) or the M-vertex (viscosity regime, radial). K' from G_I = K_Ic²/E', μ' =
+/// 12μ; the dimensionless toughness K (at the end of the injection) is reported, so a case shows
+/// it is in its regime. The fracture is measured from the joint points
 /// (each a third of its joint's area): the broken area (D = 1) and the area of the process zone's
 /// front (D > 0) give a broken size and a front size (KGD: area / thickness; radial: the radius of
 /// the quarter disc of that area); the size compared is the middle of the process zone between
@@ -2000,7 +2019,7 @@ fn hydraulic_fracture(
     scene: &Scene,
     model: &mut Model,
     steps: u64,
-    geometry: Geometry,
+    (geometry, regime): (Geometry, Regime),
     samples: usize,
     metrics: &mut BTreeMap<String, f64>,
     curves: &mut Vec<Curve>,
@@ -2026,10 +2045,36 @@ fn hydraulic_fracture(
     let kp = hfdem::analytic::toughness_scale(k_ic);
     let sigma0 = scene.in_situ.first().map_or(0.0, |s| -s.stress[2]);
     let end = scene.time.end.context("the case needs time.end")?.0;
-    let (q, exact): (f64, VertexSolution) = match geometry {
-        Geometry::Kgd { thickness } => (2.0 * rate / thickness, hfdem::analytic::kgd_k_vertex),
-        Geometry::Radial => (4.0 * rate, hfdem::analytic::radial_k_vertex),
+    let mu_prime = 12.0
+        * ff.fluid
+            .as_ref()
+            .or(scene.seepage.as_ref().map(|s| &s.fluid))
+            .context("a hydraulic fracture needs a fluid")?
+            .viscosity
+            .0;
+    let q = match geometry {
+        Geometry::Kgd { thickness } => 2.0 * rate / thickness,
+        Geometry::Radial => 4.0 * rate,
     };
+    let exact = |t: f64| match (geometry, regime) {
+        (Geometry::Kgd { .. }, Regime::Toughness) => hfdem::analytic::kgd_k_vertex(ep, kp, q, t),
+        (Geometry::Radial, Regime::Toughness) => hfdem::analytic::radial_k_vertex(ep, kp, q, t),
+        (_, Regime::Viscosity) => hfdem::analytic::radial_m_vertex(ep, mu_prime, q, t),
+    };
+    if let (Geometry::Kgd { .. }, Regime::Viscosity) = (geometry, regime) {
+        bail!("{name}: the viscosity regime is implemented for the radial geometry only");
+    }
+    metrics.insert(
+        "dimensionless_toughness".into(),
+        match geometry {
+            Geometry::Kgd { .. } => {
+                hfdem::analytic::kgd_dimensionless_toughness(ep, kp, mu_prime, q)
+            }
+            Geometry::Radial => {
+                hfdem::analytic::radial_dimensionless_toughness(ep, kp, mu_prime, q, end)
+            }
+        },
+    );
     let size_of = |area: f64| match geometry {
         Geometry::Kgd { thickness } => area / thickness,
         Geometry::Radial => (4.0 * area / std::f64::consts::PI).sqrt(),
@@ -2084,7 +2129,7 @@ fn hydraulic_fracture(
     model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let mut worst = [0.0f64; 5];
     for &(t, [b, fr, w, p]) in series.iter().filter(|(t, _)| *t >= 0.5 * end - 1e-12) {
-        let k = exact(ep, kp, q, t);
+        let k = exact(t);
         let mid = 0.5 * (b + fr);
         let errs = [
             mid / k.size - 1.0,
@@ -2105,15 +2150,23 @@ fn hydraulic_fracture(
     };
     metrics.insert(format!("{size}_rel"), worst[0].abs());
     metrics.insert("opening_rel".into(), worst[1].abs());
-    metrics.insert("pressure_rel".into(), worst[2].abs());
+    match regime {
+        Regime::Toughness => {
+            metrics.insert("pressure_rel".into(), worst[2].abs());
+        }
+        // the M-vertex's inlet pressure is singular: the net pressure at the well over the scale
+        // E'ε at the end is reported, not compared
+        Regime::Viscosity => {
+            if let Some(&(t, [_, _, _, p])) = series.last() {
+                metrics.insert("net_pressure_over_scale".into(), p / exact(t).net_pressure);
+            }
+        }
+    }
     // signed: where the broken crack and the process zone's front lie against the K-vertex
     metrics.insert(format!("broken_{size}_err"), worst[3]);
     metrics.insert(format!("front_{size}_err"), worst[4]);
     if let Some(&(t, [b, fr, _, _])) = series.last() {
-        metrics.insert(
-            "process_zone_over_size".into(),
-            (fr - b) / exact(ep, kp, q, t).size,
-        );
+        metrics.insert("process_zone_over_size".into(), (fr - b) / exact(t).size);
     }
     metrics.insert("mass_balance_rel".into(), fluid_balance_rel(model));
     let label = match geometry {
@@ -2121,6 +2174,10 @@ fn hydraulic_fracture(
         Geometry::Radial => "radius R (m)",
     };
     let lo = end / total as f64;
+    let vertex = match regime {
+        Regime::Toughness => "K-vertex",
+        Regime::Viscosity => "M-vertex",
+    };
     let curve = |title: &str,
                  y: &str,
                  pick: fn(&[f64; 4]) -> f64,
@@ -2131,23 +2188,28 @@ fn hydraulic_fracture(
             y,
             series.iter().map(|(t, m)| [*t, pick(m)]).collect(),
             (lo, end),
-            |t| of(&exact(ep, kp, q, t)),
+            |t| of(&exact(t)),
         )
     };
     curves.push(curve(
-        "fracture size (middle of the process zone) against the K-vertex",
+        &format!("fracture size (middle of the process zone) against the {vertex}"),
         label,
         |m| 0.5 * (m[0] + m[1]),
         |k| k.size,
     ));
     curves.push(curve(
-        "opening at the injection point against the K-vertex",
+        &format!("opening at the injection point against the {vertex}"),
         "w₀ (m)",
         |m| m[2],
         |k| k.opening,
     ));
     curves.push(curve(
-        "net pressure at the injection point against the K-vertex",
+        &match regime {
+            Regime::Toughness => "net pressure at the injection point against the K-vertex".into(),
+            Regime::Viscosity => {
+                "net pressure at the injection point against the M-vertex's scale E'ε".to_string()
+            }
+        },
         "p − σ₀ (Pa)",
         |m| m[3],
         |k| k.net_pressure,

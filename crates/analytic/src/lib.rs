@@ -334,6 +334,42 @@ pub fn radial_k_vertex(e_prime: f64, k_prime: f64, q: f64, t: f64) -> FractureVe
     }
 }
 
+/// The viscosity-dominated (M-vertex) radial (penny-shaped) hydraulic fracture driven by an
+/// injection rate `q` (m³/s) at time `t` (s): R = 0.6955 (E'Q³t⁴/μ')^{1/9}, w₀ = 1.1901
+/// (μ'²Q³t/E'²)^{1/9} (zero toughness, zero leak-off, no fluid lag; Savitski & Detournay 2002,
+/// Int. J. Solids Struct. 39; Detournay 2016, Annu. Rev. Fluid Mech. 48, Table 1). The inlet
+/// pressure of this solution is singular (logarithmically, at a point source), so `net_pressure`
+/// is the scale E'ε = E'(μ'/(E't))^{1/3} of the net pressure, not a value at the well.
+/// `e_prime` = E', `mu_prime` = μ' = 12μ.
+pub fn radial_m_vertex(e_prime: f64, mu_prime: f64, q: f64, t: f64) -> FractureVertex {
+    FractureVertex {
+        size: 0.6955 * (e_prime * q.powi(3) * t.powi(4) / mu_prime).powf(1.0 / 9.0),
+        opening: 1.1901
+            * (mu_prime * mu_prime * q.powi(3) * t / (e_prime * e_prime)).powf(1.0 / 9.0),
+        net_pressure: e_prime * (mu_prime / (e_prime * t)).powf(1.0 / 3.0),
+    }
+}
+
+/// The dimensionless toughness of a radial hydraulic fracture, K = K'(t²/(μ'⁵Q³E'¹³))^{1/18}: it
+/// grows as t^{1/9} from the viscosity-dominated M-vertex (K ≲ 1) to the toughness-dominated
+/// K-vertex (K ≳ 3.5) (Savitski & Detournay 2002).
+pub fn radial_dimensionless_toughness(
+    e_prime: f64,
+    k_prime: f64,
+    mu_prime: f64,
+    q: f64,
+    t: f64,
+) -> f64 {
+    k_prime * (t * t / (mu_prime.powi(5) * q.powi(3) * e_prime.powi(13))).powf(1.0 / 18.0)
+}
+
+/// The dimensionless toughness of a plane-strain (KGD) hydraulic fracture, K = K'/(E'³μ'Q)^{1/4}
+/// (time-independent; viscosity-dominated below ≈ 1, toughness-dominated above ≈ 4; Detournay
+/// 2004, Int. J. Geomech. 4).
+pub fn kgd_dimensionless_toughness(e_prime: f64, k_prime: f64, mu_prime: f64, q: f64) -> f64 {
+    k_prime / (e_prime.powi(3) * mu_prime * q).powf(0.25)
+}
+
 /// Breakdown pressure of a borehole in impermeable rock (Hubbert & Willis 1957): the hoop stress
 /// at the wall, 3σ_h − σ_H − p (compression positive), reaches the tensile strength −T:
 /// P_b = 3σ_h − σ_H + T. Stresses as positive compressions (Pa).
@@ -502,5 +538,35 @@ mod tests {
         assert!((v / (q * t) - 1.0).abs() < 1e-3);
         assert!((2.0 * r.net_pressure * (r.size / pi).sqrt() / kic - 1.0).abs() < 1e-3);
         assert!((8.0 * r.net_pressure * r.size / (pi * ep) / r.opening - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn m_vertex_holds_its_volume_and_regimes_scale() {
+        // the M-vertex opening profile w = w₀(1+ρ)^0.487(1−ρ)^{2/3} (Dontsov 2016, R. Soc. Open
+        // Sci. 3, a fit within 1 % of Savitski & Detournay's) holds the injected volume:
+        // V = 2πR² ∫ w ρ dρ
+        let (ep, mup, q, t) = (20.8e9, 12e-3, 8e-5, 0.5);
+        let m = radial_m_vertex(ep, mup, q, t);
+        let n = 20_000;
+        let integral: f64 = (0..n)
+            .map(|i| {
+                let rho = (i as f64 + 0.5) / n as f64;
+                (1.0 + rho).powf(0.487) * (1.0 - rho).powf(2.0 / 3.0) * rho / n as f64
+            })
+            .sum();
+        let v = 2.0 * std::f64::consts::PI * m.size * m.size * m.opening * integral;
+        assert!((v / (q * t) - 1.0).abs() < 0.01, "{}", v / (q * t));
+        // K grows as t^{1/9}
+        let kp = toughness_scale(0.2e6);
+        let k1 = radial_dimensionless_toughness(ep, kp, mup, q, t);
+        let k2 = radial_dimensionless_toughness(ep, kp, mup, q, 2f64.powi(9) * t);
+        assert!((k2 / k1 - 2.0).abs() < 1e-12);
+        // K = 1 where the M-vertex's net pressure E'ε is the toughness's K'/√R
+        let t1 = t * (1.0 / k1).powi(9);
+        let m1 = radial_m_vertex(ep, mup, q, t1);
+        let ratio = m1.net_pressure * m1.size.sqrt() / kp;
+        assert!((ratio - 0.6955f64.sqrt()).abs() < 1e-9, "{ratio}");
+        let kgd = kgd_dimensionless_toughness(ep, kp, mup, q);
+        assert!((kgd - kp / (ep * ep * ep * mup * q).sqrt().sqrt()).abs() < 1e-12 * kgd);
     }
 }
