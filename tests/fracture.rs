@@ -283,6 +283,51 @@ fn joints_join_the_network_once_they_soften_or_with_the_broken_rule_once_broken(
 }
 
 #[test]
+fn a_closed_fracture_draining_the_matrix_keeps_the_maximum_principle() {
+    // A full fracture at 0 Pa with the hydraulic aperture 1 µm in a matrix at 1 MPa, continuity
+    // leak-off, no injection: the matrix vertices held at the fracture pressure drain into it.
+    // The fracture's compliance V/K_f (≈ 1e-18 m³/Pa a vertex) is 10⁻⁵ of those vertices'
+    // storage; moved whole, the drained volume raised its pressure to 1e10–8e10 Pa in one step.
+    // Settled as one reservoir, the pressures keep to [0, 1 MPa] (diffusion has no source here)
+    // but for the staggering: a matrix vertex held at the fracture pressure of the step's start
+    // draws its neighbours' flux at that pressure, one step's flux over the storage too much
+    // (measured 0.56 % above 1 MPa); bound 2 %. The fluid is conserved.
+    let seepage =
+        "seepage: Seepage(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+        media: [Medium(region: \"*\", porosity: 0.1, permeability: (1e-15, 1e-15, 1e-15))],
+        initial_pressure: 1e6, solver: Implicit, solid: Rigid, dt: 1e-3),";
+    let mut m = model(&layered(
+        0.5,
+        1e-6,
+        "initial_pressure: 0, leak_off: Continuity, solid: Rigid, dt: 1e-3",
+        seepage,
+    ));
+    for _ in 0..20 {
+        m.step();
+        m.check().unwrap();
+        let f = m.fracture.as_ref().unwrap();
+        let top = f.flow.pressure.iter().copied().fold(f64::MIN, f64::max);
+        let low = f.flow.pressure.iter().copied().fold(f64::MAX, f64::min);
+        assert!(
+            top <= 1.02e6 && low >= -1e-6,
+            "fracture pressure in [{low:.4e}, {top:.4e}] Pa"
+        );
+        let s = m.seepage.as_ref().unwrap();
+        let top = s.solver.pressure.iter().copied().fold(f64::MIN, f64::max);
+        assert!(top <= 1.02e6, "matrix pressure up to {top:.4e} Pa");
+        let b = m.fluid_balance().unwrap();
+        assert!(b.relative_error() < 1e-9, "{b:?}");
+    }
+    // and the fracture took fluid from the matrix: its pressure rose from 0
+    let f = m.fracture.as_ref().unwrap();
+    assert!(
+        f.flow.pressure.iter().all(|&p| p > 1e3),
+        "{:?}",
+        f.flow.pressure
+    );
+}
+
+#[test]
 fn leak_off_none_is_honoured_with_a_matrix() {
     // `leak_off: None` once read as "not given" (implicit Some) and became Continuity
     let seepage = "seepage: Seepage(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),

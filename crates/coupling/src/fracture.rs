@@ -107,6 +107,9 @@ pub struct FractureModule {
     walls: Vec<(u32, Vec<[u32; 3]>)>,
     /// Matrix vertices this module holds at the fracture pressure (continuity leak-off).
     held_matrix: Vec<u32>,
+    /// Buffer of the continuity settlement: (degree of freedom, matrix vertex) pairs.
+    #[serde(skip)]
+    settle_scratch: Vec<(u32, u32)>,
     /// Leak-off rate of the last step (m³/s); the volume so far is `flow.balance.leaked`.
     pub leak_rate: f64,
     /// Faces added by joints that joined the network during the run.
@@ -304,6 +307,7 @@ impl FractureModule {
             cavity_vertices,
             walls,
             held_matrix: Vec::new(),
+            settle_scratch: Vec::new(),
             leak_rate: 0.0,
             grown: 0,
             events_seen: joints.events.len(),
@@ -614,16 +618,61 @@ impl FractureModule {
         }
         m.advance(dt);
         if self.config.leak_off == LeakOff::Continuity {
-            let mut total = 0.0;
-            for &v in &self.held_matrix {
-                let vol = m.solver.held_volume[v as usize];
-                if let Some(d) = self.flow.dof(v) {
-                    self.flow.withdraw(d, vol);
-                    total += vol;
-                }
-            }
-            self.leak_rate = total / dt;
+            self.leak_rate = self.settle_continuity(m) / dt;
         }
+    }
+
+    /// Settles the continuity leak-off of the step: the matrix vertices held at a full degree of
+    /// freedom's pressure took `held_volume` from it. Moved whole, a volume that the matrix gives
+    /// back (its vertex compressed by the solid, Biot) would land on a fracture vertex of
+    /// compliance C_f = V/K that may be far below the matrix vertices' storage C_m = Σ S_i V_i (a
+    /// closed, barely damaged joint at a_min): its pressure would jump by ΔV/C_f, many times the
+    /// injection pressure, and crack the rock around it (found on the permeable breakdown case: a
+    /// vertex beside the wall at 3.8 MPa against the well's 1.6 MPa). The fracture vertex and
+    /// the matrix vertices it holds are one reservoir, so the volume is shared as two reservoirs
+    /// in contact settle: both fall by Δp = ΔV/(C_f + C_m), the fracture gives C_f Δp and the
+    /// matrix vertices keep C_m Δp less than they took. A held degree of freedom (C_f = ∞) gives
+    /// all; where C_f ≫ C_m (an open fracture) this is the plain transfer. Mass is exact: what
+    /// the fracture gives is what the matrix gained. Returns the volume moved (m³).
+    fn settle_continuity(&mut self, m: &mut SeepageModule) -> f64 {
+        let mut groups = std::mem::take(&mut self.settle_scratch);
+        groups.clear();
+        groups.extend(
+            self.held_matrix
+                .iter()
+                .filter_map(|&v| self.flow.dof(v).map(|d| (d, v))),
+        );
+        groups.sort_unstable();
+        let mut total = 0.0;
+        let mut start = 0;
+        while start < groups.len() {
+            let d = groups[start].0;
+            let end = start + groups[start..].partition_point(|g| g.0 == d);
+            let (mut vol, mut cm) = (0.0, 0.0);
+            for &(_, v) in &groups[start..end] {
+                vol += m.solver.held_volume[v as usize];
+                cm += m.solver.storage[v as usize];
+            }
+            let i = d as usize;
+            let cf = self.flow.volumes()[i] / self.flow.bulk()[i];
+            let dp = if self.flow.is_held(d) || cf + cm <= 0.0 {
+                0.0
+            } else {
+                vol / (cf + cm)
+            };
+            for &(_, v) in &groups[start..end] {
+                let kept = m.solver.storage[v as usize] * dp;
+                m.solver.pressure[v as usize] -= dp;
+                m.solver.balance.stored -= kept;
+                m.solver.balance.boundary -= kept;
+            }
+            let given = vol - cm * dp;
+            self.flow.withdraw(d, given);
+            total += given;
+            start = end;
+        }
+        self.settle_scratch = groups;
+        total
     }
 
     /// A note on the run so far when something a user would not expect happened: a
