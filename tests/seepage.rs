@@ -259,6 +259,53 @@ fn jointed_block_under_pore_pressure(p: f64, on_joints: bool) -> usize {
 }
 
 #[test]
+fn pore_pressure_on_the_joints_keeps_the_maximum_principle() {
+    // A fully jointed plate (strong joints: nothing breaks) on rollers, Biot-coupled with the pore
+    // pressure on the joints, its face x = 0 held at a pressure ramped to 5 MPa while the fluid
+    // diffuses in. No vertex may exceed the held pressure (measured: the held 5 MPa exactly, over
+    // 2 390 steps). A guard of the coupling, not a reproduction of the instability that the
+    // joints' P1 pressure (against the tetrahedra's P0 Biot forces) caused on the permeable
+    // breakdown case (vertices beside the wall at twice the well's pressure, `add_joint_pore_pressure`):
+    // this plate, on 10×10×3 and 25×25×5 cells, kept the maximum with either.
+    let text = "Scene(
+        mesh: Box(max: (0.1, 0.1, 0.02), cells: (10, 10, 3), jitter: 0.3),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        damping: Critical(0.2),
+        joints: Joints(
+            fracturable: [\"*\"],
+            law: JointLaw(penalty: 2e11, tensile_strength: 50e6, cohesion: 100e6, friction: 30, g_i: 1e4, g_ii: 1e5, residual_friction: 30),
+        ),
+        seepage: Seepage(
+            fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+            media: [Medium(region: \"*\", porosity: 0.1, permeability: (1e-15, 1e-15, 1e-15), biot: 1.0)],
+            boundary: [Pressure(on: \"xmin\", value: 5e6, amplitude: SmoothRamp(duration: 0.1))],
+            solver: Implicit,
+            solid: Coupled,
+            pore_pressure_on_joints: true,
+        ),
+        boundary: [Fixed(on: \"xmax\", axes: \"x\"), Fixed(on: \"ymin\", axes: \"y\"), Fixed(on: \"ymax\", axes: \"y\"),
+                   Fixed(on: \"zmin\", axes: \"z\"), Fixed(on: \"zmax\", axes: \"z\")],
+        time: Time(end: 0.15, safety: 0.8, mass_scaling: 1e5),
+        output: Output(vtu: false, series: false),
+    )";
+    let (_, mut m) = prepare(text, Path::new("pmax.ron")).unwrap();
+    let mut worst = f64::MIN;
+    let mut steps = 0;
+    while m.time() < 0.15 {
+        m.step();
+        steps += 1;
+        let s = m.seepage.as_ref().unwrap();
+        worst = worst.max(s.solver.pressure.iter().copied().fold(f64::MIN, f64::max));
+    }
+    m.check().unwrap();
+    assert!(steps > 100, "{steps} steps");
+    assert!(
+        worst <= 5e6 * 1.01,
+        "pore pressure up to {worst:.4e} Pa, held 5e6"
+    );
+}
+
+#[test]
 fn pore_pressure_on_the_joints_breaks_them_by_the_effective_stress() {
     // f_t = 1 MPa. With the pore pressure on the joints, a pore pressure above f_t in a rock under
     // no total stress breaks it (the effective stress αp is tension), one well below does not;

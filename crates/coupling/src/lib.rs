@@ -234,6 +234,9 @@ pub struct SeepageModule {
     stash: Vec<f64>,
     /// Volumetric strain of each tetrahedron at the last step.
     strain_v: Vec<f64>,
+    /// α p̄ of each tetrahedron this step (Pa), p̄ the mean of its four vertices' pressures.
+    #[serde(skip)]
+    tet_pressure: Vec<f64>,
 }
 
 impl SeepageModule {
@@ -746,6 +749,7 @@ impl Model {
                     failure: None,
                     base_source,
                     leak_source: vec![0.0; mesh.vertices.len()],
+                    tet_pressure: Vec::new(),
                     user_held,
                     stash: Vec::new(),
                     strain_v: vec![0.0; mesh.tets.len()],
@@ -962,22 +966,21 @@ impl Model {
                 );
                 lap(&mut prof.contact, &mut clock);
             }
-            if let Some(s) = &self.seepage {
-                add_biot_forces(
-                    &self.tets,
+            if let Some(s) = &mut self.seepage {
+                tet_biot_pressure(
                     &self.mesh.tets,
                     &s.config.biot,
                     &s.solver.pressure,
-                    &mut self.state.force,
+                    &mut s.tet_pressure,
                 );
+                add_biot_forces(&self.tets, &s.tet_pressure, &mut self.state.force);
                 if let (true, Some(js), Some(fdem)) =
                     (s.config.pore_pressure_on_joints, &self.joints, &self.fdem)
                 {
                     add_joint_pore_pressure(
                         js,
                         fdem,
-                        &s.config.biot,
-                        &s.solver.pressure,
+                        &s.tet_pressure,
                         self.fracture.as_ref().map(|f| f.in_network()),
                         &self.state.position,
                         &mut self.state.force,
@@ -1210,22 +1213,23 @@ fn contact_surface(
     out
 }
 
-/// Biot's total stress σ = σ' − αpI: each tetrahedron adds α V p̄ ∇N_a to its nodes, p̄ the mean
-/// pore pressure of its four vertices (P1 pressure, constant-strain element; DESIGN §3.4).
-fn add_biot_forces(
-    tets: &ElasticTets,
-    vertices_of: &[[u32; 4]],
-    biot: &[f64],
-    pressure: &[f64],
-    force: &mut [[f64; 3]],
-) {
-    for e in 0..tets.len() {
-        let pbar = vertices_of[e]
+/// α p̄ of each tetrahedron into `out`, p̄ the mean pore pressure of its four vertices (P1
+/// pressure, constant-strain element): the value its Biot forces and its joints' pore pressure use.
+fn tet_biot_pressure(vertices_of: &[[u32; 4]], biot: &[f64], pressure: &[f64], out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(
+        vertices_of
             .iter()
-            .map(|&v| pressure[v as usize])
-            .sum::<f64>()
-            / 4.0;
-        let w = biot[e] * tets.volume[e] * pbar;
+            .zip(biot)
+            .map(|(vs, a)| a * 0.25 * vs.iter().map(|&v| pressure[v as usize]).sum::<f64>()),
+    );
+}
+
+/// Biot's total stress σ = σ' − αpI: each tetrahedron adds α p̄ V ∇N_a to its nodes (`tet_pressure`
+/// from [`tet_biot_pressure`]; DESIGN §3.4) — as if α p̄ pushed every face out, A/3 at each corner.
+fn add_biot_forces(tets: &ElasticTets, tet_pressure: &[f64], force: &mut [[f64; 3]]) {
+    for e in 0..tets.len() {
+        let w = tets.volume[e] * tet_pressure[e];
         if w == 0.0 {
             continue;
         }
@@ -1245,16 +1249,21 @@ fn add_biot_forces(
 /// The pore pressure on the joints (effective stress). Biot's −αpI in the tetrahedra presses on
 /// the joints between them by αp, so that without this a joint carries the total traction σ·n and
 /// a rise of the pore pressure closes it. Here each joint outside the fracture network (`skip`)
-/// gets αp back on its two faces — α the mean of its two tetrahedra's, p the matrix pressure at its
-/// three vertices, the consistent nodal forces A(2p_a + p_b + p_c)/12 along its normal, pushing the
-/// faces apart — and then carries the effective traction σ'·n = σ·n + αp n: it softens and breaks
-/// by the effective stress, as the Haimson–Fairhurst breakdown of a permeable wall assumes.
+/// gets the pore pressure back on its two faces, pushing them apart, and then carries the
+/// effective traction σ'·n = σ·n + αp n: it softens and breaks by the effective stress, as the
+/// Haimson–Fairhurst breakdown of a permeable wall assumes. The pressure is uniform over the
+/// joint, (α_a p̄_a + α_b p̄_b)/2 from its two tetrahedra, p̄ the mean of a tetrahedron's four
+/// vertices — the same P0 value the tetrahedra's Biot forces use (`add_biot_forces`: α p̄ A/3 out
+/// through each face corner), so that a pressure uniform over the two cancels exactly and a
+/// gradient leaves the seepage force α∇p. The consistent P1 face pressure tried first did not
+/// match the tetrahedra's P0 forces vertex by vertex: a pressure raised at one vertex then
+/// squeezed the tetrahedra around it, whose volumetric strain raised it further (Biot), and on the
+/// permeable breakdown case the pore pressure beside the wall's edges grew to twice the well's.
 /// Network joints carry the fracture fluid's pressure instead (`FractureModule`).
 fn add_joint_pore_pressure(
     joints: &JointSet,
     fdem: &FdemMesh,
-    biot: &[f64],
-    pressure: &[f64],
+    tet_pressure: &[f64],
     skip: Option<&[bool]>,
     x: &[[f64; 3]],
     force: &mut [[f64; 3]],
@@ -1263,10 +1272,8 @@ fn add_joint_pore_pressure(
         if skip.is_some_and(|s| s[j]) {
             continue;
         }
-        let alpha = 0.5 * (biot[face.tet_a as usize] + biot[face.tet_b as usize]);
-        let p: [f64; 3] =
-            std::array::from_fn(|i| alpha * pressure[fdem.node_vertex[jt.a[i] as usize] as usize]);
-        fracture::push_faces_apart(jt, x, p, force);
+        let p = 0.5 * (tet_pressure[face.tet_a as usize] + tet_pressure[face.tet_b as usize]);
+        fracture::push_faces_apart(jt, x, [p; 3], force);
     }
 }
 
