@@ -1946,6 +1946,8 @@ fn breakdown(
         None => hubbert_willis,
     };
     let (mut peak, mut peak_t) = (f64::NEG_INFINITY, 0.0);
+    // the injection pressure when the first joint breaks (the fracture's initiation)
+    let mut initiation: Option<f64> = None;
     let every = (steps / 200).max(1);
     let mut series = Vec::new();
     for s in 1..=steps {
@@ -1957,6 +1959,9 @@ fn breakdown(
             .injection_pressure();
         if p > peak {
             (peak, peak_t) = (p, model.time());
+        }
+        if initiation.is_none() && model.joints.as_ref().is_some_and(|j| !j.events.is_empty()) {
+            initiation = Some(p);
         }
         if s % every == 0 {
             series.push([model.time(), p]);
@@ -1981,6 +1986,11 @@ fn breakdown(
     metrics.insert("breakdown_pressure".into(), peak);
     metrics.insert("hubbert_willis".into(), hubbert_willis);
     metrics.insert("breakdown_time".into(), peak_t);
+    if let Some(p) = initiation {
+        // reported: where the fracture grows stably after it initiates, the peak is above this
+        metrics.insert("initiation_pressure".into(), p);
+        metrics.insert("initiation_rel".into(), (p / closed_form - 1.0).abs());
+    }
     metrics.insert("mass_balance_rel".into(), fluid_balance_rel(model));
     metrics.insert("broken_area".into(), area);
     if area > 0.0 {
