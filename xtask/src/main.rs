@@ -1900,7 +1900,8 @@ fn fluid_balance_rel(model: &Model) -> f64 {
 }
 
 /// Runs a borehole breakdown (`Check::Breakdown`): the peak of the injection pressure over every
-/// step against Hubbert–Willis, and the orientation of the broken joints at the end.
+/// step against Hubbert–Willis (Haimson–Fairhurst where the matrix is Biot-coupled), the pressure
+/// at the first break (reported), and the orientation of the broken joints at the end.
 fn breakdown(
     name: &str,
     scene: &Scene,
