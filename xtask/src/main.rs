@@ -2056,6 +2056,9 @@ fn hydraulic_fracture(
     let kp = hfdem::analytic::toughness_scale(k_ic);
     let sigma0 = scene.in_situ.first().map_or(0.0, |s| -s.stress[2]);
     let end = scene.time.end.context("the case needs time.end")?.0;
+    if let (Geometry::Kgd { .. }, Regime::Viscosity) = (geometry, regime) {
+        bail!("{name}: the viscosity regime is implemented for the radial geometry only");
+    }
     let mu_prime = 12.0
         * ff.fluid
             .as_ref()
@@ -2070,11 +2073,9 @@ fn hydraulic_fracture(
     let exact = |t: f64| match (geometry, regime) {
         (Geometry::Kgd { .. }, Regime::Toughness) => hfdem::analytic::kgd_k_vertex(ep, kp, q, t),
         (Geometry::Radial, Regime::Toughness) => hfdem::analytic::radial_k_vertex(ep, kp, q, t),
+        // (KGD with viscosity was refused above)
         (_, Regime::Viscosity) => hfdem::analytic::radial_m_vertex(ep, mu_prime, q, t),
     };
-    if let (Geometry::Kgd { .. }, Regime::Viscosity) = (geometry, regime) {
-        bail!("{name}: the viscosity regime is implemented for the radial geometry only");
-    }
     metrics.insert(
         "dimensionless_toughness".into(),
         match geometry {
