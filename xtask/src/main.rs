@@ -8,6 +8,8 @@
 //! wall time, elements, steps, threads, and the solution curves), `cases.json`, the report
 //! (`report.md`, `report.html`, `plots/*.svg`; see `report.rs`), appends to `history.jsonl`, and
 //! exits non-zero when a case misses its tolerance. Tolerances live in the case files, not here.
+//! `--quick` runs each case's first resolution, except cases marked `quick: false` (studies too
+//! long for CI), which it names and leaves out.
 //! `--hard` runs the hard cases of `cases/hard/` too (`hard.rs`), into the same report.
 
 mod bench;
@@ -45,6 +47,14 @@ struct Case {
     /// A metric that must fall from each resolution to the next (checked on full runs).
     #[serde(default)]
     decreasing: Option<String>,
+    /// Whether `--quick` runs the case (its first resolution); `false` for a study too long for
+    /// CI, which only full runs do (the quick run says it left it out).
+    #[serde(default = "yes")]
+    quick: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 #[derive(Deserialize)]
@@ -368,6 +378,12 @@ fn verify(args: &[String]) -> Result<()> {
             closed_form: case.closed_form.clone(),
             notes: Vec::new(),
         };
+        if quick && !case.quick {
+            println!(
+                "{name:<10} left out of --quick (a full-run study: cargo xtask verify --case {name})"
+            );
+            continue;
+        }
         let resolutions: Vec<&Resolution> = if quick {
             case.resolutions.iter().take(1).collect()
         } else {
@@ -1899,9 +1915,10 @@ fn fluid_balance_rel(model: &Model) -> f64 {
     model.fluid_balance().map_or(0.0, |b| b.relative_error())
 }
 
-/// Runs a borehole breakdown (`Check::Breakdown`): the peak of the injection pressure over every
-/// step against Hubbert–Willis (Haimson–Fairhurst where the matrix is Biot-coupled), the pressure
-/// at the first break (reported), and the orientation of the broken joints at the end.
+/// Runs a borehole breakdown (`Check::Breakdown`): the peak of the injection pressure (the first
+/// one followed by a fall of 5 %, else the largest) against Hubbert–Willis (Haimson–Fairhurst
+/// where the matrix is Biot-coupled), the pressure at the first break and the largest pressure
+/// (reported), and the orientation of the broken joints at the end.
 fn breakdown(
     name: &str,
     scene: &Scene,
@@ -1946,7 +1963,14 @@ fn breakdown(
         }
         None => hubbert_willis,
     };
+    // The breakdown is the peak after which the borehole pressure first falls by a twentieth
+    // (the fracture runs off): a fracture that then stops, at the edge of the jointed zone, lets
+    // the pressure rise again above it (measured on the cube). Without such a fall (stable
+    // growth) it is the largest pressure of the run, reported as `peak_pressure` in any case.
+    const FALL: f64 = 0.05;
     let (mut peak, mut peak_t) = (f64::NEG_INFINITY, 0.0);
+    let mut fell = false;
+    let mut largest = f64::NEG_INFINITY;
     // the injection pressure when the first joint breaks (the fracture's initiation)
     let mut initiation: Option<f64> = None;
     let every = (steps / 200).max(1);
@@ -1958,8 +1982,13 @@ fn breakdown(
             .as_ref()
             .context("fracture module")?
             .injection_pressure();
-        if p > peak {
-            (peak, peak_t) = (p, model.time());
+        largest = largest.max(p);
+        if !fell {
+            if p > peak {
+                (peak, peak_t) = (p, model.time());
+            } else if p < (1.0 - FALL) * peak {
+                fell = true;
+            }
         }
         if initiation.is_none() && model.joints.as_ref().is_some_and(|j| !j.events.is_empty()) {
             initiation = Some(p);
@@ -1987,6 +2016,8 @@ fn breakdown(
     metrics.insert("breakdown_pressure".into(), peak);
     metrics.insert("hubbert_willis".into(), hubbert_willis);
     metrics.insert("breakdown_time".into(), peak_t);
+    metrics.insert("peak_pressure".into(), largest);
+    metrics.insert("pressure_fell".into(), if fell { 1.0 } else { 0.0 });
     if let Some(p) = initiation {
         // reported: where the fracture grows stably after it initiates, the peak is above this
         metrics.insert("initiation_pressure".into(), p);
