@@ -1916,7 +1916,7 @@ fn fluid_balance_rel(model: &Model) -> f64 {
 }
 
 /// Runs a borehole breakdown (`Check::Breakdown`): the peak of the injection pressure (the first
-/// one followed by a fall of 5 %, else the largest) against Hubbert–Willis (Haimson–Fairhurst
+/// one followed by a fall of 5 % after a joint broke, else the largest) against Hubbert–Willis (Haimson–Fairhurst
 /// where the matrix is Biot-coupled), the pressure at the first break and the largest pressure
 /// (reported), and the orientation of the broken joints at the end.
 fn breakdown(
@@ -1964,8 +1964,9 @@ fn breakdown(
         None => hubbert_willis,
     };
     // The breakdown is the peak after which the borehole pressure first falls by a twentieth
-    // (the fracture runs off): a fracture that then stops, at the edge of the jointed zone, lets
-    // the pressure rise again above it (measured on the cube). Without such a fall (stable
+    // once a joint has broken (the fracture runs off; a fall before any break, the start's
+    // transient, does not count): a fracture that then stops, at the edge of the jointed zone,
+    // lets the pressure rise again above it (measured on the cube). Without such a fall (stable
     // growth) it is the largest pressure of the run, reported as `peak_pressure` in any case.
     const FALL: f64 = 0.05;
     let (mut peak, mut peak_t) = (f64::NEG_INFINITY, 0.0);
@@ -1986,7 +1987,7 @@ fn breakdown(
         if !fell {
             if p > peak {
                 (peak, peak_t) = (p, model.time());
-            } else if p < (1.0 - FALL) * peak {
+            } else if initiation.is_some() && p < (1.0 - FALL) * peak {
                 fell = true;
             }
         }
