@@ -171,9 +171,11 @@ enum Check {
     /// Breakdown of a borehole (vertical, along z; its wall the surface the first injection names)
     /// pressurised by a rate-controlled injection under σ_h = −σ_xx and σ_H = −σ_yy of the scene's
     /// in-situ stress: the peak injection pressure against Hubbert–Willis, P_b = 3σ_h − σ_H + T
-    /// (T = the joints' f_t, no pore pressure), and the orientation of the broken joints: the angle
-    /// between the σ_h axis and the principal direction of Σ A n⊗n over them (0 when the fracture
-    /// runs along σ_H).
+    /// (T = the joints' f_t, no pore pressure), or Haimson–Fairhurst where the matrix is
+    /// Biot-coupled; the pressure at the first break (`initiation_*`) and where that joint lies
+    /// (its depth behind the wall, its azimuth from σ_H); and the orientation of the broken
+    /// joints: the angle between the σ_h axis and the principal direction of Σ A n⊗n over them
+    /// (0 when the fracture runs along σ_H).
     Breakdown,
     /// A hydraulic fracture on z = 0 growing along x into a pre-existing frictional interface on
     /// the plane x = `interface_x` (normal x): whether it crosses (a joint on z = 0 beyond the
@@ -1943,6 +1945,31 @@ fn breakdown(
         .tensile_strength
         .0;
     let hubbert_willis = hfdem::analytic::hubbert_willis(sigma_h, sigma_hh, t);
+    // the borehole's axis (x₀, y₀) and radius a: the mean of its wall's vertices and their distance
+    let wall = match scene
+        .fracture_flow
+        .as_ref()
+        .and_then(|f| f.injection.first())
+    {
+        Some(hfdem::scene::InjectionSpec {
+            at: hfdem::scene::SiteSpec::Surface(s),
+            ..
+        }) => model
+            .mesh
+            .surface_index(s)
+            .map(|i| model.mesh.surface_vertices(i))
+            .with_context(|| format!("{name}: no surface `{s}` in the mesh"))?,
+        _ => bail!("{name}: the breakdown's injection must be at the borehole's Surface"),
+    };
+    let (x0, y0) = wall.iter().fold((0.0, 0.0), |(x, y), &v| {
+        let p = model.mesh.vertices[v as usize];
+        (x + p[0] / wall.len() as f64, y + p[1] / wall.len() as f64)
+    });
+    let radius = |c: [f64; 3]| (c[0] - x0).hypot(c[1] - y0);
+    let a = wall
+        .iter()
+        .map(|&v| radius(model.mesh.vertices[v as usize]) / wall.len() as f64)
+        .sum::<f64>();
     // a coupled permeable rock: the wall leaks into the matrix, Haimson–Fairhurst
     let permeable = scene
         .seepage
@@ -2022,9 +2049,17 @@ fn breakdown(
     metrics.insert("peak_pressure".into(), largest);
     metrics.insert("pressure_fell".into(), if fell { 1.0 } else { 0.0 });
     if let Some(p) = initiation {
-        // reported: where the fracture grows stably after it initiates, the peak is above this
+        // where the fracture grows stably after it initiates, the peak is above this
         metrics.insert("initiation_pressure".into(), p);
         metrics.insert("initiation_rel".into(), (p / closed_form - 1.0).abs());
+        // where the first joint broke: its depth behind the wall (m) and its azimuth from the
+        // σ_H axis (y), folded into [0°, 90°]
+        if let Some(first) = joints.events.first() {
+            let c = first.centroid;
+            metrics.insert("initiation_depth".into(), radius(c) - a);
+            let azimuth = (c[0] - x0).abs().atan2((c[1] - y0).abs());
+            metrics.insert("initiation_azimuth_deg".into(), azimuth.to_degrees());
+        }
     }
     metrics.insert("mass_balance_rel".into(), fluid_balance_rel(model));
     metrics.insert("broken_area".into(), area);
