@@ -22,8 +22,9 @@ use crate::run::Progress;
 /// The name of the checkpoint file in a run's output folder.
 pub const FILE: &str = "checkpoint.ron";
 
-/// The checkpoint format this build reads and writes.
-const FORMAT: &str = "hfdem-checkpoint 1";
+/// The checkpoint format this build reads and writes. 2 (2026-12-17): a joint's work is kept in
+/// joules (it was per unit area), and a broken point can be released.
+const FORMAT: &str = "hfdem-checkpoint 2";
 
 /// Why a checkpoint cannot be written or read.
 #[derive(Debug, thiserror::Error)]

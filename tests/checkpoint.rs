@@ -232,7 +232,7 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
     let e = refused(&flipped);
     assert!(e.contains("checksum"), "{e}");
     let e = refused(b"Scene(\n    title: \"not a checkpoint\",\n)");
-    assert!(e.contains("expected \"hfdem-checkpoint 1\""), "{e}");
+    assert!(e.contains("expected \"hfdem-checkpoint 2\""), "{e}");
     std::fs::remove_file(&ck).expect("remove");
     let e = resume(&dir, &quiet).expect_err("no checkpoint").to_string();
     assert!(e.contains("cannot be read"), "{e}");

@@ -3,7 +3,10 @@
 
 use rayon::prelude::*;
 
-use crate::{Joint, JointError, JointLaw, PointState};
+use crate::{
+    Joint, JointError, JointLaw, PointState, RELEASE_OPENING, RELEASE_SLIP, RELEASE_TURN_COS,
+    Traction,
+};
 
 /// Failure mode of a break, from the share of the damage that came from opening: above ⅔ mode I,
 /// below ⅓ mode II, mixed between.
@@ -66,6 +69,28 @@ pub struct PointKinematics {
     pub opening: f64,
     /// Slip vector in the joint plane (m).
     pub slip: [f64; 3],
+}
+
+/// Whether the two faces of `joint` have turned against each other by more than 10° (the cosine
+/// of their normals below [`RELEASE_TURN_COS`]; a degenerate face counts as turned).
+fn faces_turned(joint: &Joint, x: &[[f64; 3]]) -> bool {
+    let normal = |f: [u32; 3]| {
+        let (p, q, r) = (x[f[0] as usize], x[f[1] as usize], x[f[2] as usize]);
+        let u = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+        let v = [r[0] - p[0], r[1] - p[1], r[2] - p[2]];
+        [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ]
+    };
+    let (a, b) = (normal(joint.a), normal(joint.b));
+    let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let norms = ((a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+        * (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]))
+        .sqrt();
+    // a NaN (a degenerate face) counts as turned
+    dot.partial_cmp(&(RELEASE_TURN_COS * norms)) != Some(std::cmp::Ordering::Greater)
 }
 
 /// Mid-surface unit normal (from face A into B), area, centroid and the three point kinematics of
@@ -161,7 +186,10 @@ struct JointHistory {
     /// A point has begun to soften (D > 0), likewise.
     #[serde(default)]
     any_softened: bool,
-    /// Cumulative work per unit area on each point (J/m²).
+    /// Cumulative work on each point (J): each increment per unit area times the point's share
+    /// of the area at that step. (Per unit area times the area at the end, as until 2026-12-17,
+    /// read ±100 J for a fragment flown off its partner: the mid-surface of its node pairs, and
+    /// so its area, grows with the distance.)
     work: [f64; 3],
     /// Relative displacement b − a and traction vector of each point at the last pass, for the
     /// trapezoidal work increment ½(tⁿ + tⁿ⁻¹)·(δⁿ − δⁿ⁻¹). The traction is kept in single
@@ -170,6 +198,11 @@ struct JointHistory {
     /// stays double: its rounding would add up over the steps.)
     delta: [[f64; 3]; 3],
     traction: [[f32; 3]; 3],
+    /// Bit i: point i is broken and was released after its faces slid or opened too far or turned
+    /// against each other ([`RELEASE_SLIP`]); it carries no force again. (One byte in the padding the two flags above
+    /// leave: the history stays 208 bytes.)
+    #[serde(default)]
+    released: u8,
 }
 
 /// The shift of a joint's reference for an initial traction: an opening along the current normal
@@ -307,16 +340,21 @@ impl JointSet {
         self.broken.iter().filter(|&&b| b).count()
     }
 
+    /// Points of broken joints released after their faces slid, opened or turned too far for
+    /// their pairing ([`crate::RELEASE_SLIP`]).
+    pub fn released_count(&self) -> usize {
+        self.history
+            .iter()
+            .map(|h| h.released.count_ones() as usize)
+            .sum()
+    }
+
     /// Total work done on all joints so far (J): stored in intact joints plus taken by breaking and
     /// friction. Used in the energy balance.
-    pub fn work(&self, x: &[[f64; 3]]) -> f64 {
-        self.joints
+    pub fn work(&self) -> f64 {
+        self.history
             .iter()
-            .zip(&self.history)
-            .map(|(j, h)| {
-                let (_, area, _, _) = kinematics(j, x);
-                area / 3.0 * (h.work[0] + h.work[1] + h.work[2])
-            })
+            .map(|h| h.work[0] + h.work[1] + h.work[2])
             .sum()
     }
 
@@ -362,8 +400,32 @@ impl JointSet {
                 }
             }
             let wgt = area / 3.0;
+            // broken points still paired: released where their faces have turned, slid or opened
+            // too far for the pairing to describe their contact (RELEASE_SLIP)
+            let mut paired = 0u8;
+            for (i, s) in st.iter().enumerate() {
+                if s.is_broken() && h.released & (1 << i) == 0 {
+                    paired |= 1 << i;
+                }
+            }
+            if paired != 0 && faces_turned(joint, x) {
+                h.released |= paired;
+            }
             for i in 0..3 {
-                let t = law.traction(pts[i].opening, pts[i].slip, joint.h, &mut st[i]);
+                let bit = 1u8 << i;
+                if paired & bit != 0 && h.released & bit == 0 {
+                    let (o, s) = (pts[i].opening, pts[i].slip);
+                    if (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt() > RELEASE_SLIP * joint.h
+                        || o > RELEASE_OPENING * joint.h
+                    {
+                        h.released |= bit;
+                    }
+                }
+                let t = if h.released & bit != 0 {
+                    Traction::default()
+                } else {
+                    law.traction(pts[i].opening, pts[i].slip, joint.h, &mut st[i])
+                };
                 let tv = [
                     t.normal * n[0] + t.shear[0],
                     t.normal * n[1] + t.shear[1],
@@ -379,7 +441,7 @@ impl JointSet {
                     dw += 0.5 * (tv[k] + f64::from(h.traction[i][k])) * (d[k] - h.delta[i][k]);
                     h.force[i][k] = wgt * tv[k];
                 }
-                h.work[i] += dw;
+                h.work[i] += wgt * dw;
                 h.delta[i] = d;
                 h.traction[i] = tv.map(|t| t as f32);
             }
@@ -435,7 +497,7 @@ impl JointSet {
                     centroid,
                     area,
                     mode: Mode::of_share(share),
-                    energy: area / 3.0 * (w[0] + w[1] + w[2]),
+                    energy: w[0] + w[1] + w[2],
                 });
                 new += 1;
             }
@@ -448,14 +510,21 @@ impl JointSet {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_joint_pulled_apart_breaks_once_in_mode_i_with_its_work() {
+    /// A law and a joint of size 1 between the triangle (0,0,0), (1,0,0), (0,1,0) of nodes 0–2 and
+    /// its copy on nodes 3–5.
+    fn unit_joint() -> (JointLaw, Joint) {
         let law = JointLaw::new(1e12, 5e6, 8e6, 0.5, 60.0, 300.0, 0.3).unwrap();
         let joint = Joint {
             a: [0, 1, 2],
             b: [3, 4, 5],
             h: 1.0,
         };
+        (law, joint)
+    }
+
+    #[test]
+    fn a_joint_pulled_apart_breaks_once_in_mode_i_with_its_work() {
+        let (law, joint) = unit_joint();
         let mut set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
         let base = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
         let end = law.peak_opening(1.0) + 1.01 * law.softening_opening();
@@ -479,16 +548,94 @@ mod tests {
             e.energy
         );
         assert_eq!(set.broken_count(), 1);
+        // the work is kept in joules: face B flown off and turned half round (the mid-surface of
+        // the node pairs shrinks to a point) leaves the account as it was
+        let before = set.work();
+        assert!((before - e.energy).abs() < 1e-9 * e.energy);
+        let mut x: Vec<[f64; 3]> = base.to_vec();
+        x.extend(base.iter().map(|p| {
+            [
+                1.0 / 3.0 - (p[0] - 1.0 / 3.0),
+                1.0 / 3.0 - (p[1] - 1.0 / 3.0),
+                5.0,
+            ]
+        }));
+        let mut f = vec![[0.0; 3]; 6];
+        set.add_forces(&x, &mut f, 1.0);
+        assert!(f.iter().all(|v| *v == [0.0; 3]), "{f:?}");
+        assert_eq!(set.work(), before);
+    }
+
+    #[test]
+    fn a_broken_joint_slid_or_opened_too_far_is_released_for_good() {
+        let (law, joint) = unit_joint();
+        let broken = || {
+            let mut set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
+            set.set_pre_existing(0, 1e-4);
+            set
+        };
+        let base = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        // face B at `o` from A along the normal (negative: pressed in) and slid along x by `s`;
+        // returns the normal force on face A
+        let pass = |set: &mut JointSet, o: f64, s: f64| {
+            let mut x: Vec<[f64; 3]> = base.to_vec();
+            x.extend(base.iter().map(|p| [p[0] + s, p[1], o]));
+            let mut f = vec![[0.0; 3]; 6];
+            set.add_forces(&x, &mut f, 0.0);
+            f[..3].iter().map(|v| v[2]).sum::<f64>()
+        };
+        let (s_max, o_max) = (RELEASE_SLIP * joint.h, RELEASE_OPENING * joint.h);
+        // in contact and sliding: the penalty pushes A away from B (−z), up to the slip bound
+        let mut set = broken();
+        for s in [0.0, 0.5 * s_max, 0.99 * s_max] {
+            assert!(pass(&mut set, -1e-6, s) < 0.0, "slip {s}");
+        }
+        assert_eq!(set.released_count(), 0);
+        // past it every point is released and carries nothing
+        assert_eq!(pass(&mut set, -1e-6, 1.01 * s_max), 0.0);
+        assert_eq!(set.released_count(), 3);
+        // for good: back at zero slip, a deep overlap (what a turned mid-surface reads) meets no
+        // penalty
+        assert_eq!(pass(&mut set, -1e-2, 0.0), 0.0);
+        // an opening up to its own bound keeps the pairing: the crack closes onto its faces
+        let mut set = broken();
+        assert_eq!(pass(&mut set, 0.99 * o_max, 0.0), 0.0);
+        assert!(pass(&mut set, -1e-6, 0.0) < 0.0);
+        assert_eq!(set.released_count(), 0);
+        // past it the point is released: a fragment flown off and come back behind its partner
+        // meets no penalty
+        assert_eq!(pass(&mut set, 1.01 * o_max, 0.0), 0.0);
+        assert_eq!(set.released_count(), 3);
+        assert_eq!(pass(&mut set, -0.3, 0.0), 0.0);
+        // faces turned against each other by more than 10° (B tilted about the x axis, in
+        // contact at its first node): released, while 9° keeps the pairing
+        let tilted = |set: &mut JointSet, deg: f64| {
+            let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+            let mut x: Vec<[f64; 3]> = base.to_vec();
+            x.extend(base.iter().map(|p| [p[0], c * p[1], s * p[1] - 1e-6]));
+            let mut f = vec![[0.0; 3]; 6];
+            set.add_forces(&x, &mut f, 0.0);
+        };
+        let mut set = broken();
+        tilted(&mut set, 9.0);
+        assert_eq!(set.released_count(), 0);
+        tilted(&mut set, 11.0);
+        assert_eq!(set.released_count(), 3);
+        // the rule is a broken point's: an intact joint sheared as far is not released
+        let mut intact = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
+        pass(&mut intact, -1e-6, 2.0 * s_max);
+        assert_eq!(intact.released_count(), 0);
+    }
+
+    #[test]
+    fn the_release_flag_fits_in_the_history_padding() {
+        // the force pass reads and writes the history every step: its size is memory traffic
+        assert_eq!(std::mem::size_of::<JointHistory>(), 208);
     }
 
     #[test]
     fn initial_traction_is_carried_at_zero_displacement() {
-        let law = JointLaw::new(1e12, 5e6, 8e6, 0.5, 60.0, 300.0, 0.3).unwrap();
-        let joint = Joint {
-            a: [0, 1, 2],
-            b: [3, 4, 5],
-            h: 1.0,
-        };
+        let (law, joint) = unit_joint();
         let x = [
             [0.0, 0.0, 0.0],
             [1.0, 0.0, 0.0],
