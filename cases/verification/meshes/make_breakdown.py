@@ -1,16 +1,17 @@
-"""Makes the borehole meshes of the `breakdown` case and the `breakdown-cube` study.
+"""Makes the borehole meshes of the `breakdown` cases and the `breakdown-cube` study.
 
 Run with `python3 make_breakdown.py` (needs `pip install gmsh`, 4.15); the meshes are committed.
 - breakdown.msh: a square plate 1 × 1 m, 0.02 m thick (axis z), with a borehole of radius
   a = 0.05 m at its centre; joints' volume "near" r < 0.2 m. 4 mm at the wall growing by 0.2 per
-  metre of radius to 6 cm.
+  metre of radius to 6 cm. The mesh of `breakdown` until 2026-12-17 (kept so that the history in
+  its header can be reproduced).
 - cube_borehole.msh: a cube 0.2 m on a side (0 <= z <= 0.2) with a vertical borehole of radius
   a = 0.02 m through it; "near" r < 0.06 m. 5 mm at the wall growing by 0.3 per metre to 2.5 cm.
 - breakdown_slab.msh: the plate's square and borehole as a slab one element thick (0.002 m: a
   triangulation extruded by one layer, each prism split into three tetrahedra, so every vertex lies
   on zmin or zmax and rollers there make it exactly plane strain), 2 mm at the wall growing by 0.2
-  per metre to 6 cm: the permeable (Haimson–Fairhurst) case, whose effective hoop stress falls
-  from the wall over ≈ 0.2 a and needs the finer wall.
+  per metre to 6 cm: both `breakdown` cases (the permeable one's effective hoop stress falls
+  from the wall over ≈ 0.2 a and needs the finer wall; stiff joints need it in both).
 Volumes "near" (where the joints go) and "far", the borehole wall the physical surface "hole";
 MSH 4.1 binary.
 """
