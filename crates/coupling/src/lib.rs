@@ -1063,8 +1063,8 @@ impl Model {
 
     /// Notes on the run so far: what happened that a user would not expect and should know
     /// (not errors: the run is sound). Today: a fracture that never filled because the leak-off
-    /// outpaces the injection; broken joints whose faces slid so far that their pairing was
-    /// released while the scene has no general contact.
+    /// outpaces the injection; broken joints whose faces slid, opened or turned so far that their
+    /// pairing was released while the scene has no general contact.
     pub fn notes(&self) -> Vec<String> {
         let mut notes: Vec<String> = self.fracture.iter().filter_map(|f| f.note()).collect();
         if let Some(j) = &self.joints {

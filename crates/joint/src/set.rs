@@ -199,8 +199,8 @@ struct JointHistory {
     delta: [[f64; 3]; 3],
     traction: [[f32; 3]; 3],
     /// Bit i: point i is broken and was released after its faces slid or opened too far or turned
-    /// against each other ([`RELEASE_SLIP`]); it carries no force again. (One byte in the padding the two flags above
-    /// leave: the history stays 208 bytes.)
+    /// against each other ([`RELEASE_SLIP`]); it carries no force again. (One byte beside the
+    /// two flags in the struct's padding: the history stays 208 bytes.)
     #[serde(default)]
     released: u8,
 }
