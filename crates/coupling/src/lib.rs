@@ -1063,15 +1063,15 @@ impl Model {
 
     /// Notes on the run so far: what happened that a user would not expect and should know
     /// (not errors: the run is sound). Today: a fracture that never filled because the leak-off
-    /// outpaces the injection; broken joints whose faces slid, opened or turned so far that their
-    /// pairing was released while the scene has no general contact.
+    /// outpaces the injection; broken joints whose faces slid or turned so far that their pairing
+    /// was released while the scene has no general contact.
     pub fn notes(&self) -> Vec<String> {
         let mut notes: Vec<String> = self.fracture.iter().filter_map(|f| f.note()).collect();
         if let Some(j) = &self.joints {
             let n = j.released_count();
             if n > 0 && self.contact.is_none() {
                 notes.push(format!(
-                    "{n} points of broken joints slid or opened by more than half their joint's size, or their faces turned by more than 10° against each other, and were released (their node pairing no longer describes the contact); the scene has no general contact, so the faces they leave can pass through each other: add `contact: Contact(mode: Full, …)` where fragments move this far"
+                    "{n} points of broken joints slid by more than half their joint's size, or their faces turned by more than 10° against each other, and were released (their node pairing no longer describes the contact); the scene has no general contact, so the faces they leave can pass through each other: add `contact: Contact(mode: Full, …)` where fragments move this far"
                 ));
             }
         }

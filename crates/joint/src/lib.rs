@@ -5,7 +5,7 @@
 //! fracture energies, Mohr–Coulomb shear strength, penalty p), the irreversible damage of a Gauss
 //! point ([`PointState`]), the residual contact of a broken point (penalty in compression, Coulomb
 //! friction with a residual angle, a tangential penalty with slip; released for good once its
-//! faces have slid or opened by half the joint's size or turned by 10° against each other:
+//! faces have slid by half the joint's size or turned by 10° against each other:
 //! [`RELEASE_SLIP`]), and the 6-node joint element
 //! force pass over all joints ([`JointSet`], with the work account and break events) with its
 //! Gauss and break rules.
@@ -111,31 +111,28 @@ impl PointState {
 }
 
 /// How far the two nodes of a broken point may slide along the faces, as a fraction of the
-/// joint's size h, before the point is released; [`RELEASE_OPENING`] bounds the opening and
-/// [`RELEASE_TURN_COS`] the angle the two faces turn against each other.
+/// joint's size h, before the point is released; [`RELEASE_TURN_COS`] bounds the angle the two
+/// faces turn against each other.
 ///
 /// A broken joint keeps its two faces paired node to node (the residual contact: a normal
 /// penalty in compression and Coulomb friction), which describes their contact only while the
 /// faces stay face to face, near their partners. The opening is the relative displacement along
 /// the normal of the mid-surface of the node pairs: when the faces turn against each other, a
 /// slip s reads as an overlap of up to s sin θ, whose penalty force crushes the tetrahedra and
-/// whose energy, ½ (p/h) (s sin θ)² per unit area, enters the solid from nowhere; and a fragment
-/// flown off its partner can come back behind it. Measured on a fragmenting borehole wall at
-/// penalty 100 E without general contact: with no release, broken points whose fragments had
-/// flown off by 5–8 h (their faces turned 44° against their partners) read openings of −0.25 to
-/// −15 mm (the contact's own overlap stays below 3e-7 m), tetrahedra inverted within 30 steps and
-/// the run went non-finite; with a release at h/2 of slip and opening alone it finished, but the
-/// joints gave 4.3 J to the solid (its kinetic energy jumped from 0.2 to 3 J). A planar fault whose
-/// blocks slide without turning keeps its pairing up to h/2.
+/// whose energy, ½ (p/h) (s sin θ)² per unit area, enters the solid from nowhere. Measured on a
+/// fragmenting borehole wall at penalty 100 E without general contact: with no release, broken
+/// points whose fragments had flown off by 5–8 h (their faces turned 44° against their partners)
+/// read openings of −0.25 to −15 mm (the contact's own overlap stays below 3e-7 m), tetrahedra
+/// inverted within 30 steps and the run went non-finite; with a release at h/2 of slip and
+/// opening alone it finished, but the joints gave 4.3 J to the solid (its kinetic energy jumped
+/// from 0.2 to 3 J); with the turn bound as well their work stayed positive. A planar fault
+/// whose blocks slide without turning keeps its pairing up to h/2 of slip, and a crack that
+/// opens without turning keeps it however wide it opens, so that it closes onto its own faces
+/// (general contact leaves a joint's own two faces to the joint).
 ///
 /// Once released, the point carries no force again ([`JointSet`] keeps the flag), and only general
-/// contact (`hfdem-contact`), when the scene has it, keeps fragments apart; general contact leaves
-/// a joint's own two faces to the joint, so a released crack that closes again is held by nothing.
+/// contact (`hfdem-contact`), when the scene has it, keeps fragments apart.
 pub const RELEASE_SLIP: f64 = 0.5;
-
-/// The opening, as a fraction of the joint's size, beyond which a broken point is released. See
-/// [`RELEASE_SLIP`].
-pub const RELEASE_OPENING: f64 = 0.5;
 
 /// cos 10°: a broken joint whose two faces have turned against each other by more than 10° (their
 /// normals' cosine below this) is released at all its points. See [`RELEASE_SLIP`].

@@ -3,10 +3,7 @@
 
 use rayon::prelude::*;
 
-use crate::{
-    Joint, JointError, JointLaw, PointState, RELEASE_OPENING, RELEASE_SLIP, RELEASE_TURN_COS,
-    Traction,
-};
+use crate::{Joint, JointError, JointLaw, PointState, RELEASE_SLIP, RELEASE_TURN_COS, Traction};
 
 /// Failure mode of a break, from the share of the damage that came from opening: above ⅔ mode I,
 /// below ⅓ mode II, mixed between.
@@ -198,8 +195,8 @@ struct JointHistory {
     /// stays double: its rounding would add up over the steps.)
     delta: [[f64; 3]; 3],
     traction: [[f32; 3]; 3],
-    /// Bit i: point i is broken and was released after its faces slid or opened too far or turned
-    /// against each other ([`RELEASE_SLIP`]); it carries no force again. (One byte beside the
+    /// Bit i: point i is broken and was released after its faces slid too far or turned against
+    /// each other ([`RELEASE_SLIP`]); it carries no force again. (One byte beside the
     /// two flags in the struct's padding: the history stays 208 bytes.)
     #[serde(default)]
     released: u8,
@@ -340,8 +337,8 @@ impl JointSet {
         self.broken.iter().filter(|&&b| b).count()
     }
 
-    /// Points of broken joints released after their faces slid, opened or turned too far for
-    /// their pairing ([`crate::RELEASE_SLIP`]).
+    /// Points of broken joints released after their faces slid or turned too far for their
+    /// pairing ([`crate::RELEASE_SLIP`]).
     pub fn released_count(&self) -> usize {
         self.history
             .iter()
@@ -400,8 +397,8 @@ impl JointSet {
                 }
             }
             let wgt = area / 3.0;
-            // broken points still paired: released where their faces have turned, slid or opened
-            // too far for the pairing to describe their contact (RELEASE_SLIP)
+            // broken points still paired: released where their faces have turned or slid too far
+            // for the pairing to describe their contact (RELEASE_SLIP)
             let mut paired = 0u8;
             for (i, s) in st.iter().enumerate() {
                 if s.is_broken() && h.released & (1 << i) == 0 {
@@ -414,10 +411,8 @@ impl JointSet {
             for i in 0..3 {
                 let bit = 1u8 << i;
                 if paired & bit != 0 && h.released & bit == 0 {
-                    let (o, s) = (pts[i].opening, pts[i].slip);
-                    if (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt() > RELEASE_SLIP * joint.h
-                        || o > RELEASE_OPENING * joint.h
-                    {
+                    let s = pts[i].slip;
+                    if (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt() > RELEASE_SLIP * joint.h {
                         h.released |= bit;
                     }
                 }
@@ -567,7 +562,7 @@ mod tests {
     }
 
     #[test]
-    fn a_broken_joint_slid_or_opened_too_far_is_released_for_good() {
+    fn a_broken_joint_slid_or_turned_too_far_is_released_for_good() {
         let (law, joint) = unit_joint();
         let broken = || {
             let mut set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
@@ -584,7 +579,7 @@ mod tests {
             set.add_forces(&x, &mut f, 0.0);
             f[..3].iter().map(|v| v[2]).sum::<f64>()
         };
-        let (s_max, o_max) = (RELEASE_SLIP * joint.h, RELEASE_OPENING * joint.h);
+        let s_max = RELEASE_SLIP * joint.h;
         // in contact and sliding: the penalty pushes A away from B (−z), up to the slip bound
         let mut set = broken();
         for s in [0.0, 0.5 * s_max, 0.99 * s_max] {
@@ -597,16 +592,12 @@ mod tests {
         // for good: back at zero slip, a deep overlap (what a turned mid-surface reads) meets no
         // penalty
         assert_eq!(pass(&mut set, -1e-2, 0.0), 0.0);
-        // an opening up to its own bound keeps the pairing: the crack closes onto its faces
+        // an opening without turning keeps the pairing however wide: the crack closes onto its
+        // own faces
         let mut set = broken();
-        assert_eq!(pass(&mut set, 0.99 * o_max, 0.0), 0.0);
+        assert_eq!(pass(&mut set, 5.0 * joint.h, 0.0), 0.0);
         assert!(pass(&mut set, -1e-6, 0.0) < 0.0);
         assert_eq!(set.released_count(), 0);
-        // past it the point is released: a fragment flown off and come back behind its partner
-        // meets no penalty
-        assert_eq!(pass(&mut set, 1.01 * o_max, 0.0), 0.0);
-        assert_eq!(set.released_count(), 3);
-        assert_eq!(pass(&mut set, -0.3, 0.0), 0.0);
         // faces turned against each other by more than 10° (B tilted about the x axis, in
         // contact at its first node): released, while 9° keeps the pairing
         let tilted = |set: &mut JointSet, deg: f64| {
