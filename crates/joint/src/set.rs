@@ -68,19 +68,21 @@ pub struct PointKinematics {
     pub slip: [f64; 3],
 }
 
+/// (q − p) × (r − p): twice the area of the triangle p, q, r along its normal.
+fn area_vector(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> [f64; 3] {
+    let u = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+    let v = [r[0] - p[0], r[1] - p[1], r[2] - p[2]];
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}
+
 /// Whether the two faces of `joint` have turned against each other by more than 10° (the cosine
 /// of their normals below [`RELEASE_TURN_COS`]; a degenerate face counts as turned).
 fn faces_turned(joint: &Joint, x: &[[f64; 3]]) -> bool {
-    let normal = |f: [u32; 3]| {
-        let (p, q, r) = (x[f[0] as usize], x[f[1] as usize], x[f[2] as usize]);
-        let u = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-        let v = [r[0] - p[0], r[1] - p[1], r[2] - p[2]];
-        [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ]
-    };
+    let normal = |f: [u32; 3]| area_vector(x[f[0] as usize], x[f[1] as usize], x[f[2] as usize]);
     let (a, b) = (normal(joint.a), normal(joint.b));
     let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let norms = ((a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
@@ -105,21 +107,7 @@ pub fn kinematics(
             0.5 * (a[2] + b[2]),
         ]
     });
-    let u = [
-        mid[1][0] - mid[0][0],
-        mid[1][1] - mid[0][1],
-        mid[1][2] - mid[0][2],
-    ];
-    let v = [
-        mid[2][0] - mid[0][0],
-        mid[2][1] - mid[0][1],
-        mid[2][2] - mid[0][2],
-    ];
-    let c = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
+    let c = area_vector(mid[0], mid[1], mid[2]);
     let twice = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
     let n = if twice > 0.0 {
         [c[0] / twice, c[1] / twice, c[2] / twice]
