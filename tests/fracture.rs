@@ -282,6 +282,121 @@ fn joints_join_the_network_once_they_soften_or_with_the_broken_rule_once_broken(
     );
 }
 
+/// A fracturable 0.4 m cube with a sealed pre-existing disc on z = 0.2, fixed at the bottom and
+/// its top face moved along z at `vz` (m/s): apart for vz > 0, together for vz < 0.
+fn sealed_scene(vz: f64) -> String {
+    format!(
+        "Scene(
+        mesh: Box(max: (0.4, 0.4, 0.4), cells: (4, 4, 4)),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        damping: Critical(0.5),
+        joints: Joints(fracturable: [\"*\"], law: {LAW},
+            pre_existing: [Disc(center: (0.2, 0.2, 0.2), normal: (0, 0, 1), radius: 0.12, aperture: 1e-5, sealed: true)]),
+        boundary: [Fixed(on: \"zmin\", axes: \"xyz\"), Velocity(on: \"zmax\", axes: \"z\", value: (0, 0, {vz}))],
+        fracture_flow: FractureFlow(fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9)),
+        time: Time(steps: 10),
+    )"
+    )
+}
+
+#[test]
+fn a_sealed_fracture_stays_out_of_the_flow_until_its_faces_part() {
+    // Pulled apart, every joint of the sealed disc joins once its faces part by more than
+    // aperture_min (1 µm; the top moves by 30 µm); pressed together, none does. Before either, the network is
+    // empty.
+    let run = |vz: f64| {
+        let mut m = model(&sealed_scene(vz));
+        let disc: Vec<usize> = {
+            let j = m.joints.as_ref().unwrap();
+            (0..j.len()).filter(|&k| j.is_sealed(k)).collect()
+        };
+        assert!(!disc.is_empty());
+        assert!(
+            disc.iter()
+                .all(|&k| m.joints.as_ref().unwrap().pre_existing[k]),
+            "a sealed joint that is not pre-existing"
+        );
+        assert_eq!(m.fracture.as_ref().unwrap().flow.face_count(), 0);
+        while m.time() < 3e-5 / vz.abs() {
+            m.step();
+        }
+        m.check().unwrap();
+        let f = m.fracture.as_ref().unwrap();
+        let joined = disc.iter().filter(|&&k| f.in_network()[k]).count();
+        let b = m.fluid_balance().unwrap();
+        assert!(b.relative_error() < 1e-9, "{b:?}");
+        (disc.len(), joined, f.flow.face_count())
+    };
+    let (n, joined, faces) = run(1e-3);
+    assert_eq!(
+        joined, n,
+        "{joined} of the {n} sealed joints joined when pulled apart"
+    );
+    assert!(faces >= n);
+    let (n, joined, faces) = run(-1e-3);
+    assert_eq!(
+        (joined, faces),
+        (0, 0),
+        "{joined} of {n} sealed joints joined when pressed"
+    );
+}
+
+#[test]
+fn a_sealed_fracture_under_a_rigid_solid_takes_no_fluid() {
+    // The 30° crossing pair with f2 sealed: the fluid injected into f1 never enters f2 (its
+    // faces never part, the solid being rigid), so f2 has no vertex in the network except those
+    // it shares with f1 along the intersection line.
+    let text = format!(
+        "Scene(
+        mesh: File(path: \"crossing30.msh\"),
+        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+        joints: Joints(fracturable: [\"*\"], law: {LAW},
+            pre_existing: [Surface(name: \"f1\", aperture: 1e-4), Surface(name: \"f2\", aperture: 1e-4, sealed: true)]),
+        fracture_flow: FractureFlow(
+            fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+            initial_pressure: 0,
+            injection: [Injection(at: Point(0.1, 0.2, 0.5), rate: 1e-7)],
+            solid: Rigid, dt: 0.01,
+        ),
+        time: Time(steps: 20),
+    )"
+    );
+    let mut m = model(&text);
+    let on = |m: &Model, name: &str| -> Vec<u32> {
+        let s = m.mesh.surface_index(name).unwrap();
+        let mut v: Vec<u32> = m
+            .mesh
+            .faces
+            .iter()
+            .filter(|f| f.surface == s)
+            .flat_map(|f| f.vertices)
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let (f1, f2) = (on(&m, "f1"), on(&m, "f2"));
+    for _ in 0..20 {
+        m.step();
+    }
+    m.check().unwrap();
+    let f = m.fracture.as_ref().unwrap();
+    assert_eq!(f.grown, 0);
+    let only_f2: Vec<u32> = f2
+        .iter()
+        .copied()
+        .filter(|v| f1.binary_search(v).is_err())
+        .collect();
+    assert!(!only_f2.is_empty());
+    for v in &only_f2 {
+        assert!(f.flow.dof(*v).is_none(), "f2 vertex {v} is in the network");
+    }
+    for v in &f1 {
+        let d = f.flow.dof(*v).expect("f1 vertex in the network");
+        assert!(f.flow.pressure[d as usize] > 0.0, "vertex {v}");
+    }
+}
+
 #[test]
 fn a_closed_fracture_draining_the_matrix_keeps_the_maximum_principle() {
     // A full fracture at 0 Pa with the hydraulic aperture 1 µm in a matrix at 1 MPa, continuity

@@ -119,6 +119,10 @@ pub struct FractureModule {
     /// Softening onsets already looked at.
     #[serde(default)]
     onsets_seen: usize,
+    /// Sealed pre-existing joints not yet in the network: each joins once a point of it
+    /// separates by more than `aperture_min`.
+    #[serde(default)]
+    sealed: Vec<u32>,
     /// The room the mechanical step leaves for the fluid's stiffness: ω²_allowed − ω²_solid
     /// (rad²/s²); infinite for a rigid solid.
     spare_omega2: f64,
@@ -202,7 +206,13 @@ impl FractureModule {
         }
         let damaged = config.network == NetworkRule::Damaged;
         let network: Vec<usize> = (0..joints.len())
-            .filter(|&j| joints.broken[j] || (damaged && joints.softened[j]))
+            .filter(|&j| {
+                (joints.broken[j] || (damaged && joints.softened[j])) && !joints.is_sealed(j)
+            })
+            .collect();
+        // sealed joints wait until their faces part
+        let sealed: Vec<u32> = (0..joints.len() as u32)
+            .filter(|&j| joints.is_sealed(j as usize))
             .collect();
         // network vertices, for point injections
         let mut net_vertices: Vec<u32> = network
@@ -313,6 +323,7 @@ impl FractureModule {
             grown: 0,
             events_seen: joints.events.len(),
             onsets_seen: joints.onsets.len(),
+            sealed,
             spare_omega2: f64::INFINITY,
             capped: 0,
             capped_max: 0,
@@ -482,8 +493,8 @@ impl FractureModule {
         }
     }
 
-    /// Joints broken (or, by the network rule, begun to soften) since the last call join the
-    /// network (dry; their volume is added now).
+    /// Joints broken (or, by the network rule, begun to soften) since the last call, and sealed
+    /// ones whose faces have parted, join the network (dry; their volume is added now).
     pub(crate) fn grow(&mut self, fdem: &FdemMesh, joints: &JointSet, x: &[[f64; 3]]) {
         // the break events and the onsets are in time order: only those since the last call are new
         let broken = joints.events[self.events_seen.min(joints.events.len())..]
@@ -493,7 +504,17 @@ impl FractureModule {
             NetworkRule::Damaged => &joints.onsets[self.onsets_seen.min(joints.onsets.len())..],
             NetworkRule::Broken => &[],
         };
-        for j in onsets.iter().copied().chain(broken) {
+        // sealed joints whose faces have parted, taken out of the waiting list
+        let a_min = self.config.params.aperture_min;
+        let mut opened = Vec::new();
+        self.sealed.retain(|&j| {
+            let open = joints.separation(j as usize, x).iter().any(|&s| s > a_min);
+            if open {
+                opened.push(j);
+            }
+            !open
+        });
+        for j in onsets.iter().copied().chain(broken).chain(opened) {
             let j = j as usize;
             if !self.in_network[j] {
                 self.flow.add_face(

@@ -21,7 +21,8 @@
 //!    pressure on the faces of the joints outside the network), the fracture pressure on the crack
 //!    faces, then face loads and gravity;
 //! 3. central-difference update of velocities and positions with damping and constraints;
-//! 4. with fracture flow: new broken joints join the network, apertures from the new positions,
+//! 4. with fracture flow: new broken joints (and sealed pre-existing ones whose faces have
+//!    parted) join the network, apertures from the new positions,
 //!    the fracture-flow step, then the matrix with the leak-off between them; without it, seepage:
 //!    the held pressures at the new time, then one implicit step (factorised once in
 //!    [`Model::new`]) or explicit substeps.
@@ -79,7 +80,10 @@ pub enum CouplingError {
     PreExisting(String),
 }
 
-/// A pre-existing fracture: joints born broken, with an initial hydraulic aperture (m).
+/// A pre-existing fracture: joints born broken, with an initial hydraulic aperture (m). A
+/// `sealed` one stays out of the fracture flow until its faces part by more than the flow's
+/// `aperture_min` (a closed natural fracture that takes fluid only once it opens); otherwise its
+/// faces are in the network from the start.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PreExisting {
     /// The joints on a disc (`center`, unit `normal`, `radius`; vertices within `tolerance` of the
@@ -90,6 +94,7 @@ pub enum PreExisting {
         radius: f64,
         tolerance: f64,
         aperture: f64,
+        sealed: bool,
     },
     /// The joints on a planar polygon (`corners` in order, m; vertices within `tolerance` of its
     /// plane, centroid inside).
@@ -97,9 +102,14 @@ pub enum PreExisting {
         corners: Vec<[f64; 3]>,
         tolerance: f64,
         aperture: f64,
+        sealed: bool,
     },
     /// The joints on a named surface of the mesh (index into `TetMesh::surfaces`).
-    Surface { surface: u32, aperture: f64 },
+    Surface {
+        surface: u32,
+        aperture: f64,
+        sealed: bool,
+    },
 }
 
 impl PreExisting {
@@ -511,25 +521,34 @@ impl Model {
                     .collect();
                 let mut set = JointSet::new(list, laws, law_of)?;
                 for (k, pre) in jc.pre_existing.iter().enumerate() {
-                    let (ids, aperture) = match pre {
+                    let (ids, aperture, sealed) = match pre {
                         PreExisting::Disc {
                             center,
                             normal,
                             radius,
                             tolerance,
                             aperture,
+                            sealed,
                         } => (
                             fdem.joints_on_disc(*center, *normal, *radius, *tolerance),
                             *aperture,
+                            *sealed,
                         ),
                         PreExisting::Polygon {
                             corners,
                             tolerance,
                             aperture,
-                        } => (fdem.joints_on_polygon(corners, *tolerance), *aperture),
-                        PreExisting::Surface { surface, aperture } => {
-                            (fdem.joints_on_surface(&mesh, *surface), *aperture)
-                        }
+                            sealed,
+                        } => (
+                            fdem.joints_on_polygon(corners, *tolerance),
+                            *aperture,
+                            *sealed,
+                        ),
+                        PreExisting::Surface {
+                            surface,
+                            aperture,
+                            sealed,
+                        } => (fdem.joints_on_surface(&mesh, *surface), *aperture, *sealed),
                     };
                     if ids.is_empty() {
                         // asked for and silently absent would be worse than refused
@@ -544,6 +563,9 @@ impl Model {
                     }
                     for j in ids {
                         set.set_pre_existing(j, aperture);
+                        if sealed {
+                            set.seal(j);
+                        }
                     }
                 }
                 // In-situ stress: every joint starts carrying σ₀·n, so the body starts in

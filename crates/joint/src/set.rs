@@ -141,6 +141,10 @@ pub struct JointSet {
     pub pre_existing: Vec<bool>,
     /// Initial hydraulic aperture of pre-existing joints (m), 0 for the others.
     pub aperture0: Vec<f64>,
+    /// Pre-existing joints kept out of the fracture flow until their faces part (empty: none;
+    /// read it through [`JointSet::is_sealed`]).
+    #[serde(default)]
+    pub sealed: Vec<bool>,
     /// Time each joint broke (s); NaN while intact, 0 for pre-existing ones.
     pub break_time: Vec<f64>,
     /// Every break so far, in time order.
@@ -247,6 +251,7 @@ impl JointSet {
             broken: vec![false; n],
             pre_existing: vec![false; n],
             aperture0: vec![0.0; n],
+            sealed: Vec::new(),
             break_time: vec![f64::NAN; n],
             events: Vec::new(),
             softened: vec![false; n],
@@ -274,6 +279,20 @@ impl JointSet {
         for s in &mut self.states[j] {
             s.damage = 1.0;
         }
+    }
+
+    /// Marks joint `j` sealed: a pre-existing joint that the fracture flow leaves out until its
+    /// faces part (the flow decides by how much).
+    pub fn seal(&mut self, j: usize) {
+        if self.sealed.len() != self.joints.len() {
+            self.sealed.resize(self.joints.len(), false);
+        }
+        self.sealed[j] = true;
+    }
+
+    /// Whether joint `j` is sealed ([`JointSet::seal`]).
+    pub fn is_sealed(&self, j: usize) -> bool {
+        self.sealed.get(j).copied().unwrap_or(false)
     }
 
     /// Gives joint `j` the traction `traction` (Pa, the in-situ stress times the normal from A into

@@ -296,19 +296,19 @@ fn joints_config(
     let mut pre_existing = Vec::new();
     for p in &js.pre_existing {
         pre_existing.push(match p {
-            PreExistingSpec::Disc { center, normal, radius, tolerance, aperture } => {
+            PreExistingSpec::Disc { center, normal, radius, tolerance, aperture, sealed } => {
                 if normal.iter().all(|c| *c == 0.0) {
                     return Err(invalid(path, text, "Disc", "a pre-existing disc needs a non-zero normal".into()));
                 }
-                PreExisting::Disc { center: *center, normal: *normal, radius: radius.0, tolerance: tolerance.map_or(1e-6 * extent, |t| t.0), aperture: aperture.0 }
+                PreExisting::Disc { center: *center, normal: *normal, radius: radius.0, tolerance: tolerance.map_or(1e-6 * extent, |t| t.0), aperture: aperture.0, sealed: *sealed }
             }
-            PreExistingSpec::Polygon { corners, tolerance, aperture } => {
+            PreExistingSpec::Polygon { corners, tolerance, aperture, sealed } => {
                 if corners.len() < 3 {
                     return Err(invalid(path, text, "Polygon", format!("a pre-existing polygon needs at least 3 corners, got {}", corners.len())));
                 }
-                PreExisting::Polygon { corners: corners.clone(), tolerance: tolerance.map_or(1e-6 * extent, |t| t.0), aperture: aperture.0 }
+                PreExisting::Polygon { corners: corners.clone(), tolerance: tolerance.map_or(1e-6 * extent, |t| t.0), aperture: aperture.0, sealed: *sealed }
             }
-            PreExistingSpec::Surface { name, aperture } => {
+            PreExistingSpec::Surface { name, aperture, sealed } => {
                 let surface = mesh.surface_index(name).ok_or_else(|| {
                     invalid(path, text, &format!("\"{name}\""), format!("pre-existing fracture surface {name:?} is not in the mesh; surfaces: {}", mesh.surfaces.join(", ")))
                 })?;
@@ -327,7 +327,7 @@ fn joints_config(
                         "pre-existing fracture surface {name:?} is not manifold: {k} of its triangles share the edge from vertex {a} at {xa:?} to vertex {b} at {xb:?}; give each sheet its own physical surface (intersecting fractures are allowed as separate surfaces)"
                     )));
                 }
-                PreExisting::Surface { surface, aperture: aperture.0 }
+                PreExisting::Surface { surface, aperture: aperture.0, sealed: *sealed }
             }
         });
     }

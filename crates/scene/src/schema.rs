@@ -232,7 +232,8 @@ pub struct JointLawSpec {
     pub residual_friction: Degrees,
 }
 
-/// A pre-existing fracture.
+/// A pre-existing fracture: joints born broken (frictional, no strength). Unless `sealed`, its
+/// faces are in the fracture network from the start.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(rename = "PreExisting")]
 pub enum PreExistingSpec {
@@ -247,6 +248,10 @@ pub enum PreExistingSpec {
         tolerance: Option<Positive>,
         #[serde(default = "zero_aperture")]
         aperture: NonNegative,
+        /// Kept out of the fracture flow until its faces part by more than `aperture_min`
+        /// (default false: in the network from the start).
+        #[serde(default)]
+        sealed: bool,
     },
     /// Joints on a planar polygon: `corners` in order (m, at least 3); faces whose vertices are
     /// within `tolerance` (m, default 1e-6 of the mesh size) of its plane and whose centroid lies
@@ -257,12 +262,20 @@ pub enum PreExistingSpec {
         tolerance: Option<Positive>,
         #[serde(default = "zero_aperture")]
         aperture: NonNegative,
+        /// Kept out of the fracture flow until its faces part by more than `aperture_min`
+        /// (default false: in the network from the start).
+        #[serde(default)]
+        sealed: bool,
     },
     /// Joints on a named surface of the mesh (a Gmsh physical surface).
     Surface {
         name: String,
         #[serde(default = "zero_aperture")]
         aperture: NonNegative,
+        /// Kept out of the fracture flow until its faces part by more than `aperture_min`
+        /// (default false: in the network from the start).
+        #[serde(default)]
+        sealed: bool,
     },
 }
 
