@@ -613,6 +613,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
     let (mut points, mut tris, mut disp) = (Vec::new(), Vec::new(), Vec::new());
     let (mut damage, mut broken, mut opening, mut slip, mut mode, mut time, mut aperture) =
         (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut separation = Vec::new();
     // fracture-flow fields of the network faces, by joint
     let flow_of: std::collections::HashMap<u32, (f64, [f64; 3])> = m
         .fracture
@@ -685,6 +686,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
         damage.push(d);
         broken.push(i32::from(set.broken[j]));
         opening.push(pts.iter().map(|p| p.opening).sum::<f64>() / 3.0);
+        separation.push(set.separation(j, &m.state.position).iter().sum::<f64>() / 3.0);
         slip.push(
             pts.iter()
                 .map(|p| {
@@ -709,6 +711,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
         DataArray::f64("damage", 1, damage),
         DataArray::i32("broken", 1, broken),
         DataArray::f64("opening", 1, opening),
+        DataArray::f64("separation", 1, separation),
         DataArray::f64("slip", 1, slip),
         DataArray::i32("mode", 1, mode),
         DataArray::f64("break_time", 1, time),

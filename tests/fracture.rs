@@ -637,6 +637,8 @@ fn a_run_writes_the_fluid_fields_and_the_fluid_series() {
         "saturation",
         "hydraulic_aperture",
         "fluid_flux",
+        "opening",
+        "separation",
     ] {
         assert!(vtu.contains(&format!("Name=\"{name}\"")), "{name}");
     }
