@@ -120,85 +120,90 @@ def validate():
 
 
 
-if "--validate" in sys.argv:
-    validate()
-    sys.exit(0)
-a, sh = 0.4, 1e6
-sH = float(os.environ.get("SH", "4.5e6"))
-mu = np.tan(np.radians(30))
-kpen = 2e11 / 0.012          # the FDEM joint's p/h on 12 mm cells
-bonded = '--bonded' in sys.argv
-# HF: x in [-a, a], cosine-graded towards both tips
-Nh = 240
-xs = -a * np.cos(np.linspace(0, np.pi, Nh + 1))
-segs = [(xs[k], 0, xs[k + 1], 0) for k in range(Nh)]
-# interfaces x = ±a, z in [-2, 2], geometric grading from 1 mm at z = 0
-zs = [0.0]; dz = 0.001
-while zs[-1] < 2.0:
-    zs.append(min(2.0, zs[-1] + dz)); dz *= 1.06
-zs = np.array(zs); zfull = np.concatenate([-zs[:0:-1], zs])
-iface = []
-for sgn in (1, -1):
-    for k in range(len(zfull) - 1):
-        iface.append((sgn * a, zfull[k], sgn * a, zfull[k + 1]))
-els = Elements(segs + iface)
-M = len(els.a); hf = np.arange(Nh); itf = np.arange(Nh, M)
-A = influence(els, els.c, els.t, els.n)          # [i, j, r, c]
-# the interface normal: local y = (-t_y, t_x); for segments going up (+z) at x = +a, n = (-1, 0)
-def solve(pnet):
-    state = np.zeros(M, int)   # 0 stick, 1 slip+, -1 slip-, 2 open  (interface only)
-    for it in range(200):
-        K = np.zeros((2 * M, 2 * M)); b = np.zeros(2 * M)
-        for i in range(M):
-            rs, rn = 2 * i, 2 * i + 1
-            if i < Nh:
-                K[rs, :] = A[i, :, 0, :].ravel(); b[rs] = 0.0
-                K[rn, :] = A[i, :, 1, :].ravel(); b[rn] = -pnet
-                continue
-            st = 0 if bonded else state[i]
-            if st == 2:    # open: total traction zero
-                K[rs, :] = A[i, :, 0, :].ravel(); b[rs] = 0.0
-                K[rn, :] = A[i, :, 1, :].ravel(); b[rn] = sH
-            else:
-                K[rn, :] = A[i, :, 1, :].ravel(); K[rn, rn] += kpen   # A D + k Dn = 0 (penalty)
-                if st == 0:
-                    K[rs, :] = A[i, :, 0, :].ravel(); K[rs, rs] += kpen
-                else:      # traction_s = st * mu * (sH - induced_n)
-                    K[rs, :] = A[i, :, 0, :].ravel() + st * mu * A[i, :, 1, :].ravel(); b[rs] = st * mu * sH
-        D = np.linalg.solve(K, b).reshape(M, 2)
-        if bonded:
-            return D, state
+def main():
+    if "--validate" in sys.argv:
+        validate()
+        sys.exit(0)
+    a, sh = 0.4, 1e6
+    sH = float(os.environ.get("SH", "4.5e6"))
+    mu = np.tan(np.radians(30))
+    kpen = 2e11 / 0.012          # the FDEM joint's p/h on 12 mm cells
+    bonded = '--bonded' in sys.argv
+    # HF: x in [-a, a], cosine-graded towards both tips
+    Nh = 240
+    xs = -a * np.cos(np.linspace(0, np.pi, Nh + 1))
+    segs = [(xs[k], 0, xs[k + 1], 0) for k in range(Nh)]
+    # interfaces x = ±a, z in [-2, 2], geometric grading from 1 mm at z = 0
+    zs = [0.0]; dz = 0.001
+    while zs[-1] < 2.0:
+        zs.append(min(2.0, zs[-1] + dz)); dz *= 1.06
+    zs = np.array(zs); zfull = np.concatenate([-zs[:0:-1], zs])
+    iface = []
+    for sgn in (1, -1):
+        for k in range(len(zfull) - 1):
+            iface.append((sgn * a, zfull[k], sgn * a, zfull[k + 1]))
+    els = Elements(segs + iface)
+    M = len(els.a); hf = np.arange(Nh); itf = np.arange(Nh, M)
+    A = influence(els, els.c, els.t, els.n)          # [i, j, r, c]
+    # the interface normal: local y = (-t_y, t_x); for segments going up (+z) at x = +a, n = (-1, 0)
+    def solve(pnet):
+        state = np.zeros(M, int)   # 0 stick, 1 slip+, -1 slip-, 2 open  (interface only)
+        for it in range(200):
+            K = np.zeros((2 * M, 2 * M)); b = np.zeros(2 * M)
+            for i in range(M):
+                rs, rn = 2 * i, 2 * i + 1
+                if i < Nh:
+                    K[rs, :] = A[i, :, 0, :].ravel(); b[rs] = 0.0
+                    K[rn, :] = A[i, :, 1, :].ravel(); b[rn] = -pnet
+                    continue
+                st = 0 if bonded else state[i]
+                if st == 2:    # open: total traction zero
+                    K[rs, :] = A[i, :, 0, :].ravel(); b[rs] = 0.0
+                    K[rn, :] = A[i, :, 1, :].ravel(); b[rn] = sH
+                else:
+                    K[rn, :] = A[i, :, 1, :].ravel(); K[rn, rn] += kpen   # A D + k Dn = 0 (penalty)
+                    if st == 0:
+                        K[rs, :] = A[i, :, 0, :].ravel(); K[rs, rs] += kpen
+                    else:      # traction_s = st * mu * (sH - induced_n)
+                        K[rs, :] = A[i, :, 0, :].ravel() + st * mu * A[i, :, 1, :].ravel(); b[rs] = st * mu * sH
+            D = np.linalg.solve(K, b).reshape(M, 2)
+            if bonded:
+                return D, state
+            tr = np.einsum('ijrc,jc->ir', A, D)
+            sn_tot = -sH + tr[:, 1]; ts = tr[:, 0]
+            new = state.copy()
+            for i in itf:
+                if state[i] == 2:
+                    if -D[i, 1] < 0:   # closed again (negative opening)
+                        new[i] = 0
+                elif sn_tot[i] >= 0:
+                    new[i] = 2
+                elif state[i] == 0:
+                    if abs(ts[i]) > mu * -sn_tot[i]:
+                        new[i] = int(np.sign(ts[i]))
+                else:
+                    if np.sign(-D[i, 0]) != state[i] and abs(D[i, 0]) > 0:   # slip against its traction
+                        new[i] = 0
+            if (new == state).all():
+                return D, state
+            state = new
+        print('no convergence'); return D, state
+    for pnet in [float(v) for v in sys.argv[1:] if not v.startswith('--')]:
+        D, state = solve(pnet)
         tr = np.einsum('ijrc,jc->ir', A, D)
-        sn_tot = -sH + tr[:, 1]; ts = tr[:, 0]
-        new = state.copy()
-        for i in itf:
-            if state[i] == 2:
-                if -D[i, 1] < 0:   # closed again (negative opening)
-                    new[i] = 0
-            elif sn_tot[i] >= 0:
-                new[i] = 2
-            elif state[i] == 0:
-                if abs(ts[i]) > mu * -sn_tot[i]:
-                    new[i] = int(np.sign(ts[i]))
-            else:
-                if np.sign(-D[i, 0]) != state[i] and abs(D[i, 0]) > 0:   # slip against its traction
-                    new[i] = 0
-        if (new == state).all():
-            return D, state
-        state = new
-    print('no convergence'); return D, state
-for pnet in [float(v) for v in sys.argv[1:] if not v.startswith('--')]:
-    D, state = solve(pnet)
-    tr = np.einsum('ijrc,jc->ir', A, D)
-    K1 = pnet * np.sqrt(np.pi * a)
-    sel = [i for i in itf if els.c[i, 0] > 0 and els.c[i, 1] > 0]
-    sel.sort(key=lambda i: els.c[i, 1])
-    print(f'p_net {pnet/1e6:.3f} MPa (K {K1/1e6:.2f})', 'bonded' if bonded else 'frictional',
-          'slip/open zone to z =', max([els.c[i, 1] for i in sel if state[i] != 0], default=0))
-    for zz in [0.005, 0.01, 0.015, 0.02, 0.03, 0.047, 0.06, 0.09, 0.12]:
-        i = min(sel, key=lambda i: abs(els.c[i, 1] - zz))
-        print(f'  z {els.c[i,1]*100:5.2f} cm  sn {(-sH + tr[i,1])/1e6:6.2f}  tau {tr[i,0]/1e6:6.2f}  state {state[i]}')
-    # the far side: sigma_zz just beyond the interface on z = 0
-    pts = np.array([[a + d, 0.0] for d in (0.002, 0.004, 0.008, 0.016, 0.03)])
-    S = stress_at(els, D, pts)
-    print('  far side sigma_zz (x - a = 2, 4, 8, 16, 30 mm):', ' '.join(f'{(-sh + S[k,1,1])/1e6:.2f}' for k in range(len(pts))))
+        K1 = pnet * np.sqrt(np.pi * a)
+        sel = [i for i in itf if els.c[i, 0] > 0 and els.c[i, 1] > 0]
+        sel.sort(key=lambda i: els.c[i, 1])
+        print(f'p_net {pnet/1e6:.3f} MPa (K {K1/1e6:.2f})', 'bonded' if bonded else 'frictional',
+              'slip/open zone to z =', max([els.c[i, 1] for i in sel if state[i] != 0], default=0))
+        for zz in [0.005, 0.01, 0.015, 0.02, 0.03, 0.047, 0.06, 0.09, 0.12]:
+            i = min(sel, key=lambda i: abs(els.c[i, 1] - zz))
+            print(f'  z {els.c[i,1]*100:5.2f} cm  sn {(-sH + tr[i,1])/1e6:6.2f}  tau {tr[i,0]/1e6:6.2f}  state {state[i]}')
+        # the far side: sigma_zz just beyond the interface on z = 0
+        pts = np.array([[a + d, 0.0] for d in (0.002, 0.004, 0.008, 0.016, 0.03)])
+        S = stress_at(els, D, pts)
+        print('  far side sigma_zz (x - a = 2, 4, 8, 16, 30 mm):', ' '.join(f'{(-sh + S[k,1,1])/1e6:.2f}' for k in range(len(pts))))
+
+
+if __name__ == "__main__":
+    main()
