@@ -14,11 +14,17 @@ x = ±a, σ_xx = −σ_H, σ_zz = −σ_h, Crouch & Starfield's constant element
   stick/slip/open states by a fixed point, the damage irreversible.
 Crossing: the far side breaks (D = 1) beyond `BEYOND` of the interface, or loses equilibrium (a
 limit point: no equilibrium a step beyond p for steps down to 200 Pa; its process zone runs away
-at fixed p, the growth of a pressurised crack) before p reaches σ_H. Arrest: p reaches σ_H first, where the
-interface opened at the junction and filled takes the fluid (under p control it would open
-without bound; under the FDEM's rate control the pressure stays there).
+at fixed p, the growth of a pressurised crack) before p reaches σ_H. Arrest (`run`): p reaches
+σ_H first. That is a rule, not an outcome of the model: from there a conductive interface would
+take the fluid and open (a hydraulic T); the sealed interface modelled here need not open (the
+approach below shows it staying closed at the junction with p above σ_H).
+
+`run_approach` (`--approach`) instead grows the crack from the notch (|x| < 4 cm) with the same
+law, driven by the injected volume (incompressible, p an unknown), as the FDEM's committed case;
+there arrest is computed: the FDEM run's whole volume injected without a crossing.
 
     SH=4.5e6 python3 ddm_crossing.py          # one σ_H (Pa); -v prints every load step
+    SH=4.5e6 python3 ddm_crossing.py --approach   # the crack growing to the interface
     python3 ddm_crossing.py --sweep           # σ_H = 2, 2.5, 3, 3.5, 4, 4.5, 5, 6.5 MPa
     PHI=0 SH=4.5e6 python3 ddm_crossing.py    # another friction angle (degrees; default 30)
     GI=3 H0=2.5e-4 SH=4.5e6 python3 ddm_crossing.py   # a brittle far side, finer elements
@@ -232,9 +238,185 @@ def run(sH, verbose=False):
     return ('arrest', p, dmax, state)
 
 
+NOTCH = 0.04
+V_END = 2 * 1.2e-6 * 0.6 / 0.012   # the FDEM's injected volume per unit thickness, both wings (m²)
+
+
+def run_approach(sH, verbose=False):
+    """The crack grows from the notch (|x| < NOTCH) along z = 0 with the same cohesive law, the
+    fluid in its broken part, driven by the injected volume (incompressible; the pressure p an
+    unknown), towards the interfaces: as the FDEM's committed case. Crossing as in run();
+    arrest: the whole volume of the FDEM's run injected without it."""
+    inner = graded(H0, 1.06, 0.002, a - NOTCH)          # from the junction inward
+    xs = np.concatenate([np.linspace(0, NOTCH, 11), (a - inner[::-1])[1:]])
+    xs = np.concatenate([-xs[:0:-1], xs])
+    line = [(xs[k], 0, xs[k + 1], 0) for k in range(len(xs) - 1)]
+    fx = graded(H0, 1.06, 0.02, 0.3)
+    for sgn in (1, -1):
+        for k in range(len(fx) - 1):
+            x1, x2 = a + fx[k], a + fx[k + 1]
+            line.append((x1, 0, x2, 0) if sgn > 0 else (-x2, 0, -x1, 0))
+    zs = graded(H0, 1.06, 0.05, 2.0)
+    zfull = np.concatenate([-zs[:0:-1], zs])
+    iface = [(sgn * a, zfull[k], sgn * a, zfull[k + 1]) for sgn in (1, -1) for k in range(len(zfull) - 1)]
+    els = Elements(line + iface)
+    M = len(els.a)
+    iline, itf = np.arange(len(line)), np.arange(len(line), M)
+    A = influence(els, els.c, els.t, els.n)
+    Af = A.reshape(M, M, 2, 2).transpose(0, 2, 1, 3).reshape(2 * M, 2 * M)
+    o0 = -sh / kpen
+    xl = els.c[iline, 0]
+    far = np.abs(xl) > a
+    dist_far = np.abs(xl) - a
+    dist_itf = np.abs(els.c[itf, 1])
+    side_itf = np.sign(els.c[itf, 0]); zsgn_itf = np.sign(els.c[itf, 1])
+    length = 2 * els.a
+    dmax = np.where(np.abs(xl) < NOTCH, 1.0, 0.0)
+    state = np.zeros(len(itf), int)
+    order = {s_: np.array([k for k in np.argsort(np.abs(xl)) if np.sign(xl[k]) == s_]) for s_ in (1, -1)}
+
+    def wet(dmax, state):
+        wl = np.zeros(len(iline), bool); wi = np.zeros(len(itf), bool); reached = {}
+        for s_ in (1, -1):
+            at_junction = True
+            for k in order[s_]:
+                if far[k] and not at_junction:
+                    break
+                if dmax[k] < 1.0:
+                    if not far[k]:
+                        at_junction = False
+                    if far[k] or not at_junction:
+                        if far[k]:
+                            break
+                        continue
+                wl[k] = True
+            # the near side wet up to the junction: its last element broken and joined
+            near = [k for k in order[s_] if not far[k]]
+            reached[s_] = all(wl[k] for k in near)
+            if not reached[s_]:
+                wl[[k for k in order[s_] if far[k]]] = False
+                continue
+            for zs_ in (1, -1):
+                idx = np.where((side_itf == s_) & (zsgn_itf == zs_))[0]
+                for k in idx[np.argsort(dist_itf[idx])]:
+                    if state[k] != 2:
+                        break
+                    wi[k] = True
+        # the wet line must be contiguous from the centre: cut at the first dry element
+        for s_ in (1, -1):
+            cut = False
+            for k in order[s_]:
+                if cut:
+                    wl[k] = False
+                elif not wl[k]:
+                    cut = True
+        return wl, wi, reached
+
+    def newton(V, D, p, dmax, state, wl, wi):
+        D = D.copy()
+        n = 2 * M
+        for it in range(50):
+            R = Af @ D
+            J = np.zeros((n + 1, n + 1)); J[:n, :n] = Af
+            res = np.zeros(n + 1)
+            for k, i in enumerate(iline):
+                rs, rn = 2 * i, 2 * i + 1
+                J[rs, :] = 0; J[rs, rs] = 1; res[rs] = D[rs]
+                if wl[k]:
+                    res[rn] = R[rn] - sh + p; J[rn, n] = 1
+                    res[n] += (-D[rn] + o0) * length[i]; J[n, rn] -= length[i]
+                    continue
+                t, dt, _ = law(-D[rn] + o0, dmax[k])
+                res[rn] = -sh + R[rn] - t
+                J[rn, rn] += dt
+            for k, i in enumerate(itf):
+                rs, rn = 2 * i, 2 * i + 1
+                st = state[k]
+                if st == 2:
+                    res[rs] = R[rs]
+                    res[rn] = R[rn] - sH
+                    if wi[k]:
+                        res[rn] += p; J[rn, n] = 1
+                        res[n] += (-D[rn] - sH / kpen) * length[i]; J[n, rn] -= length[i]
+                else:
+                    res[rn] = R[rn] + kpen * D[rn]; J[rn, rn] += kpen
+                    if st == 0:
+                        res[rs] = R[rs] + kpen * D[rs]; J[rs, rs] += kpen
+                    else:
+                        res[rs] = R[rs] + st * mu * (R[rn] - sH)
+                        J[rs, :n] = Af[rs, :] + st * mu * Af[rn, :]
+            res[n] -= V
+            step = np.linalg.solve(J, -res)
+            D += step[:n]; p += step[n]
+            if it > 0 and np.max(np.abs(step[:n])) < 1e-12:
+                return D, p
+        return None
+
+    def settle(V, D, p, dmax, state):
+        dmax, state = dmax.copy(), state.copy()
+        for outer in range(60):
+            wl, wi, reached = wet(dmax, state)
+            out = newton(V, D, p, dmax, state, wl, wi)
+            if out is None:
+                return 'newton', D, p, dmax, state
+            D, p = out
+            R = Af @ D
+            before = dmax.copy()
+            for k, i in enumerate(iline):
+                if not wl[k]:
+                    dmax[k] = law(-D[2 * i + 1] + o0, dmax[k])[2]
+            new = state.copy()
+            for k, i in enumerate(itf):
+                sn = -sH + R[2 * i + 1]; ts = R[2 * i]
+                if state[k] == 2:
+                    if -D[2 * i + 1] - sH / kpen < 0:
+                        new[k] = 0
+                elif sn >= 0:
+                    new[k] = 2
+                elif state[k] == 0:
+                    if abs(ts) > mu * -sn:
+                        new[k] = int(np.sign(ts))
+                elif np.sign(-D[2 * i]) != state[k] and abs(D[2 * i]) > 0:
+                    new[k] = 0
+            wl2, wi2, _ = wet(dmax, new)
+            if (new == state).all() and (wl2 == wl).all() and (wi2 == wi).all():
+                return 'ok', D, p, dmax, state
+            state = new
+        return 'unsettled', D, p, dmax, state
+
+    D = np.zeros(2 * M); p = sh; V = 0.0
+    dV0, dV_min = V_END / 200, V_END / 200 / 256
+    dV = dV0
+    while V < V_END:
+        trial = min(V_END, V + dV)
+        status, D1, p1, dmax1, state1 = settle(trial, D, p, dmax, state)
+        if status != 'ok':
+            if dV / 2 < dV_min:
+                return status, p, V, dmax, state
+            dV /= 2
+            continue
+        V, D, p, dmax, state = trial, D1, p1, dmax1, state1
+        dV = min(dV0, 2 * dV)
+        near_broken = max([abs(xl[k]) for k in range(len(iline)) if not far[k] and dmax[k] >= 1.0], default=0)
+        reach = max([dist_far[k] for k in range(len(iline)) if far[k] and dmax[k] >= 1.0], default=0.0)
+        wl, wi, _ = wet(dmax, state)
+        if verbose:
+            print(f'  V {V:.3e} m²  p {p/1e6:6.3f} MPa  crack broken to x = {near_broken:.3f} m, far side broken to '
+                  f'{reach*100:5.2f} cm; interface open to {max([dist_itf[k] for k in range(len(itf)) if state[k] == 2], default=0)*100:5.2f} cm '
+                  f'(wet to {max([dist_itf[k] for k in range(len(itf)) if wi[k]], default=0)*100:5.2f}), '
+                  f'slip to {max([dist_itf[k] for k in range(len(itf)) if state[k] in (1, -1)], default=0)*100:5.2f} cm')
+        if reach > BEYOND:
+            return 'crossing', p, V, dmax, state
+    return 'arrest', p, V, dmax, state
+
+
 if __name__ == '__main__':
     vals = [2e6, 2.5e6, 3e6, 3.5e6, 4e6, 4.5e6, 5e6, 6.5e6] if '--sweep' in sys.argv else [float(os.environ.get('SH', '4.5e6'))]
     for sH in vals:
-        out, p, dmax, state = run(sH, verbose='-v' in sys.argv)
         thr = (0.35 + 0.35 / mu) / 1.06 * (ft + sh)
+        if '--approach' in sys.argv:
+            out, p, V, dmax, state = run_approach(sH, verbose='-v' in sys.argv)
+            print(f'σ_H {sH/1e6:4.2f} MPa (ratio {sH/thr:.2f} of Renshaw–Pollard), approach: {out} at p = {p/1e6:.3f} MPa, V = {V:.3e} m²')
+            continue
+        out, p, dmax, state = run(sH, verbose='-v' in sys.argv)
         print(f'σ_H {sH/1e6:4.2f} MPa (ratio {sH/thr:.2f} of Renshaw–Pollard): {out} at p = {p/1e6:.3f} MPa')
