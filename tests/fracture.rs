@@ -339,6 +339,16 @@ fn a_sealed_fracture_stays_out_of_the_flow_until_its_faces_part() {
         (0, 0),
         "{joined} of {n} sealed joints joined when pressed"
     );
+    // an injection into nothing but a sealed fracture is refused, and the message says why
+    let text = sealed_scene(1e-3).replace(
+        "bulk_modulus: 2.2e9))",
+        "bulk_modulus: 2.2e9), injection: [Injection(at: Point(0.2, 0.2, 0.2), rate: 1e-6)])",
+    );
+    let e = error(&text);
+    assert!(
+        e.contains("no pre-existing fracture") && e.contains("sealed"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -214,6 +214,11 @@ impl FractureModule {
         let sealed: Vec<u32> = (0..joints.len() as u32)
             .filter(|&j| joints.is_sealed(j as usize))
             .collect();
+        let sealed_hint = if sealed.is_empty() {
+            ""
+        } else {
+            " (a sealed pre-existing fracture is not in the network until its faces part)"
+        };
         // network vertices, for point injections
         let mut net_vertices: Vec<u32> = network
             .iter()
@@ -239,8 +244,8 @@ impl FractureModule {
                     let v = if net_vertices.is_empty() {
                         if inj.cavity <= 0.0 {
                             return Err(CouplingError::Boundary(format!(
-                                "injection {:?}: the model has no pre-existing fracture to inject into; add one at {at:?} or give the injection a cavity volume",
-                                inj.name
+                                "injection {:?}: the model has no pre-existing fracture to inject into; add one at {at:?} or give the injection a cavity volume{}",
+                                inj.name, sealed_hint
                             )));
                         }
                         nearest(&mut (0..vertices.len() as u32))
@@ -259,8 +264,8 @@ impl FractureModule {
             let touches = verts.iter().any(|v| net_vertices.binary_search(v).is_ok());
             if !touches && inj.cavity <= 0.0 {
                 return Err(CouplingError::Boundary(format!(
-                    "injection {:?} at mesh vertex {} touches no pre-existing fracture: add one there or give the injection a cavity volume",
-                    inj.name, verts[0]
+                    "injection {:?} at mesh vertex {} touches no pre-existing fracture: add one there or give the injection a cavity volume{}",
+                    inj.name, verts[0], sealed_hint
                 )));
             }
             pending.push(verts);
