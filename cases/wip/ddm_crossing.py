@@ -1,5 +1,5 @@
-"""A plane-strain boundary-element model of the `crossing` case's crossing itself, with its tip at the
-interface: the reference that the case's header (15) compares the FDEM with. Same elastic problem
+"""A plane-strain boundary-element model of the `crossing` case's crossing itself, the crack's tip at the
+interface or growing to it: the reference that the case's header (15) compares the FDEM with. Same elastic problem
 as ddm_junction.py (a crack of half-length a = 0.4 m on z = 0 ending at frictional interfaces
 x = ±a, σ_xx = −σ_H, σ_zz = −σ_h, Crouch & Starfield's constant elements), now with
 - a cohesive far side: elements on z = 0 beyond each interface with the FDEM joint's normal law
@@ -41,7 +41,7 @@ from ddm_junction import Elements, influence
 E, nu = 20e9, 0.2
 a, sh = 0.4, 1e6
 ft = 5e6
-g_i = float(os.environ.get('GI', '48'))          # the far side's G_I (J/m²)
+g_i = float(os.environ.get('GI', '48'))          # G_I (J/m²) of the far side (with --approach, also the crack's path)
 H0 = float(os.environ.get('H0', '0.001'))         # the smallest element (m), at the junction
 mu = np.tan(np.radians(float(os.environ.get('PHI', '30'))))   # the residual friction angle
 kpen = 2e11 / 0.012          # the FDEM joint's p/h on 12 mm cells
