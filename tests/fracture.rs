@@ -51,14 +51,15 @@ fn layered(side: f64, aperture: f64, flow: &str, extra: &str) -> String {
     )
 }
 
-#[test]
-fn fluid_crosses_from_one_fracture_plane_to_another_at_30_degrees() {
-    let text = format!(
+/// Two pre-existing planes meeting at 30° (`crossing30.msh`, surfaces f1 and f2) in a rigid solid,
+/// water injected into f1; `f2_extra` is spliced into f2's `Surface(…)` (e.g. `, sealed: true`).
+fn crossing30(f2_extra: &str) -> String {
+    format!(
         "Scene(
         mesh: File(path: \"crossing30.msh\"),
         materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
         joints: Joints(fracturable: [\"*\"], law: {LAW},
-            pre_existing: [Surface(name: \"f1\", aperture: 1e-4), Surface(name: \"f2\", aperture: 1e-4)]),
+            pre_existing: [Surface(name: \"f1\", aperture: 1e-4), Surface(name: \"f2\", aperture: 1e-4{f2_extra})]),
         fracture_flow: FractureFlow(
             fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
             initial_pressure: 0,
@@ -67,21 +68,28 @@ fn fluid_crosses_from_one_fracture_plane_to_another_at_30_degrees() {
         ),
         time: Time(steps: 20),
     )"
-    );
-    let mut m = model(&text);
-    let f2: Vec<u32> = {
-        let s = m.mesh.surface_index("f2").unwrap();
-        let mut v: Vec<u32> = m
-            .mesh
-            .faces
-            .iter()
-            .filter(|f| f.surface == s)
-            .flat_map(|f| f.vertices)
-            .collect();
-        v.sort_unstable();
-        v.dedup();
-        v
-    };
+    )
+}
+
+/// The mesh vertices of a named surface, sorted, each once.
+fn surface_vertices(m: &Model, name: &str) -> Vec<u32> {
+    let s = m.mesh.surface_index(name).unwrap();
+    let mut v: Vec<u32> = m
+        .mesh
+        .faces
+        .iter()
+        .filter(|f| f.surface == s)
+        .flat_map(|f| f.vertices)
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+#[test]
+fn fluid_crosses_from_one_fracture_plane_to_another_at_30_degrees() {
+    let mut m = model(&crossing30(""));
+    let f2 = surface_vertices(&m, "f2");
     for _ in 0..20 {
         m.step();
         let b = m.fluid_balance().unwrap();
@@ -356,36 +364,8 @@ fn a_sealed_fracture_under_a_rigid_solid_takes_no_fluid() {
     // The 30° crossing pair with f2 sealed: the fluid injected into f1 never enters f2 (its
     // faces never part, the solid being rigid), so f2 has no vertex in the network except those
     // it shares with f1 along the intersection line.
-    let text = format!(
-        "Scene(
-        mesh: File(path: \"crossing30.msh\"),
-        materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
-        joints: Joints(fracturable: [\"*\"], law: {LAW},
-            pre_existing: [Surface(name: \"f1\", aperture: 1e-4), Surface(name: \"f2\", aperture: 1e-4, sealed: true)]),
-        fracture_flow: FractureFlow(
-            fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
-            initial_pressure: 0,
-            injection: [Injection(at: Point(0.1, 0.2, 0.5), rate: 1e-7)],
-            solid: Rigid, dt: 0.01,
-        ),
-        time: Time(steps: 20),
-    )"
-    );
-    let mut m = model(&text);
-    let on = |m: &Model, name: &str| -> Vec<u32> {
-        let s = m.mesh.surface_index(name).unwrap();
-        let mut v: Vec<u32> = m
-            .mesh
-            .faces
-            .iter()
-            .filter(|f| f.surface == s)
-            .flat_map(|f| f.vertices)
-            .collect();
-        v.sort_unstable();
-        v.dedup();
-        v
-    };
-    let (f1, f2) = (on(&m, "f1"), on(&m, "f2"));
+    let mut m = model(&crossing30(", sealed: true"));
+    let (f1, f2) = (surface_vertices(&m, "f1"), surface_vertices(&m, "f2"));
     for _ in 0..20 {
         m.step();
     }

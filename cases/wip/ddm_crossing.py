@@ -87,6 +87,37 @@ def graded(h0, ratio, hmax, length):
     return np.array(xs)
 
 
+def contact_rows(st, i, R, D, Af, J, res, sH):
+    """Residual and Jacobian rows of interface element i in contact: the penalty across it, and
+    along it the penalty (st = 0, stuck) or Coulomb's |τ| = μ|σ_n| (st = ±1, sliding)."""
+    rs, rn = 2 * i, 2 * i + 1
+    res[rn] = R[rn] + kpen * D[rn]; J[rn, rn] += kpen
+    if st == 0:
+        res[rs] = R[rs] + kpen * D[rs]; J[rs, rs] += kpen
+    else:
+        res[rs] = R[rs] + st * mu * (R[rn] - sH)
+        J[rs, :Af.shape[1]] = Af[rs, :] + st * mu * Af[rn, :]
+
+
+def interface_states(state, R, D, itf, sH):
+    """The interface elements' next states (0 stuck, ±1 sliding, 2 open) from the induced
+    tractions R and the displacement discontinuities D."""
+    new = state.copy()
+    for k, i in enumerate(itf):
+        sn = -sH + R[2 * i + 1]; ts = R[2 * i]
+        if state[k] == 2:
+            if -D[2 * i + 1] - sH / kpen < 0:   # the faces back in contact
+                new[k] = 0
+        elif sn >= 0:
+            new[k] = 2
+        elif state[k] == 0:
+            if abs(ts) > mu * -sn:
+                new[k] = int(np.sign(ts))
+        elif np.sign(-D[2 * i]) != state[k] and abs(D[2 * i]) > 0:   # slid back
+            new[k] = 0
+    return new
+
+
 def build():
     # the crack: 1 mm at each tip, growing by 1.06 to 2 cm
     half = graded(H0, 1.06, 0.02, a)
@@ -165,13 +196,8 @@ def run(sH, verbose=False):
                 if st == 2:                                     # open: −p if filled, else free
                     res[rs] = R[rs]
                     res[rn] = R[rn] - sH + (p if wet_itf[k] else 0.0)
-                else:                                           # in contact: the penalty
-                    res[rn] = R[rn] + kpen * D[rn]; J[rn, rn] += kpen
-                    if st == 0:
-                        res[rs] = R[rs] + kpen * D[rs]; J[rs, rs] += kpen
-                    else:                                       # sliding: |τ| = μ|σ_n|
-                        res[rs] = R[rs] + st * mu * (R[rn] - sH)
-                        J[rs, :] = Af[rs, :] + st * mu * Af[rn, :]
+                else:                                           # in contact
+                    contact_rows(st, i, R, D, Af, J, res, sH)
             step = np.linalg.solve(J, -res)
             D += step
             if it > 0 and np.max(np.abs(step)) < 1e-12:
@@ -191,19 +217,7 @@ def run(sH, verbose=False):
             for k, i in enumerate(ifar):          # commit the damage
                 if not wet_far[k]:
                     dmax[k] = law(-D[2 * i + 1] + o0_far, dmax[k])[2]
-            new = state.copy()
-            for k, i in enumerate(itf):
-                sn = -sH + R[2 * i + 1]; ts = R[2 * i]
-                if state[k] == 2:
-                    if -D[2 * i + 1] - sH / kpen < 0:   # the faces back in contact
-                        new[k] = 0
-                elif sn >= 0:
-                    new[k] = 2
-                elif state[k] == 0:
-                    if abs(ts) > mu * -sn:
-                        new[k] = int(np.sign(ts))
-                elif np.sign(-D[2 * i]) != state[k] and abs(D[2 * i]) > 0:   # slid back
-                    new[k] = 0
+            new = interface_states(state, R, D, itf, sH)
             newly_broken = any(dmax[k] >= 1.0 and not wet_far[k] for k in range(len(ifar)))
             if (new == state).all() and not newly_broken:
                 return 'ok', D, dmax, state
@@ -339,12 +353,7 @@ def run_approach(sH, verbose=False):
                         res[rn] += p; J[rn, n] = 1
                         res[n] += (-D[rn] - sH / kpen) * length[i]; J[n, rn] -= length[i]
                 else:
-                    res[rn] = R[rn] + kpen * D[rn]; J[rn, rn] += kpen
-                    if st == 0:
-                        res[rs] = R[rs] + kpen * D[rs]; J[rs, rs] += kpen
-                    else:
-                        res[rs] = R[rs] + st * mu * (R[rn] - sH)
-                        J[rs, :n] = Af[rs, :] + st * mu * Af[rn, :]
+                    contact_rows(st, i, R, D, Af, J, res, sH)
             res[n] -= V
             step = np.linalg.solve(J, -res)
             D += step[:n]; p += step[n]
@@ -365,19 +374,7 @@ def run_approach(sH, verbose=False):
             for k, i in enumerate(iline):
                 if not wl[k]:
                     dmax[k] = law(-D[2 * i + 1] + o0, dmax[k])[2]
-            new = state.copy()
-            for k, i in enumerate(itf):
-                sn = -sH + R[2 * i + 1]; ts = R[2 * i]
-                if state[k] == 2:
-                    if -D[2 * i + 1] - sH / kpen < 0:
-                        new[k] = 0
-                elif sn >= 0:
-                    new[k] = 2
-                elif state[k] == 0:
-                    if abs(ts) > mu * -sn:
-                        new[k] = int(np.sign(ts))
-                elif np.sign(-D[2 * i]) != state[k] and abs(D[2 * i]) > 0:
-                    new[k] = 0
+            new = interface_states(state, R, D, itf, sH)
             wl2, wi2, _ = wet(dmax, new)
             if (new == state).all() and (wl2 == wl).all() and (wi2 == wi).all():
                 return 'ok', D, p, dmax, state
