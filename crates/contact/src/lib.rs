@@ -1,6 +1,6 @@
 //! # hfdem-contact — broad- and narrow-phase contact between fragments
 //!
-//! This crate owns general contact (DESIGN §3.3): fragments that separate and meet faces they were
+//! This crate owns general contact (docs/design.md §3.3): fragments that separate and meet faces they were
 //! never joined to. Broad phase: a parry3d BVH (`partitioning::Bvh`) over the bounding boxes of the
 //! candidate tetrahedra (those that touch the free surface or a broken joint — by a face, an edge
 //! or a vertex — not intact interiors), each inflated by a buffer; a Verlet list of (surface node,
@@ -20,20 +20,19 @@
 //! (rayon, above 2 048 of them) and adds their forces in node order: the same bits on any number of
 //! threads.
 //!
-//! Three faults found by the incline and stack cases, and their cures: a tetrahedron touching
-//! the surface only at a vertex was no candidate, so a node pressed in just there lost its
-//! contact for a step (a resting block gained energy until it was airborne nine steps in ten);
-//! a node admitted by the inside test's round-off tolerance but in front of the surface was
-//! pulled in (adhesion, which held a block on a 35° slope); the node's whole share of the
-//! surface, side faces included, made a block's edges too stiff (20 % too shallow).
+//! Candidates: a tetrahedron touching the surface only at a vertex is a candidate too (else a node
+//! pressed in just there loses its contact for a step); a node inside a tetrahedron only within
+//! the inside test's round-off tolerance but in front of the surface is not pulled in (no
+//! adhesion); a node's pressing area is its share of the face it meets, not of its whole surface
+//! (side faces would stiffen a block's edges).
 //!
 //! Why a node-to-surface penalty rather than Munjiza's potential overlap integral: the force
 //! depends continuously on the overlap, derives from a potential, needs no polygon clipping, and
-//! the depth is exactly what the penalty estimate F/(k_n A) of the verification predicts. (A
-//! first version pushed nodes out through the nearest face of the containing tetrahedron: that
-//! face changes discontinuously from one tetrahedron to the next and the impact test gained up to
-//! 230 % energy; the inside test also takes a round-off tolerance, since a node on an edge of the
-//! other mesh — matching meshes — would otherwise enter unopposed.)
+//! the depth is exactly what the penalty estimate F/(k_n A) of the verification predicts. Pushing
+//! nodes out through the nearest face of the containing tetrahedron does not conserve energy: that
+//! face changes discontinuously from one tetrahedron to the next. The inside test takes a
+//! round-off tolerance, since a node on an edge of the other mesh (matching meshes) would
+//! otherwise enter unopposed. How each of these was found: `docs/notes/contact.md`.
 //!
 //! It does not own the small-sliding contact of broken joints (`hfdem-joint` keeps the two faces
 //! of a broken joint paired) nor decide which faces are candidates: the caller
@@ -159,7 +158,7 @@ pub struct ContactSet {
     pub stats: ContactStats,
 }
 
-type V3 = [f64; 3];
+use hfdem_geom::V3;
 
 /// One node in contact: the node, the triangle it meets (nodes and the closest point's weights),
 /// the force on the node (N; the triangle takes −w f), its tangential part and pressing area (the
@@ -184,19 +183,7 @@ const PARALLEL_NODES: usize = 2048;
 /// local vertices and the point's weights on them.
 type Nearest = (f64, V3, u32, [usize; 3], [f64; 3]);
 
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
+use hfdem_geom::{cross, dot, sub};
 
 /// How far outside a tetrahedron (in barycentric coordinates, a fraction of its height) a node
 /// still counts as inside it.

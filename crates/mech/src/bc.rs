@@ -134,14 +134,8 @@ pub struct FaceLoad {
 }
 
 fn tri_normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
-    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
     // half the cross product: the area-weighted normal
-    [
-        0.5 * (u[1] * v[2] - u[2] * v[1]),
-        0.5 * (u[2] * v[0] - u[0] * v[2]),
-        0.5 * (u[0] * v[1] - u[1] * v[0]),
-    ]
+    hfdem_geom::area_vector(a, b, c).map(|x| 0.5 * x)
 }
 
 impl FaceLoad {

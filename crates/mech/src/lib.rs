@@ -8,7 +8,7 @@
 //! stable time step computed from the element eigenvalues ([`stable_time_step`]).
 //!
 //! It does not own joints, contact or fluids: those crates add their forces into
-//! [`NodalState::force`] before [`Integrator::step`], and only `hfdem-coupling` sequences them.
+//! [`NodalState::force`] before [`Integrator::advance`], and only `hfdem-coupling` sequences them.
 //! The nodes here may be the mesh vertices (continuum) or the split FDEM nodes: the crate only
 //! sees node indices per tetrahedron.
 //!

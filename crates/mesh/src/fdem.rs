@@ -1,5 +1,5 @@
 //! The FDEM split: fracturable regions get their own nodes per tetrahedron and a 6-node joint on
-//! every internal face; continuum regions keep shared nodes (DESIGN §3.2).
+//! every internal face; continuum regions keep shared nodes (docs/design.md §3.2).
 
 use crate::topology::LOCAL_FACES;
 use crate::{TetMesh, Topology};
@@ -175,14 +175,7 @@ impl FdemMesh {
         } else {
             [0.0, 1.0, 0.0]
         };
-        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let cross = |a: [f64; 3], b: [f64; 3]| {
-            [
-                a[1] * b[2] - a[2] * b[1],
-                a[2] * b[0] - a[0] * b[2],
-                a[0] * b[1] - a[1] * b[0],
-            ]
-        };
+        use hfdem_geom::{cross, dot};
         let e1 = {
             let v = cross(nrm, pick);
             let l = dot(v, v).sqrt();
@@ -271,13 +264,7 @@ mod tests {
             // face A's normal points away from tet A's fourth node
             let p = |i: u32| s.nodes[i as usize];
             let (a0, a1, a2) = (p(j.a[0]), p(j.a[1]), p(j.a[2]));
-            let u = [a1[0] - a0[0], a1[1] - a0[1], a1[2] - a0[2]];
-            let v = [a2[0] - a0[0], a2[1] - a0[1], a2[2] - a0[2]];
-            let n = [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ];
+            let n = hfdem_geom::area_vector(a0, a1, a2);
             let other = s.tets[j.tet_a as usize]
                 .iter()
                 .copied()
