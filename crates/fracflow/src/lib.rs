@@ -1,6 +1,6 @@
 //! # hfdem-fracflow — cubic-law flow in the fracture network
 //!
-//! This crate owns fluid flow in the fracture network (DESIGN §3.5): the network of fracture faces
+//! This crate owns fluid flow in the fracture network (docs/design.md §3.5): the network of fracture faces
 //! (broken and pre-existing joints) as it grows, the hydraulic aperture a = clamp(a₀ + s, a_min,
 //! a_max) with s the faces' separation (given by the caller), the cubic law q = −(a³/12μ)∇p with P1
 //! (linear) pressure on the fracture vertices and a constant transmissivity per triangle,
@@ -58,7 +58,7 @@ pub enum FlowError {
     #[error(
         "sparse Cholesky of the fracture-flow system failed: {0} (every degree of freedom needs a volume > 0: keep a_min > 0)"
     )]
-    Factor(String),
+    Factor(#[source] Box<dyn std::error::Error + Send + Sync>),
 }
 
 /// Fluid and aperture parameters of the fracture flow.
@@ -223,16 +223,19 @@ pub struct FractureFlow {
     pub pressure: Vec<f64>,
     /// Held pressure per degree of freedom (NaN where free).
     held: Vec<f64>,
-    /// Rate-controlled injection per degree of freedom (m³/s).
-    pub source: Vec<f64>,
-    /// Leak-off exchange: conductance G_i (m³/(Pa·s)) to a matrix at pressure `matrix_pressure`.
-    pub exchange: Vec<f64>,
-    pub matrix_pressure: Vec<f64>,
+    /// Rate-controlled injection per degree of freedom (m³/s): set through
+    /// [`FractureFlow::clear_sources`] and [`FractureFlow::add_source`].
+    source: Vec<f64>,
+    /// Leak-off exchange: conductance G_i (m³/(Pa·s)) to a matrix at pressure `matrix_pressure`
+    /// ([`FractureFlow::set_exchange`]).
+    exchange: Vec<f64>,
+    matrix_pressure: Vec<f64>,
     /// What left each degree of freedom through the exchange in the last step (m³).
     pub exchanged: Vec<f64>,
     /// What entered each held degree of freedom in the last step (m³).
     held_last: Vec<f64>,
-    pub balance: FlowBalance,
+    /// The fluid account, kept by this module's own steps ([`FractureFlow::balance`]).
+    balance: FlowBalance,
     /// Active-set iterations of the last implicit step.
     pub last_iterations: usize,
     /// Substeps of the last explicit advance.
@@ -253,11 +256,7 @@ fn triangle(corners: [[f64; 3]; 3], c: f64) -> (f64, [f64; 3]) {
         sub(corners[1], corners[0]),
     ];
     let (u, v) = (e[2], sub(corners[2], corners[0]));
-    let cr = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
+    let cr = hfdem_geom::cross(u, v);
     let area = 0.5 * dot(cr, cr).sqrt();
     if area <= 0.0 || !area.is_finite() {
         return (0.0, [0.0; 3]);
@@ -851,11 +850,11 @@ impl FractureFlow {
             }
         }
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &trip)
-            .map_err(|e| FlowError::Factor(format!("{e:?}")))?;
+            .map_err(|e| FlowError::Factor(Box::new(e)))?;
         let symbolic = SymbolicLlt::try_new(a.symbolic(), faer::Side::Lower)
-            .map_err(|e| FlowError::Factor(format!("{e:?}")))?;
+            .map_err(|e| FlowError::Factor(Box::new(e)))?;
         let llt = Llt::try_new_with_symbolic(symbolic, a.as_ref(), faer::Side::Lower)
-            .map_err(|e| FlowError::Factor(format!("{e:?}")))?;
+            .map_err(|e| FlowError::Factor(Box::new(e)))?;
         llt.solve_in_place(rhs.as_mut());
         for i in 0..n {
             if map[i] != u32::MAX {
@@ -863,6 +862,41 @@ impl FractureFlow {
             }
         }
         Ok(())
+    }
+
+    /// The fluid account of the network so far.
+    pub fn balance(&self) -> FlowBalance {
+        self.balance
+    }
+
+    /// Starts the account afresh from the fluid held now: what is in the network is its initial
+    /// fluid, nothing has entered yet.
+    pub fn restart_balance(&mut self) {
+        self.balance.initial = self.fluid.iter().sum();
+        self.balance.stored = self.balance.initial;
+        self.balance.held = 0.0;
+    }
+
+    /// The rate-controlled injection into each degree of freedom (m³/s).
+    pub fn sources(&self) -> &[f64] {
+        &self.source
+    }
+
+    /// Sets every injection rate to zero.
+    pub fn clear_sources(&mut self) {
+        self.source.iter_mut().for_each(|q| *q = 0.0);
+    }
+
+    /// Adds `rate` (m³/s) to the injection into degree of freedom `d`.
+    pub fn add_source(&mut self, d: u32, rate: f64) {
+        self.source[d as usize] += rate;
+    }
+
+    /// The leak-off exchange of degree of freedom `d` for the coming step: conductance
+    /// `conductance` (m³/(Pa·s)) to a matrix at `matrix_pressure` (Pa).
+    pub fn set_exchange(&mut self, d: usize, conductance: f64, matrix_pressure: f64) {
+        self.exchange[d] = conductance;
+        self.matrix_pressure[d] = matrix_pressure;
     }
 
     /// Takes `volume` (m³) of fluid out of degree of freedom `d` into the matrix (continuity
@@ -880,14 +914,7 @@ impl FractureFlow {
 
 /// Gradient of the linear interpolation of `p` over the triangle `x`, in its plane.
 fn in_plane_gradient(x: [[f64; 3]; 3], p: [f64; 3]) -> [f64; 3] {
-    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let cross = |u: [f64; 3], v: [f64; 3]| {
-        [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ]
-    };
+    use hfdem_geom::{cross, sub};
     let n = cross(sub(x[1], x[0]), sub(x[2], x[0]));
     let nn = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
     if nn <= 0.0 {

@@ -80,7 +80,7 @@ fn parallel_plates_carry_the_cubic_law_flux_with_a_linear_profile() {
             let exact = dp * (1.0 - x[v as usize][0] / l);
             assert!((p - exact).abs() < 1e-9 * dp, "vertex {v}: {p} vs {exact}");
         }
-        assert!(f.balance.relative_error() < 1e-9);
+        assert!(f.balance().relative_error() < 1e-9);
     }
 }
 
@@ -112,7 +112,7 @@ fn pressure_step_follows_the_diffusion_solution() {
     }
     let err = (num / den).sqrt();
     assert!(err < 5e-3, "L2 {err}");
-    assert!(f.balance.relative_error() < 1e-9);
+    assert!(f.balance().relative_error() < 1e-9);
 }
 
 #[test]
@@ -164,7 +164,7 @@ fn injection_into_a_dry_network_fills_it_from_the_well_and_conserves_mass() {
             } else {
                 f.advance_explicit(dt, 0.9);
             }
-            assert!(f.balance.relative_error() < 1e-9, "{:?}", f.balance);
+            assert!(f.balance().relative_error() < 1e-9, "{:?}", f.balance());
             assert!(f.pressure.iter().all(|&p| p >= params.cavitation));
             // the wetted region grows from the well
             let s = f.saturation();
@@ -233,7 +233,7 @@ fn stiff_water_in_a_tight_crack_is_stable_implicitly_and_subcycled_explicitly() 
             .iter()
             .all(|&p| (-1e-6..=1e6 * (1.0 + 1e-9)).contains(&p))
     );
-    assert!(f.balance.relative_error() < 1e-9);
+    assert!(f.balance().relative_error() < 1e-9);
     // explicit over the same interval: subcycled to the limit, same answer within 1 %
     let mut e = network(&t, &x, 1e-5, params);
     e.fill(0.0);
@@ -303,8 +303,8 @@ fn exchange_leak_off_drains_a_sealed_crack_into_the_matrix() {
     for _ in 0..100 {
         f.step_implicit(1.0).unwrap();
     }
-    assert!(f.balance.leaked > 0.0);
-    assert!(f.balance.relative_error() < 1e-9);
+    assert!(f.balance().leaked > 0.0);
+    assert!(f.balance().relative_error() < 1e-9);
     // the pressure decays towards the matrix pressure (0) and never below p_c
     assert!(f.pressure.iter().all(|&p| (0.0..1e5).contains(&p)));
 }

@@ -1,7 +1,7 @@
 //! # hfdem-joint — the joint constitutive and fracture model
 //!
 //! This crate owns the cohesive law of the zero-thickness joints that FDEM puts between tetrahedra
-//! (DESIGN §3.2): [`JointLaw`] (Munjiza's softening curve z(D) with separate mode I and mode II
+//! (docs/design.md §3.2): [`JointLaw`] (Munjiza's softening curve z(D) with separate mode I and mode II
 //! fracture energies, Mohr–Coulomb shear strength, penalty p), the irreversible damage of a Gauss
 //! point ([`PointState`]), the residual contact of a broken point (penalty in compression, Coulomb
 //! friction with a residual angle, a tangential penalty with slip; released for good once its
@@ -24,8 +24,8 @@
 //! not counted: with D = 0 it is recovered on unloading (a nonlinear elastic branch).
 //!
 //! ```
-//! use hfdem_joint::{JointLaw, PointState};
-//! let law = JointLaw::new(20e9 * 10.0, 5e6, 10e6, 30f64.to_radians(), 50.0, 250.0, 25f64.to_radians()).unwrap();
+//! use hfdem_joint::{JointLawSpec, PointState};
+//! let law = JointLawSpec { penalty: 20e9 * 10.0, tensile_strength: 5e6, cohesion: 10e6, friction: 30f64.to_radians(), g_i: 50.0, g_ii: 250.0, residual_friction: 25f64.to_radians() }.build().unwrap();
 //! let h = 0.05;
 //! let mut st = PointState::default();
 //! // peak opening: traction = f_t
@@ -35,7 +35,7 @@
 
 mod set;
 
-pub use set::{BreakEvent, JointSet, Mode, PointKinematics, kinematics};
+pub use set::{BreakEvent, JointFrame, JointSet, Mode, PointKinematics, kinematics};
 
 /// Errors in joint parameters.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -73,7 +73,7 @@ pub fn softening_integral() -> f64 {
 }
 
 /// The joint's material: strengths, fracture energies, penalty and residual friction. Built by
-/// [`JointLaw::new`], which checks the values and precomputes what the force pass needs.
+/// [`JointLawSpec::build`], which checks the values and precomputes what the force pass needs.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JointLaw {
     penalty: f64,
@@ -149,17 +149,39 @@ fn norm(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
-impl JointLaw {
-    /// Checks p, f_t, c, G_I, G_II > 0 and 0 ≤ φ, φ_r < 90° (angles in radians).
-    pub fn new(
-        penalty: f64,
-        tensile_strength: f64,
-        cohesion: f64,
-        friction: f64,
-        g_i: f64,
-        g_ii: f64,
-        residual_friction: f64,
-    ) -> Result<JointLaw, JointError> {
+/// The named parameters of a [`JointLaw`]; [`JointLawSpec::build`] checks them and makes the law.
+/// Angles in radians, stresses and the penalty in Pa, energies in J/m².
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLawSpec {
+    /// Penalty p (Pa): the joint's stiffness is p/h, h the joint's size.
+    pub penalty: f64,
+    /// Tensile strength f_t (Pa).
+    pub tensile_strength: f64,
+    /// Cohesion c (Pa) of the Mohr–Coulomb shear strength f_s = c − σ_n tan φ.
+    pub cohesion: f64,
+    /// Friction angle φ of the intact joint (rad).
+    pub friction: f64,
+    /// Mode I fracture energy G_I (J/m²).
+    pub g_i: f64,
+    /// Mode II fracture energy G_II (J/m²).
+    pub g_ii: f64,
+    /// Residual friction angle φ_r of a broken joint (rad).
+    pub residual_friction: f64,
+}
+
+impl JointLawSpec {
+    /// Checks p, f_t, c, G_I, G_II > 0 and 0 ≤ φ, φ_r < 90°, and precomputes what the force pass
+    /// needs.
+    pub fn build(self) -> Result<JointLaw, JointError> {
+        let JointLawSpec {
+            penalty,
+            tensile_strength,
+            cohesion,
+            friction,
+            g_i,
+            g_ii,
+            residual_friction,
+        } = self;
         for (name, v) in [
             ("penalty", penalty),
             ("tensile strength", tensile_strength),
@@ -197,6 +219,21 @@ impl JointLaw {
             inv_oc: tensile_strength * z_integral / g_i,
             z_over_g_ii: z_integral / g_ii,
         })
+    }
+}
+
+impl JointLaw {
+    /// The parameters this law was built from.
+    pub fn spec(&self) -> JointLawSpec {
+        JointLawSpec {
+            penalty: self.penalty,
+            tensile_strength: self.tensile_strength,
+            cohesion: self.cohesion,
+            friction: self.friction,
+            g_i: self.g_i,
+            g_ii: self.g_ii,
+            residual_friction: self.residual_friction,
+        }
     }
 
     /// Penalty p (Pa).
@@ -347,15 +384,16 @@ mod tests {
     use super::*;
 
     fn law() -> JointLaw {
-        JointLaw::new(
-            20e9 * 50.0,
-            5e6,
-            8e6,
-            30f64.to_radians(),
-            60.0,
-            300.0,
-            20f64.to_radians(),
-        )
+        JointLawSpec {
+            penalty: 20e9 * 50.0,
+            tensile_strength: 5e6,
+            cohesion: 8e6,
+            friction: 30f64.to_radians(),
+            g_i: 60.0,
+            g_ii: 300.0,
+            residual_friction: 20f64.to_radians(),
+        }
+        .build()
         .unwrap()
     }
 
@@ -506,16 +544,34 @@ mod tests {
     #[test]
     fn bad_law_values_are_refused() {
         assert!(
-            JointLaw::new(0.0, 1.0, 1.0, 0.1, 1.0, 1.0, 0.1)
-                .unwrap_err()
-                .to_string()
-                .contains("penalty must be > 0")
+            JointLawSpec {
+                penalty: 0.0,
+                tensile_strength: 1.0,
+                cohesion: 1.0,
+                friction: 0.1,
+                g_i: 1.0,
+                g_ii: 1.0,
+                residual_friction: 0.1
+            }
+            .build()
+            .unwrap_err()
+            .to_string()
+            .contains("penalty must be > 0")
         );
         assert!(
-            JointLaw::new(1.0, 1.0, 1.0, 2.0, 1.0, 1.0, 0.1)
-                .unwrap_err()
-                .to_string()
-                .contains("friction angle")
+            JointLawSpec {
+                penalty: 1.0,
+                tensile_strength: 1.0,
+                cohesion: 1.0,
+                friction: 2.0,
+                g_i: 1.0,
+                g_ii: 1.0,
+                residual_friction: 0.1
+            }
+            .build()
+            .unwrap_err()
+            .to_string()
+            .contains("friction angle")
         );
     }
 }

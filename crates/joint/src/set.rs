@@ -3,6 +3,8 @@
 
 use rayon::prelude::*;
 
+#[cfg(test)]
+use crate::JointLawSpec;
 use crate::{Joint, JointError, JointLaw, PointState, RELEASE_SLIP, RELEASE_TURN_COS, Traction};
 
 /// Failure mode of a break, from the share of the damage that came from opening: above ⅔ mode I,
@@ -68,16 +70,7 @@ pub struct PointKinematics {
     pub slip: [f64; 3],
 }
 
-/// (q − p) × (r − p): twice the area of the triangle p, q, r along its normal.
-fn area_vector(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> [f64; 3] {
-    let u = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-    let v = [r[0] - p[0], r[1] - p[1], r[2] - p[2]];
-    [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ]
-}
+use hfdem_geom::area_vector;
 
 /// Whether the two faces of `joint` have turned against each other by more than 10° (the cosine
 /// of their normals below [`RELEASE_TURN_COS`]; a degenerate face counts as turned).
@@ -92,12 +85,22 @@ fn faces_turned(joint: &Joint, x: &[[f64; 3]]) -> bool {
     dot.partial_cmp(&(RELEASE_TURN_COS * norms)) != Some(std::cmp::Ordering::Greater)
 }
 
-/// Mid-surface unit normal (from face A into B), area, centroid and the three point kinematics of
-/// `joint` at positions `x`.
-pub fn kinematics(
-    joint: &Joint,
-    x: &[[f64; 3]],
-) -> ([f64; 3], f64, [f64; 3], [PointKinematics; 3]) {
+/// The frame of a joint at given positions: the mid-surface of its three node pairs and each
+/// pair's relative displacement split into opening and slip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointFrame {
+    /// Unit normal of the mid-surface, from face A into face B (zero for a degenerate one).
+    pub normal: [f64; 3],
+    /// Area of the mid-surface (m²).
+    pub area: f64,
+    /// Centroid of the mid-surface (m).
+    pub centroid: [f64; 3],
+    /// Opening and slip of the three node pairs.
+    pub points: [PointKinematics; 3],
+}
+
+/// The frame of `joint` at positions `x` ([`JointFrame`]).
+pub fn kinematics(joint: &Joint, x: &[[f64; 3]]) -> JointFrame {
     let p = |i: u32| x[i as usize];
     let mid: [[f64; 3]; 3] = std::array::from_fn(|i| {
         let (a, b) = (p(joint.a[i]), p(joint.b[i]));
@@ -115,7 +118,7 @@ pub fn kinematics(
         [0.0; 3]
     };
     let centroid = std::array::from_fn(|k| (mid[0][k] + mid[1][k] + mid[2][k]) / 3.0);
-    let pts = std::array::from_fn(|i| {
+    let points = std::array::from_fn(|i| {
         let (a, b) = (p(joint.a[i]), p(joint.b[i]));
         let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let o = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
@@ -124,40 +127,42 @@ pub fn kinematics(
             slip: [d[0] - o * n[0], d[1] - o * n[1], d[2] - o * n[2]],
         }
     });
-    (n, 0.5 * twice, centroid, pts)
+    JointFrame {
+        normal: n,
+        area: 0.5 * twice,
+        centroid,
+        points,
+    }
 }
 
 /// The joints of a model with their laws, states and history.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct JointSet {
-    pub joints: Vec<Joint>,
-    pub laws: Vec<JointLaw>,
+    joints: Vec<Joint>,
+    laws: Vec<JointLaw>,
     /// Index into `laws` of each joint.
-    pub law_of: Vec<u16>,
-    pub states: Vec<[PointState; 3]>,
+    law_of: Vec<u16>,
+    states: Vec<[PointState; 3]>,
     /// Whether each joint is broken (all three points at D = 1).
-    pub broken: Vec<bool>,
+    broken: Vec<bool>,
     /// Joints born broken (pre-existing fractures).
-    pub pre_existing: Vec<bool>,
+    pre_existing: Vec<bool>,
     /// Initial hydraulic aperture of pre-existing joints (m), 0 for the others.
-    pub aperture0: Vec<f64>,
+    aperture0: Vec<f64>,
     /// Pre-existing joints kept out of the fracture flow until their faces part (empty: none;
     /// read it through [`JointSet::is_sealed`]).
-    #[serde(default)]
-    pub sealed: Vec<bool>,
+    sealed: Vec<bool>,
     /// Time each joint broke (s); NaN while intact, 0 for pre-existing ones.
-    pub break_time: Vec<f64>,
+    break_time: Vec<f64>,
     /// Every break so far, in time order.
-    pub events: Vec<BreakEvent>,
+    events: Vec<BreakEvent>,
     /// Whether each joint has begun to soften (a point past its peak, D > 0; broken and
     /// pre-existing joints included).
-    #[serde(default)]
-    pub softened: Vec<bool>,
+    softened: Vec<bool>,
     /// The joints in the order they began to soften during the run (pre-existing ones are not
     /// listed): the process zone ahead of each crack tip, for a fracture network that takes the
     /// fluid up to the tip.
-    #[serde(default)]
-    pub onsets: Vec<u32>,
+    onsets: Vec<u32>,
     /// Per joint: the force buffer of the parallel pass and the work account of its points.
     history: Vec<JointHistory>,
     /// Per joint: the relative displacement at which it carries its initial (in-situ) traction.
@@ -173,12 +178,10 @@ struct JointHistory {
     /// same cache line, so the scatter need not read the states again).
     all_broken: bool,
     /// A point has begun to soften (D > 0), likewise.
-    #[serde(default)]
     any_softened: bool,
     /// Cumulative work on each point (J): each increment per unit area times the point's share
-    /// of the area at that step. (Per unit area times the area at the end, as until 2026-12-17,
-    /// read ±100 J for a fragment flown off its partner: the mid-surface of its node pairs, and
-    /// so its area, grows with the distance.)
+    /// of the area at that step. (Not per unit area times the area at the end: the mid-surface
+    /// of a fragment's node pairs, and so its area, grows as it flies off its partner.)
     work: [f64; 3],
     /// Relative displacement b − a and traction vector of each point at the last pass, for the
     /// trapezoidal work increment ½(tⁿ + tⁿ⁻¹)·(δⁿ − δⁿ⁻¹). The traction is kept in single
@@ -190,7 +193,6 @@ struct JointHistory {
     /// Bit i: point i is broken and was released after its faces slid too far or turned against
     /// each other ([`RELEASE_SLIP`]); it carries no force again. (One byte beside the
     /// two flags in the struct's padding: the history stays 208 bytes.)
-    #[serde(default)]
     released: u8,
 }
 
@@ -267,6 +269,73 @@ impl JointSet {
 
     pub fn is_empty(&self) -> bool {
         self.joints.is_empty()
+    }
+
+    /// The joints (node pairs and sizes), in joint order.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// The laws; [`JointSet::law_of`] indexes them.
+    pub fn laws(&self) -> &[JointLaw] {
+        &self.laws
+    }
+
+    /// The index into [`JointSet::laws`] of each joint's law.
+    pub fn law_of(&self) -> &[u16] {
+        &self.law_of
+    }
+
+    /// The law of joint `j`.
+    pub fn law(&self, j: usize) -> &JointLaw {
+        &self.laws[self.law_of[j] as usize]
+    }
+
+    /// The state of each joint's three points (damage, friction anchor, mode share).
+    pub fn states(&self) -> &[[PointState; 3]] {
+        &self.states
+    }
+
+    /// Whether each joint is broken (all three points at D = 1; pre-existing ones included).
+    pub fn broken(&self) -> &[bool] {
+        &self.broken
+    }
+
+    /// Whether joint `j` is broken.
+    pub fn is_broken(&self, j: usize) -> bool {
+        self.broken[j]
+    }
+
+    /// Whether joint `j` was born broken (a pre-existing fracture).
+    pub fn is_pre_existing(&self, j: usize) -> bool {
+        self.pre_existing[j]
+    }
+
+    /// The initial hydraulic aperture of joint `j` (m; 0 unless pre-existing).
+    pub fn aperture0(&self, j: usize) -> f64 {
+        self.aperture0[j]
+    }
+
+    /// The time joint `j` broke (s): NaN while intact, 0 for a pre-existing one.
+    pub fn break_time(&self, j: usize) -> f64 {
+        self.break_time[j]
+    }
+
+    /// Every break so far, in time order.
+    pub fn events(&self) -> &[BreakEvent] {
+        &self.events
+    }
+
+    /// Whether joint `j` has begun to soften (a point past its peak; broken and pre-existing
+    /// joints included).
+    pub fn is_softened(&self, j: usize) -> bool {
+        self.softened[j]
+    }
+
+    /// The joints in the order they began to soften during the run (pre-existing ones are not
+    /// listed): the process zone ahead of each crack tip.
+    pub fn onsets(&self) -> &[u32] {
+        &self.onsets
     }
 
     /// Makes joint `j` a pre-existing fracture: born broken, with initial aperture `aperture` (m).
@@ -346,7 +415,7 @@ impl JointSet {
     /// and only the opening past o₀ separates them. This is what a hydraulic aperture may add to
     /// its initial value: the penalty's overlap is a numerical compliance, not a gap.
     pub fn separation(&self, j: usize, x: &[[f64; 3]]) -> [f64; 3] {
-        let (_, _, _, pts) = kinematics(&self.joints[j], x);
+        let pts = kinematics(&self.joints[j], x).points;
         let pressed = self.offset[j].opening.min(0.0);
         pts.map(|p| (p.opening + pressed).max(0.0))
     }
@@ -381,7 +450,7 @@ impl JointSet {
     pub fn max_frequency_squared(&self, reference: &[[f64; 3]], mass: &[f64]) -> f64 {
         let mut row = vec![0.0; mass.len()];
         for (j, law) in self.joints.iter().zip(&self.law_of) {
-            let (_, area, _, _) = kinematics(j, reference);
+            let area = kinematics(j, reference).area;
             let k = self.laws[*law as usize].penalty() * area / (3.0 * j.h);
             for i in 0..3 {
                 let (a, b) = (j.a[i] as usize, j.b[i] as usize);
@@ -404,7 +473,12 @@ impl JointSet {
         let pass = |(j, (st, h)): (usize, (&mut [PointState; 3], &mut JointHistory))| {
             let joint = &joints[j];
             let law = &laws[law_of[j] as usize];
-            let (n, area, _, mut pts) = kinematics(joint, x);
+            let JointFrame {
+                normal: n,
+                area,
+                points: mut pts,
+                ..
+            } = kinematics(joint, x);
             let off = offsets[j];
             if off != Offset::default() {
                 let along = off.slip[0] * n[0] + off.slip[1] * n[1] + off.slip[2] * n[2];
@@ -475,14 +549,6 @@ impl JointSet {
                 .enumerate()
                 .for_each(pass);
         }
-        if self.softened.len() != self.joints.len() {
-            // a checkpoint from before the flags existed: rebuild them from the states
-            self.softened = self
-                .states
-                .iter()
-                .map(|st| st.iter().any(|s| s.damage > 0.0))
-                .collect();
-        }
         // Scatter in joint order (deterministic), then look for new onsets and breaks. (A parallel gather per
         // node in joint order gives the same bits but was 29 % slower on the fully jointed box:
         // its reads of the joint buffers in node order miss the cache.)
@@ -502,7 +568,7 @@ impl JointSet {
             if h.all_broken && !self.broken[j] {
                 self.broken[j] = true;
                 self.break_time[j] = time;
-                let (_, area, centroid, _) = kinematics(joint, x);
+                let JointFrame { area, centroid, .. } = kinematics(joint, x);
                 let share = self.states[j].iter().map(|s| s.mode_i_share).sum::<f64>() / 3.0;
                 let w = self.history[j].work;
                 self.events.push(BreakEvent {
@@ -527,7 +593,17 @@ mod tests {
     /// A law and a joint of size 1 between the triangle (0,0,0), (1,0,0), (0,1,0) of nodes 0–2 and
     /// its copy on nodes 3–5.
     fn unit_joint() -> (JointLaw, Joint) {
-        let law = JointLaw::new(1e12, 5e6, 8e6, 0.5, 60.0, 300.0, 0.3).unwrap();
+        let law = JointLawSpec {
+            penalty: 1e12,
+            tensile_strength: 5e6,
+            cohesion: 8e6,
+            friction: 0.5,
+            g_i: 60.0,
+            g_ii: 300.0,
+            residual_friction: 0.3,
+        }
+        .build()
+        .unwrap();
         let joint = Joint {
             a: [0, 1, 2],
             b: [3, 4, 5],
@@ -701,7 +777,17 @@ mod tests {
     fn gershgorin_bound_is_exact_for_one_spring_pair() {
         // one joint between two unit masses per node: each point is a spring k between masses m,
         // whose frequency is ω² = 2k/m; the bound gives k/m + k/m = 2k/m.
-        let law = JointLaw::new(3e9, 1e6, 1e6, 0.5, 1.0, 1.0, 0.3).unwrap();
+        let law = JointLawSpec {
+            penalty: 3e9,
+            tensile_strength: 1e6,
+            cohesion: 1e6,
+            friction: 0.5,
+            g_i: 1.0,
+            g_ii: 1.0,
+            residual_friction: 0.3,
+        }
+        .build()
+        .unwrap();
         let joint = Joint {
             a: [0, 1, 2],
             b: [3, 4, 5],

@@ -1,6 +1,6 @@
 //! # hfdem-porous — Darcy seepage in the rock matrix
 //!
-//! This crate owns real 3D porous flow in the tetrahedra (DESIGN §3.4): the pore pressure on the
+//! This crate owns real 3D porous flow in the tetrahedra (docs/design.md §3.4): the pore pressure on the
 //! geometric (unsplit) vertices, P1 finite elements with lumped storage, a full (anisotropic)
 //! permeability tensor per element, fluid viscosity and gravity, sources, prescribed-pressure and
 //! prescribed-flux boundaries, and two time integrators: explicit (forward Euler with its computed
@@ -50,7 +50,7 @@ pub enum PorousError {
     #[error(
         "sparse Cholesky failed: {0} (the conductance matrix must be positive definite: hold the pressure somewhere or keep a storage > 0)"
     )]
-    Factor(String),
+    Factor(#[source] Box<dyn std::error::Error + Send + Sync>),
 }
 
 /// Hydraulic properties of the rock and fluid in one element.
@@ -139,8 +139,9 @@ pub struct Seepage {
     gravity: Vec<f64>,
     /// Prescribed pressure per vertex (NaN where free).
     fixed: Vec<f64>,
-    /// Mass account (m³ of fluid at the reference density).
-    pub balance: MassBalance,
+    /// Mass account (m³ of fluid at the reference density), kept by this module's own steps
+    /// ([`Seepage::balance`]).
+    balance: MassBalance,
     /// Fluid that entered each held vertex to keep its pressure since the caller last cleared it
     /// (m³; 0 where free): the leak-off from a fracture that holds the matrix at its pressure.
     pub held_volume: Vec<f64>,
@@ -200,13 +201,7 @@ impl std::fmt::Debug for Implicit {
 fn gradients(x: [[f64; 3]; 4]) -> Option<([[f64; 3]; 4], f64)> {
     let e = |a: usize| [x[a][0] - x[0][0], x[a][1] - x[0][1], x[a][2] - x[0][2]];
     let (a, b, c) = (e(1), e(2), e(3));
-    let cross = |u: [f64; 3], v: [f64; 3]| {
-        [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ]
-    };
+    use hfdem_geom::cross;
     let bc = cross(b, c);
     let det = a[0] * bc[0] + a[1] * bc[1] + a[2] * bc[2];
     if det.is_nan() || det <= 0.0 {
@@ -347,18 +342,32 @@ impl Seepage {
         !self.fixed[v as usize].is_nan()
     }
 
+    /// The fluid account so far.
+    pub fn balance(&self) -> MassBalance {
+        self.balance
+    }
+
+    /// Lowers held vertex `v`'s pressure by `dp` (Pa) and books the fluid its storage gives back
+    /// (S_v dp) as having left through the hold: what a caller that moves a held vertex's inflow
+    /// elsewhere returns.
+    pub fn lower_held(&mut self, v: usize, dp: f64) {
+        let kept = self.storage[v] * dp;
+        self.pressure[v] -= dp;
+        self.balance.stored -= kept;
+        self.balance.boundary -= kept;
+    }
+
+    /// Starts counting afresh what enters held vertex `v` ([`Seepage::held_volume`]).
+    pub fn clear_held_volume(&mut self, v: usize) {
+        self.held_volume[v] = 0.0;
+    }
+
     /// Adds a prescribed inflow `flux` (m/s, positive into the body) on outward triangles `faces`
     /// of `vertices` to the nodal sources (a third of each face's inflow to each of its vertices).
     pub fn add_flux_boundary(&mut self, vertices: &[[f64; 3]], faces: &[[u32; 3]], flux: f64) {
         for f in faces {
             let p = f.map(|i| vertices[i as usize]);
-            let u = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
-            let w = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-            let c = [
-                u[1] * w[2] - u[2] * w[1],
-                u[2] * w[0] - u[0] * w[2],
-                u[0] * w[1] - u[1] * w[0],
-            ];
+            let c = hfdem_geom::area_vector(p[0], p[1], p[2]);
             let area = 0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
             for &i in f {
                 self.source[i as usize] += flux * area / 3.0;
@@ -441,7 +450,7 @@ impl Seepage {
             self.implicit = Some(self.factor(dt)?);
         }
         let Some(mut im) = self.implicit.take() else {
-            return Err(PorousError::Factor("no factor".into()));
+            return Err(PorousError::Factor("no factor was made".into()));
         };
         let rhs = &mut im.rhs;
         for i in 0..n {
@@ -521,11 +530,11 @@ impl Seepage {
             }
         }
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(m as usize, m as usize, &trip)
-            .map_err(|e| PorousError::Factor(format!("{e:?}")))?;
+            .map_err(|e| PorousError::Factor(Box::new(e)))?;
         let symbolic = SymbolicLlt::try_new(a.symbolic(), faer::Side::Lower)
-            .map_err(|e| PorousError::Factor(format!("{e:?}")))?;
+            .map_err(|e| PorousError::Factor(Box::new(e)))?;
         let llt = Llt::try_new_with_symbolic(symbolic, a.as_ref(), faer::Side::Lower)
-            .map_err(|e| PorousError::Factor(format!("{e:?}")))?;
+            .map_err(|e| PorousError::Factor(Box::new(e)))?;
         Ok(Implicit {
             dt,
             map,

@@ -87,7 +87,7 @@ fn column(cells: usize, implicit: bool, t: f64) -> (f64, f64, usize) {
         e2 += (p - exact).powi(2);
         r2 += exact * exact;
     }
-    ((e2 / r2).sqrt(), s.balance.relative_error(), steps)
+    ((e2 / r2).sqrt(), s.balance().relative_error(), steps)
 }
 
 #[test]
