@@ -2,7 +2,7 @@
 //!
 //! - `mech`: a ≈100k-tetrahedron jittered box, no joints: the tetrahedron force kernel alone and
 //!   one whole explicit step (forces, loads, integration).
-//! - `step-jointed`: the performance targets' scene (DESIGN §5): a box with a joint on every
+//! - `step-jointed`: the performance targets' scene (docs/design.md §5): a box with a joint on every
 //!   internal face, unbroken, no fluid, at ≈10⁴, ≈2·10⁵ and ≈10⁶ tetrahedra on two threads, and
 //!   the ≈2·10⁵ box on one thread; one whole step each, and the joint pass alone at ≈2·10⁵.
 //!   Ids read `t{threads}_tets{n}_joints{m}` (`cargo xtask bench` reads them back).
@@ -14,7 +14,7 @@
 //! Run: `cargo bench --bench mech`, or `cargo xtask bench` for the results file.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use hfdem::coupling::{JointsConfig, MechanicsConfig, Model, ModelConfig};
-use hfdem::joint::JointLaw;
+use hfdem::joint::JointLawSpec;
 use hfdem::mech::{Amplitude, Constraint, Damping, Material};
 use hfdem::mesh::TetMesh;
 use hfdem::mesh::generate::{BoxSpec, box_mesh};
@@ -90,7 +90,17 @@ fn build_from(mesh: TetMesh, jointed: bool) -> Model {
     let joints = jointed.then(|| JointsConfig {
         fracturable: vec![true],
         interfaces: false,
-        law: JointLaw::new(200e9, 5e6, 10e6, 0.5, 100.0, 500.0, 0.45).expect("law"),
+        law: JointLawSpec {
+            penalty: 200e9,
+            tensile_strength: 5e6,
+            cohesion: 10e6,
+            friction: 0.5,
+            g_i: 100.0,
+            g_ii: 500.0,
+            residual_friction: 0.45,
+        }
+        .build()
+        .expect("law"),
         region_laws: Vec::new(),
         pre_existing: Vec::new(),
     });

@@ -22,9 +22,13 @@ use crate::run::Progress;
 /// The name of the checkpoint file in a run's output folder.
 pub const FILE: &str = "checkpoint.ron";
 
-/// The checkpoint format this build reads and writes. 2 (2026-12-17): a joint's work is kept in
-/// joules (it was per unit area), and a broken point can be released.
-const FORMAT: &str = "hfdem-checkpoint 2";
+/// The checkpoint format this build reads and writes. Format 3: the model's warnings are typed
+/// (`hfdem_coupling::Warning`), the joint set's flags are all present (no defaults for older
+/// files). A file of another format is refused with its number ([`CheckpointError::Format`]).
+const FORMAT: &str = "hfdem-checkpoint 3";
+
+/// The words every checkpoint header starts with, before its format number.
+const MAGIC: &str = "hfdem-checkpoint ";
 
 /// Why a checkpoint cannot be written or read.
 #[derive(Debug, thiserror::Error)]
@@ -44,6 +48,14 @@ pub enum CheckpointError {
         path: PathBuf,
         #[source]
         source: hfdem_io::IoError,
+    },
+    #[error(
+        "checkpoint {path} was written by another version of hfdem (checkpoint format {found}; this build reads format {expected}): a checkpoint resumes only with the build that wrote it; run the scene again (`hfdem run`)"
+    )]
+    Format {
+        path: PathBuf,
+        found: String,
+        expected: &'static str,
     },
     #[error("the checkpoint interval must be a finite time > 0 s, not {0}")]
     Interval(f64),
@@ -107,9 +119,20 @@ pub fn load(dir: &Path) -> Result<(Model, Progress), CheckpointError> {
         .ok_or_else(|| damaged("no header line".into()))?;
     let header = std::str::from_utf8(&bytes[..nl]).map_err(|_| damaged("bad header".into()))?;
     let body = &bytes[nl + 1..];
-    let rest = header
-        .strip_prefix(FORMAT)
-        .ok_or_else(|| damaged(format!("header {header:?}, expected {FORMAT:?}")))?;
+    let rest = match header.strip_prefix(FORMAT) {
+        Some(rest) => rest,
+        None => {
+            let found = header
+                .strip_prefix(MAGIC)
+                .and_then(|r| r.split_whitespace().next())
+                .ok_or_else(|| damaged(format!("header {header:?}, expected {FORMAT:?}")))?;
+            return Err(CheckpointError::Format {
+                path: path.clone(),
+                found: found.to_string(),
+                expected: &FORMAT[MAGIC.len()..],
+            });
+        }
+    };
     let words: Vec<&str> = rest.split_whitespace().collect();
     let (len, hash) = match words[..] {
         ["bytes", n, "fnv1a", h] => (

@@ -62,7 +62,7 @@ pub struct RunSummary {
     /// Where the step time went, by module.
     pub profile: hfdem_coupling::StepProfile,
     /// The model's notes at the end (`Model::notes`).
-    pub notes: Vec<String>,
+    pub notes: Vec<hfdem_coupling::Note>,
 }
 
 impl std::fmt::Display for RunSummary {
@@ -146,50 +146,10 @@ pub fn prepare(text: &str, path: &Path) -> Result<(Built, Model), RunError> {
             source,
         }
     })?;
-    if let Some(w) = continuity_warning(&built, &model) {
-        model.warnings.push(w);
+    if let Some(duration) = built.end.or(built.steps.map(|n| n as f64 * model.dt())) {
+        model.warn_for_duration(duration);
     }
     Ok((built, model))
-}
-
-/// Leak-off by pressure continuity holds a matrix vertex at the fracture pressure as soon as the
-/// fracture above it is full, so that vertex's whole control volume (a cell's worth of rock) takes
-/// its storage from the fracture at once, where the pressure would diffuse only √(cT) into the
-/// rock over the run. When that length is small against the cells the leak-off is overestimated
-/// (measured: on a 1/12 m mesh with k = 1e-21 m² half the injected fluid went into the "tight"
-/// matrix). Warns, with the numbers, when the median tetrahedron's √(cT) is below a fifth of its
-/// size (c = k_max/(μS), h the edge of the regular tetrahedron of its volume).
-fn continuity_warning(built: &Built, model: &Model) -> Option<String> {
-    let f = model.fracture.as_ref()?;
-    if f.config.leak_off != hfdem_coupling::LeakOff::Continuity {
-        return None;
-    }
-    let sc = built.config.seepage.as_ref()?;
-    let duration = built.end.or(built.steps.map(|n| n as f64 * model.dt()))?;
-    let mut ratio: Vec<(f64, f64, f64)> = sc
-        .media
-        .iter()
-        .zip(&model.tets.volume)
-        .filter(|(m, _)| m.storage > 0.0)
-        .map(|(m, &v)| {
-            let k = m.permeability[..3].iter().cloned().fold(0.0, f64::max);
-            let length = (k / (m.viscosity * m.storage) * duration).sqrt();
-            let h = (6.0 * std::f64::consts::SQRT_2 * v).cbrt();
-            (length / h, length, h)
-        })
-        .collect();
-    if ratio.is_empty() {
-        return None;
-    }
-    let mid = ratio.len() / 2;
-    ratio.select_nth_unstable_by(mid, |a, b| a.0.total_cmp(&b.0));
-    let (r, length, h) = ratio[mid];
-    (r < 0.2).then(|| {
-        format!(
-            "leak-off by pressure continuity on a coarse matrix: over the run the pore pressure diffuses √(cT) ≈ {length:.2e} m into the rock, against cells of ≈ {h:.2e} m (median tetrahedron); a wet fracture vertex draws on the storage of its whole cell at once, so the leak-off is overestimated, up to ≈ {:.0}×: refine the mesh at the fracture, or use `leak_off: Exchange(λ)`",
-            1.0 / r.max(1e-12)
-        )
-    })
 }
 
 /// Reads a scene file and runs it.
@@ -361,7 +321,7 @@ impl Runner {
             let (broken, events) = m
                 .joints
                 .as_ref()
-                .map_or((0, &[][..]), |j| (j.broken_count(), &j.events[..]));
+                .map_or((0, &[][..]), |j| (j.broken_count(), j.events()));
             let new = &events[p.events_written.min(events.len())..];
             row.extend_from_slice(&[
                 broken as f64,
@@ -371,7 +331,7 @@ impl Runner {
             let b = m
                 .seepage
                 .as_ref()
-                .map(|s| s.solver.balance)
+                .map(|s| s.solver.balance())
                 .unwrap_or_default();
             row.extend_from_slice(&[b.stored, b.injected, b.boundary, b.relative_error()]);
             match &m.fracture {
@@ -380,7 +340,7 @@ impl Runner {
                     f.injected_volume(),
                     f.flow.fracture_volume(),
                     f.flow.wetted_area(),
-                    f.flow.balance.leaked,
+                    f.flow.balance().leaked,
                     f.leak_rate,
                     f.flow.face_count() as f64,
                 ]),
@@ -496,15 +456,15 @@ impl Runner {
             tets: m.tets.len(),
             joints: m.joints.as_ref().map_or(0, |j| j.len()),
             broken_joints: m.joints.as_ref().map_or(0, |j| j.broken_count()),
-            break_events: m.joints.as_ref().map_or(0, |j| j.events.len()),
+            break_events: m.joints.as_ref().map_or(0, |j| j.events().len()),
             joint_work: m.joint_work(),
-            fluid: m.seepage.as_ref().map(|s| s.solver.balance),
+            fluid: m.seepage.as_ref().map(|s| s.solver.balance()),
             fracture: m.fracture.as_ref().map(|f| {
                 (
                     f.injected_volume(),
                     f.flow.fracture_volume(),
                     f.flow.wetted_area(),
-                    f.flow.balance.leaked,
+                    f.flow.balance().leaked,
                     f.flow.face_count(),
                 )
             }),
@@ -621,7 +581,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
         .map(|f| {
             f.flow
                 .face_fields(|j| {
-                    let jt = &set.joints[j as usize];
+                    let jt = &set.joints()[j as usize];
                     std::array::from_fn(|i| {
                         let (a, b) = (
                             m.state.position[jt.a[i] as usize],
@@ -638,16 +598,17 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
     let saturation = m.fracture.as_ref().map(|f| f.flow.saturation());
     let (mut fluid_p, mut fluid_s, mut hyd, mut flux) = (vec![], vec![], vec![], vec![]);
     let mode_of: std::collections::HashMap<u32, i32> = set
-        .events
+        .events()
         .iter()
         .map(|e| (e.joint, e.mode.code()))
         .collect();
-    for (j, joint) in set.joints.iter().enumerate() {
-        let d = set.states[j].iter().map(|s| s.damage).sum::<f64>() / 3.0;
-        if d <= 0.0 && !set.broken[j] {
+    for (j, joint) in set.joints().iter().enumerate() {
+        let d = set.states()[j].iter().map(|s| s.damage).sum::<f64>() / 3.0;
+        if d <= 0.0 && !set.broken()[j] {
             continue;
         }
-        let (_, _, _, pts) = hfdem_joint::kinematics(joint, &m.state.position);
+        let hfdem_joint::JointFrame { points: pts, .. } =
+            hfdem_joint::kinematics(joint, &m.state.position);
         let base = points.len() as u32;
         for i in 0..3 {
             let (a, b) = (joint.a[i] as usize, joint.b[i] as usize);
@@ -684,7 +645,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
             flux.extend_from_slice(&q);
         }
         damage.push(d);
-        broken.push(i32::from(set.broken[j]));
+        broken.push(i32::from(set.broken()[j]));
         opening.push(pts.iter().map(|p| p.opening).sum::<f64>() / 3.0);
         separation.push(set.separation(j, &m.state.position).iter().sum::<f64>() / 3.0);
         slip.push(
@@ -696,8 +657,8 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
                 / 3.0,
         );
         mode.push(*mode_of.get(&(j as u32)).unwrap_or(&0));
-        time.push(set.break_time[j]);
-        aperture.push(set.aperture0[j]);
+        time.push(set.break_time(j));
+        aperture.push(set.aperture0(j));
     }
     let mut point_data = vec![DataArray::f64("displacement", 3, disp)];
     let mut flow_cells = Vec::new();

@@ -26,10 +26,10 @@ fn same(a: &Model, b: &Model) {
     assert_eq!(a.state.position, b.state.position);
     assert_eq!(a.state.velocity, b.state.velocity);
     if let (Some(ja), Some(jb)) = (&a.joints, &b.joints) {
-        let da: Vec<f64> = ja.states.iter().flatten().map(|s| s.damage).collect();
-        let db: Vec<f64> = jb.states.iter().flatten().map(|s| s.damage).collect();
+        let da: Vec<f64> = ja.states().iter().flatten().map(|s| s.damage).collect();
+        let db: Vec<f64> = jb.states().iter().flatten().map(|s| s.damage).collect();
         assert_eq!(da, db);
-        assert_eq!(ja.events.len(), jb.events.len());
+        assert_eq!(ja.events().len(), jb.events().len());
     }
     if let (Some(fa), Some(fb)) = (&a.fracture, &b.fracture) {
         assert_eq!(fa.flow.pressure, fb.flow.pressure);
@@ -51,7 +51,7 @@ fn a_jointed_block_pulled_to_failure_is_bitwise_the_same_on_one_and_two_threads(
     let two = run(text, 300, 2);
     assert!(one.joints.as_ref().unwrap().len() > 4096);
     assert!(
-        !one.joints.as_ref().unwrap().events.is_empty(),
+        !one.joints.as_ref().unwrap().events().is_empty(),
         "joints broke"
     );
     same(&one, &two);

@@ -134,8 +134,13 @@ fn stiff_water_in_a_10_micron_crack_keeps_the_coupled_run_stable() {
     for solver in ["Implicit", "Explicit"] {
         let flow = format!("initial_pressure: 1e5, solver: {solver}");
         let mut m = model(&layered(0.5, 1e-5, &flow, ""));
-        let warn = m.warnings.join("\n");
-        assert!(warn.contains("stiffer than the mechanical step"), "{warn}");
+        assert!(
+            m.warnings
+                .iter()
+                .any(|w| matches!(w, hfdem::coupling::Warning::FluidStiffnessScaled { .. })),
+            "{:?}",
+            m.warnings
+        );
         let e0 = fluid_energy(&m);
         assert!(e0 > 0.0);
         let (mut ke, mut settled) = (0.0f64, 0.0);
@@ -162,8 +167,13 @@ fn stiff_water_in_a_10_micron_crack_keeps_the_coupled_run_stable() {
     // with 0.2 mm the explicit fluid step falls below the mechanical one: subcycled, and said
     let flow = "initial_pressure: 1e5, solver: Explicit";
     let mut m = model(&layered(0.5, 2e-4, flow, ""));
-    let warn = m.warnings.join("\n");
-    assert!(warn.contains("subcycled"), "{warn}");
+    assert!(
+        m.warnings
+            .iter()
+            .any(|w| matches!(w, hfdem::coupling::Warning::FractureFlowSubcycled { .. })),
+        "{:?}",
+        m.warnings
+    );
     for _ in 0..10 {
         m.step();
     }
@@ -270,8 +280,8 @@ fn joints_join_the_network_once_they_soften_or_with_the_broken_rule_once_broken(
             .face_tags()
             .map(|t| t as usize)
             .collect();
-        let unbroken = tags.iter().filter(|&&t| !j.broken[t]).count();
-        assert!(tags.iter().all(|&t| j.softened[t]));
+        let unbroken = tags.iter().filter(|&&t| !j.broken()[t]).count();
+        assert!(tags.iter().all(|&t| j.is_softened(t)));
         (tags.len(), unbroken)
     };
     let (damaged, damaged_unbroken) = run("");
@@ -321,7 +331,7 @@ fn a_sealed_fracture_stays_out_of_the_flow_until_its_faces_part() {
         assert!(!disc.is_empty());
         assert!(
             disc.iter()
-                .all(|&k| m.joints.as_ref().unwrap().pre_existing[k]),
+                .all(|&k| m.joints.as_ref().unwrap().is_pre_existing(k)),
             "a sealed joint that is not pre-existing"
         );
         assert_eq!(m.fracture.as_ref().unwrap().flow.face_count(), 0);
@@ -483,7 +493,12 @@ fn a_strong_exchange_far_above_its_explicit_limit_stays_stable_and_is_reported()
     );
     let b = m.fluid_balance().unwrap();
     assert!(b.relative_error() < 1e-9, "{b:?}");
-    let notes = m.notes().join("\n");
+    let notes = m
+        .notes()
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join("\n");
     assert!(notes.contains("the fracture never filled"), "{notes}");
 }
 

@@ -56,9 +56,9 @@ fn fully_jointed_block_under_in_situ_stress_stays_still() {
         model.step();
     }
     let set = model.joints.as_ref().unwrap();
-    assert_eq!(set.events.len(), 0, "spurious breaking");
+    assert_eq!(set.events().len(), 0, "spurious breaking");
     assert!(
-        set.states.iter().flatten().all(|s| s.damage == 0.0),
+        set.states().iter().flatten().all(|s| s.damage == 0.0),
         "spurious damage"
     );
     // the in-situ displacement scale σ/E·L is 1.5e-3 m; round-off drift must stay far below it
@@ -108,7 +108,12 @@ fn snap_back_law_is_reported_with_the_fix() {
         time: Time(steps: 1),
     )";
     let (_, model) = prepare(text, Path::new("snap.ron")).unwrap();
-    let w = model.warnings.join("\n");
+    let w = model
+        .warnings
+        .iter()
+        .map(|w| w.to_string())
+        .collect::<Vec<_>>()
+        .join("\n");
     assert!(
         w.contains("snaps back in mode I")
             && w.contains("raise the penalty above")
@@ -139,7 +144,7 @@ fn pre_existing_fracture_on_a_gmsh_surface_is_born_broken() {
     // interfaces only: every joint is on z = 1, and all of them are on the fault
     assert!(!set.is_empty());
     assert_eq!(set.broken_count(), set.len());
-    assert!(set.aperture0.iter().all(|&a| a == 1e-4));
+    assert!((0..set.len()).all(|j| set.aperture0(j) == 1e-4));
     let fdem = model.fdem.as_ref().unwrap();
     for j in &fdem.joints {
         for &n in &j.a {
@@ -249,8 +254,8 @@ fn pre_existing_disc_and_polygon_on_a_graded_box() {
     .unwrap();
     let set = model.joints.as_ref().unwrap();
     let area: f64 = (0..set.len())
-        .filter(|&j| set.pre_existing[j])
-        .map(|j| hfdem::joint::kinematics(&set.joints[j], &model.state.reference).1)
+        .filter(|&j| set.is_pre_existing(j))
+        .map(|j| hfdem::joint::kinematics(&set.joints()[j], &model.state.reference).area)
         .sum();
     let disc = std::f64::consts::PI * 0.25 * 0.25;
     // the staircase of whole faces approximates the disc's area
@@ -259,7 +264,7 @@ fn pre_existing_disc_and_polygon_on_a_graded_box() {
         "pre-broken area {area} vs disc {disc}"
     );
     let fdem = model.fdem.as_ref().unwrap();
-    for j in (0..set.len()).filter(|&j| set.pre_existing[j]) {
+    for j in (0..set.len()).filter(|&j| set.is_pre_existing(j)) {
         assert!(
             fdem.joints[j]
                 .a
@@ -270,8 +275,8 @@ fn pre_existing_disc_and_polygon_on_a_graded_box() {
     let (_, model) = prepare(&scene("Polygon(corners: [(0.3, 0.3, 0.5), (0.7, 0.3, 0.5), (0.7, 0.7, 0.5), (0.3, 0.7, 0.5)])"), Path::new("p.ron")).unwrap();
     let set = model.joints.as_ref().unwrap();
     let area: f64 = (0..set.len())
-        .filter(|&j| set.pre_existing[j])
-        .map(|j| hfdem::joint::kinematics(&set.joints[j], &model.state.reference).1)
+        .filter(|&j| set.is_pre_existing(j))
+        .map(|j| hfdem::joint::kinematics(&set.joints()[j], &model.state.reference).area)
         .sum();
     assert!(
         (area - 0.16).abs() < 0.2 * 0.16,
@@ -288,7 +293,7 @@ fn pre_existing_disc_and_polygon_on_a_graded_box() {
 
 #[test]
 fn the_default_scene_is_a_hydraulic_fracturing_run_with_leak_off_and_a_natural_fracture() {
-    // what `hfdem run` runs with no argument (DESIGN §1; the run itself, 45 s, is in .ci/run)
+    // what `hfdem run` runs with no argument (docs/design.md §1; the run itself, 45 s, is in .ci/run)
     let (built, model) = prepare(hfdem::DEFAULT_SCENE, Path::new("default.ron")).unwrap();
     assert_eq!(
         model.modules(),
@@ -302,8 +307,8 @@ fn the_default_scene_is_a_hydraulic_fracturing_run_with_leak_off_and_a_natural_f
     let joints = model.joints.as_ref().unwrap();
     // the flaw (z = 0) and the natural fracture (x = 0.25) are both in, born broken
     let broken: Vec<[f64; 3]> = (0..joints.len())
-        .filter(|&j| joints.broken[j])
-        .map(|j| hfdem::joint::kinematics(&joints.joints[j], &model.state.reference).2)
+        .filter(|&j| joints.broken()[j])
+        .map(|j| hfdem::joint::kinematics(&joints.joints()[j], &model.state.reference).centroid)
         .collect();
     assert!(broken.iter().any(|c| c[2].abs() < 1e-9 && c[0].abs() < 0.1));
     assert!(broken.iter().any(|c| (c[0] - 0.25).abs() < 1e-9));
@@ -333,7 +338,7 @@ fn a_region_law_claims_the_joints_within_its_regions_and_no_others() {
     let upper = model.mesh.region_index("upper").unwrap();
     let in_upper = |t: u32| model.mesh.tet_region[t as usize] == upper;
     let mut counts = [0usize; 2];
-    for (jf, &law) in fdem.joints.iter().zip(&set.law_of) {
+    for (jf, &law) in fdem.joints.iter().zip(set.law_of()) {
         let expected = u16::from(in_upper(jf.tet_a) && in_upper(jf.tet_b));
         assert_eq!(
             law, expected,
@@ -343,7 +348,7 @@ fn a_region_law_claims_the_joints_within_its_regions_and_no_others() {
         counts[law as usize] += 1;
     }
     assert!(counts[0] > 0 && counts[1] > 0, "{counts:?}");
-    assert_eq!(set.laws[1].tensile_strength(), 1e6);
+    assert_eq!(set.laws()[1].tensile_strength(), 1e6);
     // a region law over both layers claims every joint
     let (_, model) = prepare(&scene("\"upper\", \"lower\""), Path::new("layered.ron")).unwrap();
     assert!(
@@ -351,7 +356,7 @@ fn a_region_law_claims_the_joints_within_its_regions_and_no_others() {
             .joints
             .as_ref()
             .unwrap()
-            .law_of
+            .law_of()
             .iter()
             .all(|&l| l == 1)
     );

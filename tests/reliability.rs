@@ -130,8 +130,9 @@ fn a_fluid_mass_imbalance_stops_the_run() {
     }
     m.check().expect("a balanced run");
     let f = m.fracture.as_mut().expect("fracture flow");
-    // a ten-thousandth of the fracture's fluid that came from nowhere
-    f.flow.balance.injected += 1e-4 * f.flow.fracture_volume();
+    // the fracture refilled outside the step: its fluid restarts from a full network while the
+    // account still holds what was injected, as fluid that came from nowhere would
+    f.flow.fill(1e6);
     let msg = m.check().expect_err("an imbalance").to_string();
     assert!(msg.contains("fluid mass balance is off by"), "{msg}");
     assert!(msg.contains("fix:"), "{msg}");

@@ -126,10 +126,10 @@ fn permeability_contrast_of_a_million_is_stable_both_ways() {
     let text = layered(1e6, "Explicit", "1e8", "0.1", "dt: 10.0,");
     let (_, model) = prepare(&text, Path::new("hard.ron")).unwrap();
     assert!(
-        model
-            .warnings
-            .iter()
-            .any(|w| w.contains("explicit substeps")),
+        model.warnings.iter().any(|w| matches!(
+            w,
+            hfdem::coupling::Warning::SeepageStepSubcycled { .. }
+        ) && w.to_string().contains("explicit substeps")),
         "{:?}",
         model.warnings
     );
@@ -142,11 +142,11 @@ fn permeability_contrast_of_a_million_is_stable_both_ways() {
             .iter()
             .all(|&p| (-1e-6..=1e6 * (1.0 + 1e-12)).contains(&p))
     );
-    assert!(s.solver.balance.relative_error() < 1e-9);
+    assert!(s.solver.balance().relative_error() < 1e-9);
     // implicit: one factor, any step
     let m = run_to_end(&layered(1e6, "Implicit", "1e8", "0.1", "dt: 10.0,"));
     let si = m.seepage.as_ref().unwrap();
-    assert!(si.solver.balance.relative_error() < 1e-9);
+    assert!(si.solver.balance().relative_error() < 1e-9);
     // both reach the same state to within the time-integration error of backward Euler
     let diff = s
         .solver
@@ -170,7 +170,15 @@ fn stiff_water_in_a_tight_rock_runs_implicitly_and_explicitly() {
     let s = model.seepage.as_ref().unwrap();
     assert!(s.stable_dt < 1e-2, "explicit stable step {}", s.stable_dt);
     let m = run_to_end(&text.replace("time: Time(end: 1000)", "time: Time(end: 20)"));
-    assert!(m.seepage.as_ref().unwrap().solver.balance.relative_error() < 1e-9);
+    assert!(
+        m.seepage
+            .as_ref()
+            .unwrap()
+            .solver
+            .balance()
+            .relative_error()
+            < 1e-9
+    );
     let m = run_to_end(&layered(1e3, "Implicit", "2.2e9", "0.01", "dt: 1.0,"));
     let p = &m.seepage.as_ref().unwrap().solver.pressure;
     assert!(
@@ -193,7 +201,7 @@ fn a_point_source_fills_a_closed_box_at_its_rate() {
         time: Time(end: 1000),
     )";
     let m = run_to_end(text);
-    let b = m.seepage.as_ref().unwrap().solver.balance;
+    let b = m.seepage.as_ref().unwrap().solver.balance();
     // closed box: everything injected is stored, 1e-9 m³/s × 1000 s
     assert!(
         (b.injected - 1e-6).abs() < 1e-12 * 1e-6,

@@ -147,9 +147,9 @@ fn real_main() -> anyhow::Result<()> {
                 joints.map_or(0, |j| j.len()),
                 joints.map_or(0, |j| j.broken_count())
             );
-            if let Some(j) = joints.filter(|j| j.laws.len() > 1) {
-                let mut count = vec![0usize; j.laws.len()];
-                for &l in &j.law_of {
+            if let Some(j) = joints.filter(|j| j.laws().len() > 1) {
+                let mut count = vec![0usize; j.laws().len()];
+                for &l in j.law_of() {
                     count[l as usize] += 1;
                 }
                 let per: Vec<String> = count

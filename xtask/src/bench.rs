@@ -1,6 +1,6 @@
 //! `cargo xtask bench`: runs the criterion benchmarks of the explicit step and records what they
 //! measured, with the layout's bytes per tetrahedron-step and the fraction of the memory bandwidth
-//! reached, in `target/bench/results.json` (DESIGN §5).
+//! reached, in `target/bench/results.json` (docs/design.md §5).
 //!
 //! Criterion measures; this task only reads its medians back (`target/criterion/<group>/<id>/new/
 //! estimates.json`) and the byte counts the benchmark wrote beside them (`target/bench/layout.json`,
@@ -14,7 +14,7 @@ use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
 /// STREAM triad bandwidth of this machine (bytes/s), one or two threads alike (the environment
-/// notes of the project's machines; DESIGN §5).
+/// notes of the project's machines; docs/design.md §5).
 pub const BANDWIDTH: f64 = 14.5e9;
 
 #[derive(Serialize)]

@@ -1,4 +1,4 @@
-//! `cargo xtask verify --hard`: the hard cases of `cases/hard/` (DESIGN §4 and the issues): scenes
+//! `cargo xtask verify --hard`: the hard cases of `cases/hard/` (docs/design.md §4 and the issues): scenes
 //! built to stress the numerics. Each must run stably (its invariants are recorded: the fluid
 //! balance, the fastest node against the P-wave speed, the step against the stable one), or be
 //! refused at input, or stop itself with a diagnostic, or run stably and report something in
@@ -51,8 +51,9 @@ enum Expect {
     /// Stopped by the run's own checks with a message containing `contains`.
     Stopped { contains: String },
     /// Runs to the end like `Stable`, and the model's notes (`Model::notes`, which the run
-    /// summary prints) report something containing `contains`.
-    Reported { contains: String },
+    /// summary prints) include one of the kind `note` (a `hfdem::coupling::Note` variant's name,
+    /// e.g. `"FractureNeverFilled"`).
+    Reported { note: String },
 }
 
 /// The scene text of a hard-case file (what `scene:` holds), preceded by as many blank lines
@@ -98,6 +99,7 @@ fn run_one(name: &str, text: &str, file: &Path) -> Result<HardRecord> {
     // the scene is parsed again from its own text, as `hfdem run` would, so that refusals
     // carry their file and line
     let scene_src = scene_text(text);
+    let mut note_kinds: Vec<&'static str> = Vec::new();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let (built, mut model) = match hfdem::run::prepare(&scene_src, file) {
             Ok(p) => p,
@@ -177,7 +179,10 @@ fn run_one(name: &str, text: &str, file: &Path) -> Result<HardRecord> {
             m.insert("fluid_balance_rel".to_string(), b.relative_error());
         }
         m.insert("kinetic_energy".to_string(), model.kinetic_energy());
-        ("stable".to_string(), model.notes().join("; "), m)
+        let notes = model.notes();
+        note_kinds = notes.iter().map(|n| n.kind()).collect();
+        let text: Vec<String> = notes.iter().map(|n| n.to_string()).collect();
+        ("stable".to_string(), text.join("; "), m)
     }));
     match outcome {
         Ok((o, msg, m)) => {
@@ -203,8 +208,8 @@ fn run_one(name: &str, text: &str, file: &Path) -> Result<HardRecord> {
         .all(|(k, b)| rec.metrics.get(k).is_some_and(|v| v.is_finite() && v <= b));
     rec.pass = match &hard.expect {
         Expect::Stable => rec.outcome == "stable" && within,
-        Expect::Reported { contains } => {
-            rec.outcome == "stable" && within && rec.message.contains(contains)
+        Expect::Reported { note } => {
+            rec.outcome == "stable" && within && note_kinds.iter().any(|k| k == note)
         }
         Expect::Refused { contains } => rec.outcome == "refused" && rec.message.contains(contains),
         Expect::Stopped { contains } => rec.outcome == "stopped" && rec.message.contains(contains),

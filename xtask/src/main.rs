@@ -1,7 +1,7 @@
 //! `cargo xtask` — project tasks for hfdem.
 //!
 //! `cargo xtask verify [--quick] [--case NAME] [--json PATH] [--compare REV-or-FILE]
-//! [--mesh-order hilbert|as-given]` runs the verification cases of `cases/verification/` (DESIGN
+//! [--mesh-order hilbert|as-given]` runs the verification cases of `cases/verification/` (docs/design.md
 //! §4): each case is a scene at several resolutions compared with a closed form from
 //! `hfdem-analytic` (`--mesh-order` overrides every scene's memory order of the mesh). It writes
 //! `target/verify/results.json` (one record per case and resolution: error metrics, tolerances,
@@ -610,9 +610,13 @@ fn run_case(
             model.check().map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let joints = model.joints.as_ref().context("joints")?;
             let (mut crossed, mut reach) = (false, f64::NEG_INFINITY);
-            for (j, jt) in joints.joints.iter().enumerate() {
-                if joints.broken[j] && !joints.pre_existing[j] {
-                    let (n, _, c, _) = hfdem::joint::kinematics(jt, &model.state.position);
+            for (j, jt) in joints.joints().iter().enumerate() {
+                if joints.broken()[j] && !joints.is_pre_existing(j) {
+                    let hfdem::joint::JointFrame {
+                        normal: n,
+                        centroid: c,
+                        ..
+                    } = hfdem::joint::kinematics(jt, &model.state.position);
                     // the fracture plane's joints (normal along z)
                     if n[2].abs() > 0.9 {
                         reach = reach.max(c[0]);
@@ -714,8 +718,9 @@ fn run_case(
             // opening at each crack vertex, from any network joint that has it
             let mut opening: BTreeMap<u32, f64> = BTreeMap::new();
             for j in f.flow.face_tags() {
-                let jt = &joints.joints[j as usize];
-                let (_, _, _, pts) = hfdem::joint::kinematics(jt, &model.state.position);
+                let jt = &joints.joints()[j as usize];
+                let hfdem::joint::JointFrame { points: pts, .. } =
+                    hfdem::joint::kinematics(jt, &model.state.position);
                 for i in 0..3 {
                     opening.insert(fdem.node_vertex[jt.a[i] as usize], pts[i].opening);
                 }
@@ -1171,7 +1176,7 @@ fn joint_check(
                 .joints
                 .as_ref()
                 .context("joint case needs joints")?
-                .laws[0];
+                .laws()[0];
             // (opening, slip magnitude, σ, τ) per step, area-weighted over the joint layer
             let mut hist: Vec<[f64; 4]> = Vec::with_capacity(steps as usize);
             let mut broke_at = None;
@@ -1179,8 +1184,12 @@ fn joint_check(
                 model.step();
                 let set = model.joints.as_ref().context("joints")?;
                 let (mut area, mut o, mut sl, mut sx) = (0.0, 0.0, 0.0, 0.0);
-                for j in &set.joints {
-                    let (_, a, _, pts) = hfdem::joint::kinematics(j, &model.state.position);
+                for j in set.joints() {
+                    let hfdem::joint::JointFrame {
+                        area: a,
+                        points: pts,
+                        ..
+                    } = hfdem::joint::kinematics(j, &model.state.position);
                     for p in &pts {
                         o += a / 3.0 * p.opening;
                         sl += a / 3.0
@@ -1203,7 +1212,7 @@ fn joint_check(
                 let sigma = r[2] / area;
                 let tau = r[0] / area * sx.signum();
                 hist.push([o / area, sl / area, sigma, tau]);
-                if broke_at.is_none() && set.broken.iter().all(|&b| b) {
+                if broke_at.is_none() && set.broken().iter().all(|&b| b) {
                     broke_at = Some(s as usize);
                 }
             }
@@ -1230,7 +1239,11 @@ fn joint_check(
                     DriveMode::Slip => (1, 3, "mean slip (m)", "shear traction τ (Pa)"),
                     _ => (0, 2, "mean opening (m)", "normal traction σ (Pa)"),
                 };
-                let hj = model.joints.as_ref().map(|j| j.joints[0].h).unwrap_or(1.0);
+                let hj = model
+                    .joints
+                    .as_ref()
+                    .map(|j| j.joints()[0].h)
+                    .unwrap_or(1.0);
                 let mut st = hfdem::joint::PointState::default();
                 let stride = (h.len() / 400).max(1);
                 let (mut numeric, mut exact) = (Vec::new(), Vec::new());
@@ -1267,7 +1280,11 @@ fn joint_check(
                 None => {
                     // The law's own work along the measured path, from an undamaged point.
                     let mut st = hfdem::joint::PointState::default();
-                    let hj = model.joints.as_ref().map(|j| j.joints[0].h).unwrap_or(1.0);
+                    let hj = model
+                        .joints
+                        .as_ref()
+                        .map(|j| j.joints()[0].h)
+                        .unwrap_or(1.0);
                     let mut prev = (0.0, 0.0, 0.0, 0.0);
                     let mut expect = 0.0;
                     for r in h {
@@ -1305,8 +1322,8 @@ fn joint_check(
             // run until a joint within D/10 of the centre breaks: the splitting crack
             let near_centre = |model: &Model, j: usize| {
                 model.joints.as_ref().is_some_and(|s| {
-                    let (_, _, c, _) =
-                        hfdem::joint::kinematics(&s.joints[j], &model.state.reference);
+                    let hfdem::joint::JointFrame { centroid: c, .. } =
+                        hfdem::joint::kinematics(&s.joints()[j], &model.state.reference);
                     (c[0] * c[0] + c[1] * c[1]).sqrt() < 0.1 * diameter
                 })
             };
@@ -1323,7 +1340,10 @@ fn joint_check(
                     load.push([model.time(), sc]);
                 }
                 let events: Vec<usize> = model.joints.as_ref().map_or(Vec::new(), |s| {
-                    s.events[seen..].iter().map(|e| e.joint as usize).collect()
+                    s.events()[seen..]
+                        .iter()
+                        .map(|e| e.joint as usize)
+                        .collect()
                 });
                 seen += events.len();
                 if events.iter().any(|&j| near_centre(model, j)) {
@@ -1394,7 +1414,10 @@ fn joint_check(
                 |x| hfdem::analytic::seepage_column(x, t, *length, c, p0),
             ));
             metrics.insert("pressure_l2_rel".into(), err);
-            metrics.insert("mass_balance_rel".into(), s.solver.balance.relative_error());
+            metrics.insert(
+                "mass_balance_rel".into(),
+                s.solver.balance().relative_error(),
+            );
         }
         Check::Thiem {
             well,
@@ -1639,9 +1662,9 @@ fn joint_check(
             let c = top_of(model, held)?;
             let set = model.joints.as_ref().context("joints")?;
             let area: f64 = set
-                .joints
+                .joints()
                 .iter()
-                .map(|j| hfdem::joint::kinematics(j, &model.state.reference).1)
+                .map(|j| hfdem::joint::kinematics(j, &model.state.reference).area)
                 .sum();
             let mut tau: Vec<(f64, f64)> = Vec::with_capacity(steps as usize);
             for _ in 0..steps {
@@ -1699,7 +1722,7 @@ fn fragments(model: &Model) -> usize {
     };
     if let (Some(fdem), Some(set)) = (&model.fdem, &model.joints) {
         for (j, jf) in fdem.joints.iter().enumerate() {
-            if !set.broken[j] {
+            if !set.broken()[j] {
                 union(&mut parent, jf.tet_a as usize, jf.tet_b as usize);
             }
         }
@@ -2020,7 +2043,12 @@ fn breakdown(
                 fell = true;
             }
         }
-        if initiation.is_none() && model.joints.as_ref().is_some_and(|j| !j.events.is_empty()) {
+        if initiation.is_none()
+            && model
+                .joints
+                .as_ref()
+                .is_some_and(|j| !j.events().is_empty())
+        {
             initiation = Some(p);
         }
         if s % every == 0 {
@@ -2031,9 +2059,11 @@ fn breakdown(
     // the orientation tensor of the broken joints in the plane of the borehole's cross-section
     let joints = model.joints.as_ref().context("joints")?;
     let (mut nxx, mut nyy, mut nxy, mut area) = (0.0, 0.0, 0.0, 0.0);
-    for (j, jt) in joints.joints.iter().enumerate() {
-        if joints.broken[j] && !joints.pre_existing[j] {
-            let (n, a, _, _) = hfdem::joint::kinematics(jt, &model.state.position);
+    for (j, jt) in joints.joints().iter().enumerate() {
+        if joints.broken()[j] && !joints.is_pre_existing(j) {
+            let hfdem::joint::JointFrame {
+                normal: n, area: a, ..
+            } = hfdem::joint::kinematics(jt, &model.state.position);
             nxx += a * n[0] * n[0];
             nyy += a * n[1] * n[1];
             nxy += a * n[0] * n[1];
@@ -2054,7 +2084,7 @@ fn breakdown(
         metrics.insert("initiation_rel".into(), (p / closed_form - 1.0).abs());
         // where the first joint broke: its depth behind the wall (m) and its azimuth from the
         // σ_H axis (y), folded into [0°, 90°]
-        if let Some(first) = joints.events.first() {
+        if let Some(first) = joints.events().first() {
             let c = first.centroid;
             metrics.insert("initiation_depth".into(), radius(c) - a);
             let azimuth = (c[0] - x0).abs().atan2((c[1] - y0).abs());
@@ -2174,9 +2204,11 @@ fn hydraulic_fracture(
         let joints = model.joints.as_ref().context("joints")?;
         let fdem = model.fdem.as_ref().context("split")?;
         let (mut broken, mut front, mut w, mut nw) = (0.0, 0.0, 0.0, 0usize);
-        for (j, jt) in joints.joints.iter().enumerate() {
-            let (_, area, _, pts) = hfdem::joint::kinematics(jt, &model.state.position);
-            for (i, st) in joints.states[j].iter().enumerate() {
+        for (j, jt) in joints.joints().iter().enumerate() {
+            let hfdem::joint::JointFrame {
+                area, points: pts, ..
+            } = hfdem::joint::kinematics(jt, &model.state.position);
+            for (i, st) in joints.states()[j].iter().enumerate() {
                 if st.damage >= 1.0 {
                     broken += area / 3.0;
                 }

@@ -29,7 +29,7 @@ pub struct Curve {
     pub exact: Vec<[f64; 2]>,
 }
 
-/// One case and resolution (DESIGN §4.1), with the curves it recorded.
+/// One case and resolution (docs/design.md §4.1), with the curves it recorded.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Record {
     pub case: String,

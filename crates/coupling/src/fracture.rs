@@ -1,12 +1,12 @@
 //! The fracture-flow module of a model: the network over the joints, injection, leak-off to the
-//! matrix and the fluid pressure on the crack faces (DESIGN §3.5, §3.6 steps 4–5).
+//! matrix and the fluid pressure on the crack faces.
 
 use hfdem_fracflow::{FaceGeometry, FlowParams, FractureFlow};
 use hfdem_joint::{Joint, JointSet, kinematics};
 use hfdem_mech::Amplitude;
 use hfdem_mesh::fdem::FdemMesh;
 
-use crate::{CouplingError, SeepageModule};
+use crate::{CouplingError, Note, SeepageModule};
 
 /// How fluid leaves the fracture into the matrix.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -153,8 +153,8 @@ struct BoundScratch {
 /// the faces' separation beyond their in-situ contact ([`JointSet::separation`]), so that a
 /// fracture whose compression eases stays closed until its faces part.
 pub(crate) fn face_geometry(joints: &JointSet, j: usize, x: &[[f64; 3]]) -> FaceGeometry {
-    let jt = &joints.joints[j];
-    let a0 = joints.aperture0[j];
+    let jt = &joints.joints()[j];
+    let a0 = joints.aperture0(j);
     FaceGeometry {
         corners: std::array::from_fn(|i| {
             let (a, b) = (x[jt.a[i] as usize], x[jt.b[i] as usize]);
@@ -165,7 +165,7 @@ pub(crate) fn face_geometry(joints: &JointSet, j: usize, x: &[[f64; 3]]) -> Face
 }
 
 fn vertices_of(fdem: &FdemMesh, joints: &JointSet, j: usize) -> [u32; 3] {
-    joints.joints[j].a.map(|n| fdem.node_vertex[n as usize])
+    joints.joints()[j].a.map(|n| fdem.node_vertex[n as usize])
 }
 
 /// Adds to `force` the consistent nodal forces F_a = A(2p_a + p_b + p_c)/12 of a linear pressure
@@ -175,7 +175,8 @@ pub(crate) fn push_faces_apart(jt: &Joint, x: &[[f64; 3]], p: [f64; 3], force: &
     if p.iter().all(|&q| q == 0.0) {
         return;
     }
-    let (n, area, _, _) = kinematics(jt, x);
+    let frame = kinematics(jt, x);
+    let (n, area) = (frame.normal, frame.area);
     for i in 0..3 {
         let f = area / 12.0 * (2.0 * p[i] + p[(i + 1) % 3] + p[(i + 2) % 3]);
         for k in 0..3 {
@@ -197,17 +198,14 @@ impl FractureModule {
         has_matrix: bool,
         wall_nodes: Vec<Vec<[u32; 3]>>,
     ) -> Result<FractureModule, CouplingError> {
-        let mut flow =
-            FractureFlow::new(config.params).map_err(|e| CouplingError::Boundary(e.to_string()))?;
+        let mut flow = FractureFlow::new(config.params)?;
         if config.leak_off == LeakOff::Continuity && !has_matrix {
-            return Err(CouplingError::Boundary(
-                "fracture leak-off by pressure continuity needs matrix seepage: add a `seepage` section or set `leak_off: None`".into(),
-            ));
+            return Err(CouplingError::ContinuityWithoutMatrix);
         }
         let damaged = config.network == NetworkRule::Damaged;
         let network: Vec<usize> = (0..joints.len())
             .filter(|&j| {
-                (joints.broken[j] || (damaged && joints.softened[j])) && !joints.is_sealed(j)
+                (joints.is_broken(j) || (damaged && joints.is_softened(j))) && !joints.is_sealed(j)
             })
             .collect();
         // sealed joints wait until their faces part
@@ -243,10 +241,11 @@ impl FractureModule {
                     };
                     let v = if net_vertices.is_empty() {
                         if inj.cavity <= 0.0 {
-                            return Err(CouplingError::Boundary(format!(
-                                "injection {:?}: the model has no pre-existing fracture to inject into; add one at {at:?} or give the injection a cavity volume{}",
-                                inj.name, sealed_hint
-                            )));
+                            return Err(CouplingError::NoFractureToInject {
+                                name: inj.name.clone(),
+                                at: *at,
+                                hint: sealed_hint,
+                            });
                         }
                         nearest(&mut (0..vertices.len() as u32))
                     } else {
@@ -256,17 +255,17 @@ impl FractureModule {
                 }
             };
             if verts.is_empty() {
-                return Err(CouplingError::Boundary(format!(
-                    "injection {:?} has no vertex",
-                    inj.name
-                )));
+                return Err(CouplingError::InjectionWithoutVertex {
+                    name: inj.name.clone(),
+                });
             }
             let touches = verts.iter().any(|v| net_vertices.binary_search(v).is_ok());
             if !touches && inj.cavity <= 0.0 {
-                return Err(CouplingError::Boundary(format!(
-                    "injection {:?} at mesh vertex {} touches no pre-existing fracture: add one there or give the injection a cavity volume{}",
-                    inj.name, verts[0], sealed_hint
-                )));
+                return Err(CouplingError::InjectionOffNetwork {
+                    name: inj.name.clone(),
+                    vertex: verts[0],
+                    hint: sealed_hint,
+                });
             }
             pending.push(verts);
         }
@@ -299,9 +298,9 @@ impl FractureModule {
             .into_iter()
             .map(|site| match site {
                 Ok(d) => Ok(d),
-                Err(v) => flow.dof(v).ok_or(CouplingError::Boundary(format!(
-                    "injection vertex {v} is not in the fracture network"
-                ))),
+                Err(v) => flow
+                    .dof(v)
+                    .ok_or(CouplingError::InjectionVertexNotInNetwork(v)),
             })
             .collect::<Result<Vec<u32>, CouplingError>>()?;
         if let Some(p) = config.initial_pressure {
@@ -326,8 +325,8 @@ impl FractureModule {
             settle_scratch: Vec::new(),
             leak_rate: 0.0,
             grown: 0,
-            events_seen: joints.events.len(),
-            onsets_seen: joints.onsets.len(),
+            events_seen: joints.events().len(),
+            onsets_seen: joints.onsets().len(),
             sealed,
             spare_omega2: f64::INFINITY,
             capped: 0,
@@ -339,9 +338,7 @@ impl FractureModule {
             want_scratch: Vec::new(),
         };
         m.apply_controls(0.0, 0.0);
-        m.flow.balance.initial = m.flow.fluid().iter().sum();
-        m.flow.balance.stored = m.flow.balance.initial;
-        m.flow.balance.held = 0.0;
+        m.flow.restart_balance();
         Ok(m)
     }
 
@@ -368,7 +365,7 @@ impl FractureModule {
     /// ρ_n = Σ_d (K_d/V_d) g_d(n)/√m_n · s_d with s_d = Σ_n' g_d(n')/√m_n'. With the geometric row
     /// G_n = Σ_d g_d(n) s_d/√m_n, a ratio K_d/V_d ≤ c_d = room / max_{n at d} G_n keeps every row
     /// within the room the step leaves. So each vertex takes K_d = min(K_f, c_d V_d) (a
-    /// fluid-compressibility scaling, DESIGN §3.6: the volume balance stays exact, the pressure
+    /// fluid-compressibility scaling: the volume balance stays exact, the pressure
     /// responds more softly to the volume change where the crack is thin). The modulus is a
     /// function of the vertex's own volume (c_d changes only with the geometry and the network),
     /// so the pressure is a function of the state, p_d = K_d(V_d)(v_d/V_d − 1): a sealed crack
@@ -393,8 +390,8 @@ impl FractureModule {
         sc.faces.clear();
         sc.faces
             .extend(self.flow.face_pressures().map(|(j, verts, _)| {
-                let jt = &joints.joints[j as usize];
-                let (_, area, _, _) = kinematics(jt, x);
+                let jt = &joints.joints()[j as usize];
+                let area = kinematics(jt, x).area;
                 let dof = verts.map(|v| self.flow.dof(v).unwrap_or(0));
                 (
                     area,
@@ -482,14 +479,14 @@ impl FractureModule {
     /// Injection rates and held pressures at time `t` for a step `dt` (the rate at mid-step).
     fn apply_controls(&mut self, t: f64, dt: f64) {
         self.flow.release_all();
-        self.flow.source.iter_mut().for_each(|q| *q = 0.0);
+        self.flow.clear_sources();
         for (_, verts, value, amp) in &self.config.pressure {
             self.flow.hold(verts, value * amp.at(t));
         }
         for (inj, &d) in self.config.injections.iter().zip(&self.injection_dof) {
             match &inj.control {
                 Control::Rate { value, amplitude } => {
-                    self.flow.source[d as usize] += value * amplitude.at(t - 0.5 * dt);
+                    self.flow.add_source(d, value * amplitude.at(t - 0.5 * dt));
                 }
                 Control::Pressure { value, amplitude } => {
                     self.flow.hold_dof(d, value * amplitude.at(t));
@@ -502,11 +499,15 @@ impl FractureModule {
     /// ones whose faces have parted, join the network (dry; their volume is added now).
     pub(crate) fn grow(&mut self, fdem: &FdemMesh, joints: &JointSet, x: &[[f64; 3]]) {
         // the break events and the onsets are in time order: only those since the last call are new
-        let broken = joints.events[self.events_seen.min(joints.events.len())..]
+        let events = joints.events();
+        let broken = events[self.events_seen.min(events.len())..]
             .iter()
             .map(|ev| ev.joint);
         let onsets = match self.config.network {
-            NetworkRule::Damaged => &joints.onsets[self.onsets_seen.min(joints.onsets.len())..],
+            NetworkRule::Damaged => {
+                let onsets = joints.onsets();
+                &onsets[self.onsets_seen.min(onsets.len())..]
+            }
             NetworkRule::Broken => &[],
         };
         // sealed joints whose faces have parted, taken out of the waiting list
@@ -531,8 +532,8 @@ impl FractureModule {
                 self.grown += 1;
             }
         }
-        self.events_seen = joints.events.len();
-        self.onsets_seen = joints.onsets.len();
+        self.events_seen = joints.events().len();
+        self.onsets_seen = joints.onsets().len();
     }
 
     /// One fluid step over `dt` ending at time `t`: geometry from `x` (unless rigid), controls,
@@ -582,12 +583,12 @@ impl FractureModule {
                     cf.max(cm)
                 };
                 let x = g * dt / c;
-                self.flow.exchange[d] = if c > 0.0 && x > 1e-12 {
+                let conductance = if c > 0.0 && x > 1e-12 {
                     c * (-(-x).exp_m1()) / dt
                 } else {
                     g
                 };
-                self.flow.matrix_pressure[d] = m.solver.pressure[v];
+                self.flow.set_exchange(d, conductance, m.solver.pressure[v]);
             }
             self.area_scratch = area;
         }
@@ -635,7 +636,7 @@ impl FractureModule {
                 }
                 for &(v, p) in &want {
                     // what enters the vertex from now on, its own storage change included
-                    m.solver.held_volume[v as usize] = 0.0;
+                    m.solver.clear_held_volume(v as usize);
                     m.solver.set_pressure_boundary(&[v], p);
                 }
                 self.held_matrix.clear();
@@ -688,10 +689,7 @@ impl FractureModule {
                 vol / (cf + cm)
             };
             for &(_, v) in &groups[start..end] {
-                let kept = m.solver.storage[v as usize] * dp;
-                m.solver.pressure[v as usize] -= dp;
-                m.solver.balance.stored -= kept;
-                m.solver.balance.boundary -= kept;
+                m.solver.lower_held(v as usize, dp);
             }
             let given = vol - cm * dp;
             self.flow.withdraw(d, given);
@@ -707,23 +705,22 @@ impl FractureModule {
     /// half its volume) while most of the injected fluid has left into the matrix — the leak-off
     /// outpaces the injection, so the fracture carries almost no pressure and cannot grow. (Only
     /// full vertices leak here, so such a fracture fills at the well and nowhere else.)
-    pub fn note(&self) -> Option<String> {
+    pub fn note(&self) -> Option<Note> {
         let rate = self
             .config
             .injections
             .iter()
             .any(|i| matches!(i.control, Control::Rate { .. }));
-        let b = &self.flow.balance;
+        let b = self.flow.balance();
         let volume = self.flow.fracture_volume();
         let filled = if volume > 0.0 { b.stored / volume } else { 0.0 };
-        (rate && b.injected > 0.0 && b.leaked > 0.5 * b.injected && filled < 0.5).then(|| {
-            format!(
-                "the fracture never filled: its fluid fills {:.1} % of its volume while {:.0} % of the {:.3e} m³ injected leaked off into the matrix; the leak-off outpaces the injection, so the fracture carries almost no pressure (raise the rate, or lower the matrix permeability or the leak-off coefficient)",
-                100.0 * filled,
-                100.0 * b.leaked / b.injected,
-                b.injected
-            )
-        })
+        (rate && b.injected > 0.0 && b.leaked > 0.5 * b.injected && filled < 0.5).then_some(
+            Note::FractureNeverFilled {
+                filled,
+                leaked: b.leaked,
+                injected: b.injected,
+            },
+        )
     }
 
     /// Adds the fluid pressure on both faces of every network joint to `force` (consistent nodal
@@ -737,7 +734,7 @@ impl FractureModule {
         force: &mut [[f64; 3]],
     ) {
         for (j, _, p) in self.flow.face_pressures() {
-            push_faces_apart(&joints.joints[j as usize], x, p, force);
+            push_faces_apart(&joints.joints()[j as usize], x, p, force);
         }
         for (d, faces) in &self.walls {
             let p = self.flow.pressure[*d as usize];
@@ -746,17 +743,10 @@ impl FractureModule {
             }
             for f in faces {
                 let [a, b, c] = f.map(|n| x[n as usize]);
-                let (u, v) = (
-                    [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-                    [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-                );
-                // a third of p times the area vector ½ u × v (outward) to each corner, inwards
+                // a third of p times the area vector ½ (b − a) × (c − a) (outward) to each
+                // corner, inwards
                 let s = -p / 6.0;
-                let fv = [
-                    s * (u[1] * v[2] - u[2] * v[1]),
-                    s * (u[2] * v[0] - u[0] * v[2]),
-                    s * (u[0] * v[1] - u[1] * v[0]),
-                ];
+                let fv = hfdem_geom::area_vector(a, b, c).map(|x| s * x);
                 for &n in f {
                     for k in 0..3 {
                         force[n as usize][k] += fv[k];
@@ -780,6 +770,7 @@ impl FractureModule {
 
     /// Volume injected so far, by rate and through held pressures (m³).
     pub fn injected_volume(&self) -> f64 {
-        self.flow.balance.injected + self.flow.balance.held
+        let b = self.flow.balance();
+        b.injected + b.held
     }
 }

@@ -6,7 +6,7 @@ use hfdem_coupling::{
     Control, FlowParams, FractureFlowConfig, Injection, JointsConfig, LeakOff, MechanicsConfig,
     ModelConfig, NetworkRule, PreExisting, SeepageConfig, Site,
 };
-use hfdem_joint::JointLaw;
+use hfdem_joint::{JointLaw, JointLawSpec as LawParams};
 use hfdem_mech::{
     Amplitude, Constraint, Damping, FaceLoad, FaceLoadKind, Material, Platen, StrainMeasure,
 };
@@ -212,15 +212,16 @@ fn amplitude(a: &AmplitudeSpec) -> Amplitude {
 
 /// The joint law of a scene's `JointLaw(…)` (angles in degrees there, radians here).
 fn joint_law(l: &JointLawSpec) -> Result<JointLaw, hfdem_joint::JointError> {
-    JointLaw::new(
-        l.penalty.0,
-        l.tensile_strength.0,
-        l.cohesion.0,
-        l.friction.0.to_radians(),
-        l.g_i.0,
-        l.g_ii.0,
-        l.residual_friction.0.to_radians(),
-    )
+    LawParams {
+        penalty: l.penalty.0,
+        tensile_strength: l.tensile_strength.0,
+        cohesion: l.cohesion.0,
+        friction: l.friction.0.to_radians(),
+        g_i: l.g_i.0,
+        g_ii: l.g_ii.0,
+        residual_friction: l.residual_friction.0.to_radians(),
+    }
+    .build()
 }
 
 /// The joint module's configuration: region names resolved, angles in radians.

@@ -212,7 +212,7 @@ pub struct RegionLawSpec {
     pub law: JointLawSpec,
 }
 
-/// The joint law (DESIGN §3.2).
+/// The joint law (docs/design.md §3.2).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, rename = "JointLaw")]
 pub struct JointLawSpec {
@@ -454,7 +454,7 @@ impl Boundary {
     }
 }
 
-/// Matrix seepage (DESIGN §3.4).
+/// Matrix seepage (docs/design.md §3.4).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, rename = "Seepage")]
 pub struct SeepageSpec {
@@ -621,7 +621,7 @@ fn zero_volume() -> NonNegative {
     NonNegative(0.0)
 }
 
-/// Flow in the fracture network (DESIGN §3.5).
+/// Flow in the fracture network (docs/design.md §3.5).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, rename = "FractureFlow")]
 pub struct FractureFlowSpec {
@@ -739,7 +739,7 @@ fn full() -> ContactModeSpec {
     ContactModeSpec::Full
 }
 
-/// General contact (DESIGN §3.3).
+/// General contact (docs/design.md §3.3).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, rename = "Contact")]
 pub struct ContactSpec {

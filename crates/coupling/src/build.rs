@@ -1,0 +1,491 @@
+//! Building a model ([`Model::new`]): the modules a configuration asks for, over one mesh, in the
+//! order they depend on each other — the solid's nodes (split where there are joints), the
+//! joints with their pre-existing fractures and in-situ tractions, the boundaries carried to the
+//! nodes, contact, the stable step over every force contribution, the fluids, and the model's
+//! step and warnings.
+
+use hfdem_contact::ContactSet;
+use hfdem_joint::{Joint, JointSet, kinematics};
+use hfdem_mech::{Constraint, ElasticTets, FaceLoad, Integrator, Material, NodalState, Platen};
+use hfdem_mesh::fdem::{FdemMesh, split};
+use hfdem_mesh::{TetMesh, Topology};
+
+use crate::boundary::{
+    add_region_constraints, carry_boundaries, carry_platens, contact_surface, free_surface,
+    injection_walls, set_initial_velocity,
+};
+use crate::contribution::{BoundInput, ForceContribution, stable_omega_squared};
+use crate::diagnostics::snap_back_warnings;
+use crate::{
+    ContactMode, CouplingError, FractureModule, JointsConfig, MechanicsConfig, Model, ModelConfig,
+    PreExisting, SeepageModule, StepProfile, Warning,
+};
+
+/// The solid's nodes and what acts on them, on mesh vertices or, with joints, on split nodes.
+struct Solid {
+    nodes: Vec<[f64; 3]>,
+    tet_nodes: Vec<[u32; 4]>,
+    fdem: Option<FdemMesh>,
+    joints: Option<JointSet>,
+    constraints: Vec<Constraint>,
+    face_loads: Vec<FaceLoad>,
+    platens: Vec<Platen>,
+    /// Per injection: the wall faces its pressure loads.
+    wall_nodes: Vec<Vec<[u32; 3]>>,
+    /// Joints whose in-situ traction is at or beyond their strength.
+    overstressed: usize,
+}
+
+impl Model {
+    /// Builds the modules the configuration needs and computes the stable step.
+    ///
+    /// With joints, the mesh is split (own nodes per tetrahedron in fracturable regions) and
+    /// boundary conditions given on mesh vertices and boundary faces are carried over to the split
+    /// nodes.
+    pub fn new(mesh: TetMesh, cfg: ModelConfig) -> Result<Model, CouplingError> {
+        let mut m = cfg.mechanics;
+        check_time_controls(&m)?;
+        let scaled = scaled_materials(&m);
+        let mut modules = vec!["mechanics"];
+        let solid = match &cfg.joints {
+            None => Solid {
+                nodes: mesh.vertices.clone(),
+                tet_nodes: mesh.tets.clone(),
+                fdem: None,
+                joints: None,
+                constraints: std::mem::take(&mut m.constraints),
+                face_loads: std::mem::take(&mut m.face_loads),
+                platens: std::mem::take(&mut m.platens),
+                wall_nodes: Vec::new(),
+                overstressed: 0,
+            },
+            Some(jc) => {
+                modules.push("joints");
+                jointed_solid(&mesh, jc, &mut m, cfg.fracture.as_ref())?
+            }
+        };
+        let Solid {
+            nodes,
+            tet_nodes,
+            fdem,
+            joints,
+            mut constraints,
+            face_loads,
+            platens,
+            wall_nodes,
+            overstressed,
+        } = solid;
+        add_region_constraints(&mesh, &tet_nodes, m.region_constraints, &mut constraints);
+        let tets = ElasticTets::new(&nodes, &tet_nodes, &scaled, m.strain, m.prestress)?;
+        let mut state = NodalState::new(nodes, &tets);
+        set_initial_velocity(&mesh, &tet_nodes, &m.initial_velocity, &mut state);
+        let (contact, boundary_faces) = match cfg.contact {
+            ContactMode::Full(params) => {
+                modules.push("contact");
+                let faces = free_surface(&mesh, &tet_nodes);
+                let node_vertex = fdem.as_ref().map_or_else(
+                    || (0..state.len() as u32).collect(),
+                    |f| f.node_vertex.clone(),
+                );
+                let mut set = ContactSet::new(params, tet_nodes.clone(), node_vertex)?;
+                // the bound counts the candidates of a first search on the surface as built
+                let surface = contact_surface(&faces, joints.as_ref(), fdem.as_ref());
+                set.rebuild(&state.position, &surface);
+                (Some(set), faces)
+            }
+            _ => (None, Vec::new()),
+        };
+        let omega_fundamental = fundamental_frequency(&mesh, &scaled);
+        let damping = m.damping.nodal_rates(&tets, &state.mass, omega_fundamental);
+        let alpha_max = damping.iter().cloned().fold(0.0, f64::max);
+        let undrained = match &cfg.seepage {
+            Some(sc) => SeepageModule::undrained_moduli(sc)?,
+            None => None,
+        };
+        let w2_solid = {
+            let mut parts: Vec<&dyn ForceContribution> = vec![&tets];
+            parts.extend(joints.iter().map(|j| j as &dyn ForceContribution));
+            parts.extend(contact.iter().map(|c| c as &dyn ForceContribution));
+            let input = BoundInput {
+                reference: &state.reference,
+                mass: &state.mass,
+                undrained: undrained.as_deref(),
+            };
+            stable_omega_squared(&parts, &input)
+        };
+        let stable_dt = hfdem_mech::stable_time_step(w2_solid.sqrt(), alpha_max);
+        let mut integrator = Integrator::new(
+            state.len(),
+            m.dt_factor * stable_dt,
+            damping,
+            constraints,
+            face_loads,
+            // weight is the true mass's: m_scaled · g/s
+            m.gravity.map(|g| g.map(|c| c / m.mass_scaling)),
+        )
+        .with_platens(platens);
+        let mut warnings: Vec<Warning> = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
+        if overstressed > 0 {
+            warnings.push(Warning::Overstressed {
+                joints: overstressed,
+            });
+        }
+        let mut seepage = match cfg.seepage {
+            None => None,
+            Some(sc) => {
+                let s = SeepageModule::new(&mesh, sc)?;
+                modules.push("seepage");
+                Some(s)
+            }
+        };
+        let mut fracture = match cfg.fracture {
+            None => None,
+            Some(fc) => {
+                let (Some(fd), Some(js)) = (fdem.as_ref(), joints.as_ref()) else {
+                    return Err(CouplingError::FractureFlowWithoutJoints);
+                };
+                if let Some(s) = &seepage
+                    && s.config.rigid != fc.rigid
+                {
+                    return Err(CouplingError::SolidModesDisagree {
+                        seepage_rigid: s.config.rigid,
+                    });
+                }
+                if fc.rigid && fc.implicit && fc.dt.is_none() {
+                    return Err(CouplingError::MissingStep {
+                        module: "fracture flow",
+                        field: "fracture_flow.dt",
+                    });
+                }
+                let module = FractureModule::new(
+                    fc,
+                    fd,
+                    js,
+                    &state.position,
+                    &mesh.vertices,
+                    seepage.is_some(),
+                    wall_nodes,
+                )?;
+                modules.push("fracture-flow");
+                Some(module)
+            }
+        };
+        if rigid_model_step(
+            &mut integrator,
+            fracture.as_ref(),
+            seepage.as_ref(),
+            m.dt_factor,
+            &mut warnings,
+        )? {
+            // the solid is not stepped: the model's step is the fluid step
+            modules.retain(|m| *m != "mechanics");
+        }
+        subcycling_warnings(
+            &integrator,
+            fracture.as_ref(),
+            seepage.as_ref(),
+            &mut warnings,
+        );
+        if let (Some(f), Some(js)) = (fracture.as_mut(), joints.as_ref())
+            && !f.config.rigid
+        {
+            // the room the step leaves: the central-difference limit ω² = (4 − 2α Δt)/Δt² at the
+            // step taken, less the solid's bound
+            let dt = integrator.dt;
+            let allowed = (4.0 - 2.0 * alpha_max * dt) / (dt * dt);
+            let n = f.set_spare(
+                (allowed - w2_solid).max(0.0),
+                js,
+                &state.position,
+                &state.mass,
+            );
+            if n > 0 {
+                warnings.push(Warning::FluidStiffnessScaled {
+                    vertices: n,
+                    min_ratio: f.min_bulk_ratio,
+                });
+            }
+        }
+        if let Some(s) = seepage.as_mut() {
+            s.prefactor(integrator.dt)?;
+        }
+        Ok(Model {
+            mesh,
+            fdem,
+            joints,
+            seepage,
+            fracture,
+            contact,
+            boundary_faces,
+            tets,
+            state,
+            integrator,
+            stable_dt,
+            omega_fundamental,
+            modules: modules.into_iter().map(String::from).collect(),
+            profile: StepProfile::default(),
+            mass_scaling: m.mass_scaling,
+            warnings,
+        })
+    }
+}
+
+/// The step factor in (0, 1] and the density scaling a finite factor ≥ 1.
+fn check_time_controls(m: &MechanicsConfig) -> Result<(), CouplingError> {
+    if !(m.dt_factor > 0.0 && m.dt_factor <= 1.0) {
+        return Err(CouplingError::StepFactor(m.dt_factor));
+    }
+    if !(m.mass_scaling >= 1.0 && m.mass_scaling.is_finite()) {
+        return Err(CouplingError::MassScaling(m.mass_scaling));
+    }
+    Ok(())
+}
+
+/// The materials with the density scaling applied.
+fn scaled_materials(m: &MechanicsConfig) -> Vec<Material> {
+    m.materials
+        .iter()
+        .map(|mt| Material {
+            density: mt.density * m.mass_scaling,
+            ..*mt
+        })
+        .collect()
+}
+
+/// Fundamental-mode estimate for fraction-of-critical damping: ω₁ ≈ π c_s / L with L the largest
+/// extent of the body (a half wavelength of the slowest shear wave across it).
+fn fundamental_frequency(mesh: &TetMesh, materials: &[Material]) -> f64 {
+    let (lo, hi) = mesh.bounding_box();
+    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let cs = materials
+        .iter()
+        .map(|x| x.s_wave_speed())
+        .fold(f64::INFINITY, f64::min);
+    std::f64::consts::PI * cs / extent
+}
+
+/// The solid of a model with joints: the FDEM split, the joint set with its laws, pre-existing
+/// fractures and in-situ tractions, and every boundary carried to the split nodes (taken out of
+/// `m`).
+fn jointed_solid(
+    mesh: &TetMesh,
+    jc: &JointsConfig,
+    m: &mut MechanicsConfig,
+    fracture: Option<&crate::FractureFlowConfig>,
+) -> Result<Solid, CouplingError> {
+    let topo = Topology::build(mesh);
+    let fdem = split(mesh, &topo, &jc.fracturable, jc.interfaces);
+    let mut set = joint_set(mesh, &fdem, jc)?;
+    mark_pre_existing(mesh, &fdem, jc, &mut set)?;
+    let overstressed = match &m.prestress {
+        Some(pre) => apply_in_situ(&fdem, pre, &mut set),
+        None => 0,
+    };
+    let (constraints, face_loads) = carry_boundaries(
+        mesh,
+        &topo,
+        &fdem,
+        std::mem::take(&mut m.constraints),
+        std::mem::take(&mut m.face_loads),
+    )?;
+    let mut platens = std::mem::take(&mut m.platens);
+    carry_platens(mesh, &topo, &fdem, &mut platens)?;
+    let wall_nodes = match fracture {
+        Some(fc) => injection_walls(mesh, &topo, &fdem, fc)?,
+        None => Vec::new(),
+    };
+    Ok(Solid {
+        nodes: fdem.nodes.clone(),
+        tet_nodes: fdem.tets.clone(),
+        fdem: Some(fdem),
+        joints: Some(set),
+        constraints,
+        face_loads,
+        platens,
+        wall_nodes,
+        overstressed,
+    })
+}
+
+/// The joints of the split (size h = the shortest edge of each face) with their laws: each
+/// joint's law is the first `region_laws` entry covering both of its tetrahedra's regions, else
+/// the scene's `law`.
+fn joint_set(
+    mesh: &TetMesh,
+    fdem: &FdemMesh,
+    jc: &JointsConfig,
+) -> Result<JointSet, CouplingError> {
+    let list: Vec<Joint> = fdem
+        .joints
+        .iter()
+        .map(|j| {
+            let p = j.a.map(|i| fdem.nodes[i as usize]);
+            let e = |u: usize, v: usize| {
+                ((0..3).map(|k| (p[u][k] - p[v][k]).powi(2)).sum::<f64>()).sqrt()
+            };
+            Joint {
+                a: j.a,
+                b: j.b,
+                h: e(0, 1).min(e(1, 2)).min(e(2, 0)),
+            }
+        })
+        .collect();
+    let region = |t: u32| mesh.tet_region[t as usize] as usize;
+    let law_of: Vec<u16> = fdem
+        .joints
+        .iter()
+        .map(|jf| {
+            let (ra, rb) = (region(jf.tet_a), region(jf.tet_b));
+            jc.region_laws
+                .iter()
+                .position(|(covers, _)| covers[ra] && covers[rb])
+                .map_or(0, |k| k as u16 + 1)
+        })
+        .collect();
+    let laws = std::iter::once(jc.law)
+        .chain(jc.region_laws.iter().map(|(_, l)| *l))
+        .collect();
+    Ok(JointSet::new(list, laws, law_of)?)
+}
+
+/// Marks the joints of each pre-existing fracture broken (and sealed ones sealed); refuses one
+/// that lies on no joint.
+fn mark_pre_existing(
+    mesh: &TetMesh,
+    fdem: &FdemMesh,
+    jc: &JointsConfig,
+    set: &mut JointSet,
+) -> Result<(), CouplingError> {
+    for (k, pre) in jc.pre_existing.iter().enumerate() {
+        let (ids, aperture, sealed) = match pre {
+            PreExisting::Disc {
+                center,
+                normal,
+                radius,
+                tolerance,
+                aperture,
+                sealed,
+            } => (
+                fdem.joints_on_disc(*center, *normal, *radius, *tolerance),
+                *aperture,
+                *sealed,
+            ),
+            PreExisting::Polygon {
+                corners,
+                tolerance,
+                aperture,
+                sealed,
+            } => (
+                fdem.joints_on_polygon(corners, *tolerance),
+                *aperture,
+                *sealed,
+            ),
+            PreExisting::Surface {
+                surface,
+                aperture,
+                sealed,
+            } => (fdem.joints_on_surface(mesh, *surface), *aperture, *sealed),
+        };
+        if ids.is_empty() {
+            // asked for and silently absent would be worse than refused
+            return Err(CouplingError::PreExistingOnNoJoint {
+                index: k + 1,
+                what: pre.describe(),
+            });
+        }
+        for j in ids {
+            set.set_pre_existing(j, aperture);
+            if sealed {
+                set.seal(j);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// In-situ stress: every joint starts carrying σ₀·n, so the body starts in equilibrium. Returns
+/// the number of joints whose traction is at or beyond their strength.
+fn apply_in_situ(fdem: &FdemMesh, prestress: &[[f64; 6]], set: &mut JointSet) -> usize {
+    let mut overstressed = 0;
+    for (j, jf) in fdem.joints.iter().enumerate() {
+        let s = prestress[jf.tet_a as usize];
+        let n = kinematics(&set.joints()[j], &fdem.nodes).normal;
+        let t = [
+            s[0] * n[0] + s[5] * n[1] + s[4] * n[2],
+            s[5] * n[0] + s[1] * n[1] + s[3] * n[2],
+            s[4] * n[0] + s[3] * n[1] + s[2] * n[2],
+        ];
+        if !set.set_initial_traction(j, n, t) {
+            overstressed += 1;
+        }
+    }
+    overstressed
+}
+
+/// For a rigid solid, the model's step is the fluid's: the fracture flow's (its `dt`, or its
+/// explicit stable step times the factor), else the seepage's. Returns whether the solid is
+/// rigid.
+fn rigid_model_step(
+    integrator: &mut Integrator,
+    fracture: Option<&FractureModule>,
+    seepage: Option<&SeepageModule>,
+    dt_factor: f64,
+    warnings: &mut Vec<Warning>,
+) -> Result<bool, CouplingError> {
+    if let Some(f) = fracture.filter(|f| f.config.rigid) {
+        let stable = f.flow.stable_step();
+        integrator.dt = match (f.config.implicit, f.config.dt) {
+            (true, dt) => dt.unwrap_or(stable),
+            (false, Some(dt)) => dt,
+            (false, None) => dt_factor * stable,
+        };
+        if !integrator.dt.is_finite() {
+            return Err(CouplingError::NoFlowStep);
+        }
+        return Ok(true);
+    }
+    let Some(s) = seepage.filter(|s| s.config.rigid) else {
+        return Ok(false);
+    };
+    integrator.dt = match (s.config.implicit, s.config.dt) {
+        (true, dt) => dt.unwrap_or(s.stable_dt),
+        (false, Some(dt)) => {
+            if dt > s.stable_dt {
+                warnings.push(Warning::SeepageStepSubcycled {
+                    dt,
+                    stable: s.stable_dt,
+                    substeps: (dt / s.stable_dt).ceil(),
+                });
+            }
+            dt
+        }
+        (false, None) => dt_factor * s.stable_dt,
+    };
+    Ok(true)
+}
+
+/// Warnings for explicit fluid steps below the model's step (subcycled).
+fn subcycling_warnings(
+    integrator: &Integrator,
+    fracture: Option<&FractureModule>,
+    seepage: Option<&SeepageModule>,
+    warnings: &mut Vec<Warning>,
+) {
+    if let Some(f) = fracture.filter(|f| !f.config.implicit) {
+        let limit = f.flow.stable_step();
+        if limit < integrator.dt {
+            warnings.push(Warning::FractureFlowSubcycled {
+                limit,
+                dt: integrator.dt,
+                substeps: (integrator.dt / limit).ceil(),
+            });
+        }
+    }
+    if let Some(s) =
+        seepage.filter(|s| !s.config.rigid && !s.config.implicit && s.stable_dt < integrator.dt)
+    {
+        warnings.push(Warning::SeepageSubcycled {
+            stable: s.stable_dt,
+        });
+    }
+}
