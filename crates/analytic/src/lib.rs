@@ -119,7 +119,7 @@ pub fn seepage_column(x: f64, t: f64, length: f64, diffusivity: f64, p0: f64) ->
 /// Terzaghi's 1D consolidation: excess pore pressure at distance `zeta` from the drained boundary
 /// of a layer of thickness `h` (the other boundary impermeable), time `t` after a sudden load that
 /// raised it to `p0`, consolidation coefficient c_v (m²/s):
-/// p = (4p₀/π) Σ (2m+1)⁻¹ sin((2m+1)πζ/2H) exp(−(2m+1)²π² c_v t/4H²) (Terzaghi 1925; DESIGN §4).
+/// p = (4p₀/π) Σ (2m+1)⁻¹ sin((2m+1)πζ/2H) exp(−(2m+1)²π² c_v t/4H²) (Terzaghi 1925; docs/design.md §4).
 pub fn terzaghi_pressure(zeta: f64, t: f64, h: f64, cv: f64, p0: f64) -> f64 {
     p0 - seepage_column(zeta, t, h, cv, p0)
 }
