@@ -412,12 +412,14 @@ fn verify(args: &[String]) -> Result<()> {
             records.push(rec);
         }
         if let (Some(metric), false) = (&case.decreasing, quick) {
-            let values: Vec<f64> = records
+            // every resolution must report the metric (a misspelt name fails, it is not
+            // skipped), and there must be two to compare
+            let values: Vec<Option<f64>> = records
                 .iter()
                 .filter(|r| r.case == name)
-                .filter_map(|r| r.metrics.get(metric).copied())
+                .map(|r| r.metrics.get(metric).copied())
                 .collect();
-            let falls = values.windows(2).all(|w| w[1] < w[0]);
+            let falls = falls_with_resolution(&values);
             info.notes.push(format!(
                 "{metric} falls with each resolution: {}",
                 if falls { "yes" } else { "NO" }
@@ -513,6 +515,16 @@ fn verify(args: &[String]) -> Result<()> {
         bail!("{}", problems.join("; "));
     }
     Ok(())
+}
+
+/// Whether a metric falls from each resolution to the next: every resolution must report it (a
+/// misspelt or missing metric fails rather than being skipped), and there must be two to compare.
+fn falls_with_resolution(values: &[Option<f64>]) -> bool {
+    values.len() >= 2
+        && values.windows(2).all(|w| match (w[0], w[1]) {
+            (Some(a), Some(b)) => b < a,
+            _ => false,
+        })
 }
 
 /// Runs one resolution of a case; `order` replaces the scene's `mesh_order` (to time a case with
@@ -2382,4 +2394,19 @@ fn pressure_l2_rel(
         r2 += (q - reference).powi(2);
     }
     (e2 / r2).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::falls_with_resolution;
+
+    #[test]
+    fn a_decreasing_metric_must_be_reported_by_every_resolution_and_fall() {
+        assert!(falls_with_resolution(&[Some(3.0), Some(2.0), Some(1.0)]));
+        assert!(!falls_with_resolution(&[Some(3.0), Some(3.0), Some(1.0)]));
+        // a misspelt name reports nothing anywhere: that fails, it is not vacuously true
+        assert!(!falls_with_resolution(&[None, None, None]));
+        assert!(!falls_with_resolution(&[Some(3.0), None, Some(1.0)]));
+        assert!(!falls_with_resolution(&[Some(3.0)]));
+    }
 }
