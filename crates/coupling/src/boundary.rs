@@ -194,8 +194,7 @@ pub(crate) fn set_initial_velocity(
 
 /// The free-surface triangles of the mesh on the model's nodes, each with its tetrahedron: what
 /// general contact searches besides the broken joints' faces.
-pub(crate) fn free_surface(mesh: &TetMesh, tet_nodes: &[[u32; 4]]) -> Vec<([u32; 3], u32)> {
-    let topo = Topology::build(mesh);
+pub(crate) fn free_surface(topo: &Topology, tet_nodes: &[[u32; 4]]) -> Vec<([u32; 3], u32)> {
     topo.faces
         .iter()
         .filter(|f| f.is_boundary())

@@ -47,6 +47,8 @@ impl Model {
         check_time_controls(&m)?;
         let scaled = scaled_materials(&m);
         let mut modules = vec!["mechanics"];
+        // the mesh's faces, for the split and for contact's free surface: built once, when needed
+        let mut topo: Option<Topology> = None;
         let solid = match &cfg.joints {
             None => Solid {
                 nodes: mesh.vertices.clone(),
@@ -61,7 +63,8 @@ impl Model {
             },
             Some(jc) => {
                 modules.push("joints");
-                jointed_solid(&mesh, jc, &mut m, cfg.fracture.as_ref())?
+                let topo = topo.get_or_insert_with(|| Topology::build(&mesh));
+                jointed_solid(&mesh, topo, jc, &mut m, cfg.fracture.as_ref())?
             }
         };
         let Solid {
@@ -82,7 +85,8 @@ impl Model {
         let (contact, boundary_faces) = match cfg.contact {
             ContactMode::Full(params) => {
                 modules.push("contact");
-                let faces = free_surface(&mesh, &tet_nodes);
+                let topo = topo.get_or_insert_with(|| Topology::build(&mesh));
+                let faces = free_surface(topo, &tet_nodes);
                 let node_vertex = fdem.as_ref().map_or_else(
                     || (0..state.len() as u32).collect(),
                     |f| f.node_vertex.clone(),
@@ -269,12 +273,12 @@ fn fundamental_frequency(mesh: &TetMesh, materials: &[Material]) -> f64 {
 /// `m`).
 fn jointed_solid(
     mesh: &TetMesh,
+    topo: &Topology,
     jc: &JointsConfig,
     m: &mut MechanicsConfig,
     fracture: Option<&crate::FractureFlowConfig>,
 ) -> Result<Solid, CouplingError> {
-    let topo = Topology::build(mesh);
-    let fdem = split(mesh, &topo, &jc.fracturable, jc.interfaces);
+    let fdem = split(mesh, topo, &jc.fracturable, jc.interfaces);
     let mut set = joint_set(mesh, &fdem, jc)?;
     mark_pre_existing(mesh, &fdem, jc, &mut set)?;
     let overstressed = match &m.prestress {
@@ -283,15 +287,15 @@ fn jointed_solid(
     };
     let (constraints, face_loads) = carry_boundaries(
         mesh,
-        &topo,
+        topo,
         &fdem,
         std::mem::take(&mut m.constraints),
         std::mem::take(&mut m.face_loads),
     )?;
     let mut platens = std::mem::take(&mut m.platens);
-    carry_platens(mesh, &topo, &fdem, &mut platens)?;
+    carry_platens(mesh, topo, &fdem, &mut platens)?;
     let wall_nodes = match fracture {
-        Some(fc) => injection_walls(mesh, &topo, &fdem, fc)?,
+        Some(fc) => injection_walls(mesh, topo, &fdem, fc)?,
         None => Vec::new(),
     };
     Ok(Solid {

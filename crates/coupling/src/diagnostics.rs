@@ -71,17 +71,12 @@ impl std::fmt::Display for Instability {
 /// text (`Display`) says what, the figures, and the fix.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Warning {
-    /// The joint law snaps back in mode I at the largest joint: the elastic energy at the peak
-    /// exceeds G_I, so the softening cannot be followed stably.
-    SnapBackModeI {
-        h: f64,
-        energy: f64,
-        g: f64,
-        min_penalty: f64,
-        max_size: f64,
-    },
-    /// The same in mode II (slip): ⅔ c s_p above G_II.
-    SnapBackModeII {
+    /// The joint law snaps back at the largest joint (size `h`): the elastic energy per area at
+    /// the peak of mode `mode` (I: opening, ⅔ f_t o_p; II: slip, ⅔ c s_p) exceeds its fracture
+    /// energy `g`, so the softening cannot be followed stably; a penalty above `min_penalty` or
+    /// joints below `max_size` would not.
+    SnapBack {
+        mode: hfdem_joint::Mode,
         h: f64,
         energy: f64,
         g: f64,
@@ -107,26 +102,24 @@ pub enum Warning {
 impl std::fmt::Display for Warning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
-            Warning::SnapBackModeI {
+            Warning::SnapBack {
+                mode,
                 h,
                 energy,
                 g,
                 min_penalty,
                 max_size,
-            } => write!(
-                f,
-                "joint law snaps back in mode I: at h = {h:.3e} m the elastic energy at peak ⅔ f_t o_p = {energy:.3e} J/m² exceeds G_I = {g:.3e} J/m²; raise the penalty above {min_penalty:.3e} Pa or refine joints below h = {max_size:.3e} m"
-            ),
-            Warning::SnapBackModeII {
-                h,
-                energy,
-                g,
-                min_penalty,
-                max_size,
-            } => write!(
-                f,
-                "joint law snaps back in mode II: at h = {h:.3e} m the elastic energy at peak ⅔ c s_p = {energy:.3e} J/m² exceeds G_II = {g:.3e} J/m²; raise the penalty above {min_penalty:.3e} Pa or refine joints below h = {max_size:.3e} m"
-            ),
+            } => {
+                let (peak, name) = match mode {
+                    hfdem_joint::Mode::I => ("⅔ f_t o_p", "G_I"),
+                    _ => ("⅔ c s_p", "G_II"),
+                };
+                write!(
+                    f,
+                    "joint law snaps back in mode {}: at h = {h:.3e} m the elastic energy at peak {peak} = {energy:.3e} J/m² exceeds {name} = {g:.3e} J/m²; raise the penalty above {min_penalty:.3e} Pa or refine joints below h = {max_size:.3e} m",
+                    mode.name()
+                )
+            }
             Warning::Overstressed { joints } => write!(
                 f,
                 "{joints} joints carry an in-situ traction at or beyond their strength (tension above f_t, shear above f_s, or a broken joint's shear above friction): they will fail or slide at the first step"
@@ -217,22 +210,6 @@ impl Note {
     }
 }
 
-impl Warning {
-    /// The variant's name, as hard cases and tests name what they expect.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            Warning::SnapBackModeI { .. } => "SnapBackModeI",
-            Warning::SnapBackModeII { .. } => "SnapBackModeII",
-            Warning::Overstressed { .. } => "Overstressed",
-            Warning::SeepageStepSubcycled { .. } => "SeepageStepSubcycled",
-            Warning::FractureFlowSubcycled { .. } => "FractureFlowSubcycled",
-            Warning::SeepageSubcycled { .. } => "SeepageSubcycled",
-            Warning::FluidStiffnessScaled { .. } => "FluidStiffnessScaled",
-            Warning::CoarseContinuityLeakOff { .. } => "CoarseContinuityLeakOff",
-        }
-    }
-}
-
 /// Snap-back check of the joint law: the elastic energy per area stored at the peak (⅔ f_t o_p in
 /// opening, ⅔ c s_p in slip, both growing with the joint size h) must stay below G_I (G_II), or the
 /// softening cannot be followed stably. Reports the largest joint and the fix.
@@ -243,7 +220,8 @@ pub(crate) fn snap_back_warnings(set: &JointSet) -> Vec<Warning> {
         let (p, ft, c) = (law.penalty(), law.tensile_strength(), law.cohesion());
         let e_i = law.peak_energy(h);
         if e_i >= law.g_i() {
-            out.push(Warning::SnapBackModeI {
+            out.push(Warning::SnapBack {
+                mode: hfdem_joint::Mode::I,
                 h,
                 energy: e_i,
                 g: law.g_i(),
@@ -253,7 +231,8 @@ pub(crate) fn snap_back_warnings(set: &JointSet) -> Vec<Warning> {
         }
         let e_ii = 2.0 / 3.0 * c * (2.0 * h * c / p);
         if e_ii >= law.g_ii() {
-            out.push(Warning::SnapBackModeII {
+            out.push(Warning::SnapBack {
+                mode: hfdem_joint::Mode::II,
                 h,
                 energy: e_ii,
                 g: law.g_ii(),

@@ -877,11 +877,6 @@ impl FractureFlow {
         self.balance.held = 0.0;
     }
 
-    /// The rate-controlled injection into each degree of freedom (m³/s).
-    pub fn sources(&self) -> &[f64] {
-        &self.source
-    }
-
     /// Sets every injection rate to zero.
     pub fn clear_sources(&mut self) {
         self.source.iter_mut().for_each(|q| *q = 0.0);

@@ -223,19 +223,6 @@ impl JointLawSpec {
 }
 
 impl JointLaw {
-    /// The parameters this law was built from.
-    pub fn spec(&self) -> JointLawSpec {
-        JointLawSpec {
-            penalty: self.penalty,
-            tensile_strength: self.tensile_strength,
-            cohesion: self.cohesion,
-            friction: self.friction,
-            g_i: self.g_i,
-            g_ii: self.g_ii,
-            residual_friction: self.residual_friction,
-        }
-    }
-
     /// Penalty p (Pa).
     pub fn penalty(&self) -> f64 {
         self.penalty

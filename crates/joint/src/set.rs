@@ -286,11 +286,6 @@ impl JointSet {
         &self.law_of
     }
 
-    /// The law of joint `j`.
-    pub fn law(&self, j: usize) -> &JointLaw {
-        &self.laws[self.law_of[j] as usize]
-    }
-
     /// The state of each joint's three points (damage, friction anchor, mode share).
     pub fn states(&self) -> &[[PointState; 3]] {
         &self.states
