@@ -53,14 +53,8 @@ fn median_s(dir: &Path) -> Option<f64> {
     Some(v["median"]["point_estimate"].as_f64()? * 1e-9)
 }
 
-pub fn bench(root: &Path, args: &[String]) -> Result<()> {
-    let mut run = true;
-    for a in args {
-        match a.as_str() {
-            "--no-run" => run = false,
-            other => bail!("unknown option {other:?} (allowed: --no-run)"),
-        }
-    }
+/// Runs the step benchmarks (unless `run` is false) and gathers criterion's medians.
+pub fn bench(root: &Path, run: bool) -> Result<()> {
     if run {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let status = std::process::Command::new(cargo)
@@ -72,6 +66,19 @@ pub fn bench(root: &Path, args: &[String]) -> Result<()> {
             bail!("cargo bench --bench mech failed");
         }
     }
+    let entries = gather(root)?;
+    let out = root.join("target/bench");
+    std::fs::create_dir_all(&out)?;
+    let file = out.join("results.json");
+    std::fs::write(&file, serde_json::to_string_pretty(&entries)? + "\n")?;
+    print_steps(&entries);
+    println!("results: {}", file.display());
+    Ok(())
+}
+
+/// Every criterion median under `target/criterion`, the step benchmarks with their rates, bytes
+/// and fraction of the bandwidth.
+fn gather(root: &Path) -> Result<Vec<Entry>> {
     let layout_file = root.join("target/bench/layout.json");
     let layout: Vec<serde_json::Value> = std::fs::read_to_string(&layout_file)
         .ok()
@@ -137,10 +144,11 @@ pub fn bench(root: &Path, args: &[String]) -> Result<()> {
             entries.push(e);
         }
     }
-    let out = root.join("target/bench");
-    std::fs::create_dir_all(&out)?;
-    let file = out.join("results.json");
-    std::fs::write(&file, serde_json::to_string_pretty(&entries)? + "\n")?;
+    Ok(entries)
+}
+
+/// The step benchmarks' table, the cost's flatness over sizes and the speed-up over threads.
+fn print_steps(entries: &[Entry]) {
     println!(
         "{:<14} {:>8} {:>8} {:>3} {:>12} {:>10} {:>10} {:>9}",
         "bench", "tets", "joints", "thr", "tet-steps/s", "ns/tet", "B/tet", "of BW"
@@ -191,6 +199,4 @@ pub fn bench(root: &Path, args: &[String]) -> Result<()> {
             );
         }
     }
-    println!("results: {}", file.display());
-    Ok(())
 }

@@ -71,8 +71,119 @@ fn scene_text(text: &str) -> String {
     )
 }
 
+/// What a hard case's run came to: its outcome, its message, the measured invariants and the
+/// kinds of the notes the model gave.
+struct Ran {
+    outcome: &'static str,
+    message: String,
+    metrics: BTreeMap<String, f64>,
+    notes: Vec<&'static str>,
+}
+
+impl Ran {
+    fn ended(outcome: &'static str, message: String) -> Self {
+        Self {
+            outcome,
+            message,
+            metrics: BTreeMap::new(),
+            notes: Vec::new(),
+        }
+    }
+}
+
+/// Total momentum and the sum of |m v| (the scale a change is measured against).
+fn momentum(m: &hfdem::coupling::Model) -> ([f64; 3], f64) {
+    let mut p = [0.0; 3];
+    let mut scale = 0.0;
+    for (mass, v) in m.state.mass.iter().zip(&m.state.velocity) {
+        for k in 0..3 {
+            p[k] += mass * v[k];
+        }
+        scale += mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    }
+    (p, scale)
+}
+
+/// Prepares and steps the scene, checking the model every twentieth of the run and stopping a
+/// run past `limit` s as hung.
+fn exercise(hard: &Hard, scene_src: &str, file: &Path, start: Instant, limit: f64) -> Ran {
+    let (built, mut model) = match hfdem::run::prepare(scene_src, file) {
+        Ok(p) => p,
+        Err(e) => return Ran::ended("refused", e.to_string()),
+    };
+    let steps = hard
+        .steps
+        .unwrap_or_else(|| hfdem::run::planned_steps(&built, model.dt()));
+    let (p0, p_scale) = momentum(&model);
+    let e0 = model.kinetic_energy() + model.strain_energy();
+    let every = (steps / 20).max(1);
+    let mut fastest: f64 = 0.0;
+    for s in 1..=steps {
+        model.step();
+        if s.is_multiple_of(every) || s == steps {
+            if let Err(e) = model.check() {
+                return Ran::ended("stopped", e.to_string());
+            }
+            fastest = fastest.max(
+                model
+                    .state
+                    .velocity
+                    .iter()
+                    .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+                    .fold(0.0, f64::max),
+            );
+            if start.elapsed().as_secs_f64() > limit {
+                return Ran::ended(
+                    "FAILED",
+                    format!("still running after {limit} s (step {s} of {steps}): hung"),
+                );
+            }
+        }
+    }
+    let mut m = BTreeMap::new();
+    m.insert("steps".to_string(), steps as f64);
+    // (an implicit seepage scene steps far above the mechanical limit: left out)
+    let ratio = model.dt() / model.stable_dt();
+    if ratio <= 1.0 {
+        m.insert("dt_over_stable".to_string(), ratio);
+    }
+    if hard.invariants.iter().any(|i| i == "momentum") && p_scale > 0.0 {
+        let (p, _) = momentum(&model);
+        let d = ((p[0] - p0[0]).powi(2) + (p[1] - p0[1]).powi(2) + (p[2] - p0[2]).powi(2)).sqrt();
+        m.insert("momentum_change_rel".to_string(), d / p_scale);
+    }
+    if hard.invariants.iter().any(|i| i == "energy") && e0 > 0.0 {
+        let e = model.kinetic_energy() + model.strain_energy();
+        // signed: a loss is negative, a gain positive
+        m.insert("energy_change_rel".to_string(), e / e0 - 1.0);
+    }
+    // against the slowest P-wave speed of the scene's materials
+    let c = built
+        .config
+        .mechanics
+        .materials
+        .iter()
+        .map(|m| m.p_wave_speed())
+        .fold(f64::INFINITY, f64::min);
+    if c.is_finite() && c > 0.0 {
+        m.insert("speed_over_wave".to_string(), fastest / c);
+    }
+    if let Some(b) = model.fluid_balance() {
+        m.insert("fluid_balance_rel".to_string(), b.relative_error());
+    }
+    m.insert("kinetic_energy".to_string(), model.kinetic_energy());
+    let notes = model.notes();
+    let text: Vec<String> = notes.iter().map(|n| n.to_string()).collect();
+    Ran {
+        outcome: "stable",
+        message: text.join("; "),
+        metrics: m,
+        notes: notes.iter().map(|n| n.kind()).collect(),
+    }
+}
+
 fn run_one(name: &str, text: &str, file: &Path) -> Result<HardRecord> {
-    let hard: Hard = crate::ron_options()
+    let hard: Hard = crate::verify::case::ron_options()
         .from_str(text)
         .map_err(|e| anyhow::anyhow!("{}:{}: {}", file.display(), e.span.start, e.code))?;
     if let Some(bad) = hard
@@ -86,145 +197,56 @@ fn run_one(name: &str, text: &str, file: &Path) -> Result<HardRecord> {
         );
     }
     let start = Instant::now();
-    let mut rec = HardRecord {
-        case: name.into(),
-        description: hard.description.clone(),
-        outcome: String::new(),
-        message: String::new(),
-        metrics: BTreeMap::new(),
-        wall_s: 0.0,
-        pass: false,
-    };
     let limit = hard.limit_s.unwrap_or(120.0);
     // the scene is parsed again from its own text, as `hfdem run` would, so that refusals
     // carry their file and line
     let scene_src = scene_text(text);
-    let mut note_kinds: Vec<&'static str> = Vec::new();
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let (built, mut model) = match hfdem::run::prepare(&scene_src, file) {
-            Ok(p) => p,
-            Err(e) => return ("refused".to_string(), e.to_string(), BTreeMap::new()),
-        };
-        let steps = hard
-            .steps
-            .unwrap_or_else(|| hfdem::run::planned_steps(&built, model.dt()));
-        let momentum = |m: &hfdem::coupling::Model| {
-            let mut p = [0.0; 3];
-            let mut scale = 0.0;
-            for (mass, v) in m.state.mass.iter().zip(&m.state.velocity) {
-                for k in 0..3 {
-                    p[k] += mass * v[k];
-                }
-                scale += mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            }
-            (p, scale)
-        };
-        let (p0, p_scale) = momentum(&model);
-        let e0 = model.kinetic_energy() + model.strain_energy();
-        let every = (steps / 20).max(1);
-        let mut fastest: f64 = 0.0;
-        for s in 1..=steps {
-            model.step();
-            if s % every == 0 || s == steps {
-                if let Err(e) = model.check() {
-                    return ("stopped".to_string(), e.to_string(), BTreeMap::new());
-                }
-                fastest = fastest.max(
-                    model
-                        .state
-                        .velocity
-                        .iter()
-                        .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
-                        .fold(0.0, f64::max),
-                );
-                if start.elapsed().as_secs_f64() > limit {
-                    return (
-                        "FAILED".to_string(),
-                        format!("still running after {limit} s (step {s} of {steps}): hung"),
-                        BTreeMap::new(),
-                    );
-                }
-            }
-        }
-        let mut m = BTreeMap::new();
-        m.insert("steps".to_string(), steps as f64);
-        // (an implicit seepage scene steps far above the mechanical limit: left out)
-        let ratio = model.dt() / model.stable_dt();
-        if ratio <= 1.0 {
-            m.insert("dt_over_stable".to_string(), ratio);
-        }
-        if hard.invariants.iter().any(|i| i == "momentum") && p_scale > 0.0 {
-            let (p, _) = momentum(&model);
-            let d =
-                ((p[0] - p0[0]).powi(2) + (p[1] - p0[1]).powi(2) + (p[2] - p0[2]).powi(2)).sqrt();
-            m.insert("momentum_change_rel".to_string(), d / p_scale);
-        }
-        if hard.invariants.iter().any(|i| i == "energy") && e0 > 0.0 {
-            let e = model.kinetic_energy() + model.strain_energy();
-            // signed: a loss is negative, a gain positive
-            m.insert("energy_change_rel".to_string(), e / e0 - 1.0);
-        }
-        // against the slowest P-wave speed of the scene's materials
-        let c = built
-            .config
-            .mechanics
-            .materials
-            .iter()
-            .map(|m| m.p_wave_speed())
-            .fold(f64::INFINITY, f64::min);
-        if c.is_finite() && c > 0.0 {
-            m.insert("speed_over_wave".to_string(), fastest / c);
-        }
-        if let Some(b) = model.fluid_balance() {
-            m.insert("fluid_balance_rel".to_string(), b.relative_error());
-        }
-        m.insert("kinetic_energy".to_string(), model.kinetic_energy());
-        let notes = model.notes();
-        note_kinds = notes.iter().map(|n| n.kind()).collect();
-        let text: Vec<String> = notes.iter().map(|n| n.to_string()).collect();
-        ("stable".to_string(), text.join("; "), m)
-    }));
-    match outcome {
-        Ok((o, msg, m)) => {
-            rec.outcome = o;
-            rec.message = msg;
-            rec.metrics = m;
-        }
-        Err(p) => {
-            rec.outcome = "FAILED".into();
-            rec.message = format!(
+    let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        exercise(&hard, &scene_src, file, start, limit)
+    }))
+    .unwrap_or_else(|p| {
+        Ran::ended(
+            "FAILED",
+            format!(
                 "panicked: {}",
                 p.downcast_ref::<String>()
                     .map(String::as_str)
                     .or_else(|| p.downcast_ref::<&str>().copied())
                     .unwrap_or("?")
-            );
-        }
-    }
-    rec.wall_s = start.elapsed().as_secs_f64();
+            ),
+        )
+    });
     let within = hard
         .bounds
         .iter()
-        .all(|(k, b)| rec.metrics.get(k).is_some_and(|v| v.is_finite() && v <= b));
-    rec.pass = match &hard.expect {
-        Expect::Stable => rec.outcome == "stable" && within,
+        .all(|(k, b)| ran.metrics.get(k).is_some_and(|v| v.is_finite() && v <= b));
+    let pass = match &hard.expect {
+        Expect::Stable => ran.outcome == "stable" && within,
         Expect::Reported { note } => {
-            rec.outcome == "stable" && within && note_kinds.iter().any(|k| k == note)
+            ran.outcome == "stable" && within && ran.notes.iter().any(|k| k == note)
         }
-        Expect::Refused { contains } => rec.outcome == "refused" && rec.message.contains(contains),
-        Expect::Stopped { contains } => rec.outcome == "stopped" && rec.message.contains(contains),
+        Expect::Refused { contains } => ran.outcome == "refused" && ran.message.contains(contains),
+        Expect::Stopped { contains } => ran.outcome == "stopped" && ran.message.contains(contains),
     };
-    Ok(rec)
+    Ok(HardRecord {
+        case: name.into(),
+        description: hard.description.clone(),
+        outcome: ran.outcome.into(),
+        message: ran.message,
+        metrics: ran.metrics,
+        wall_s: start.elapsed().as_secs_f64(),
+        pass,
+    })
 }
 
 /// Runs the hard cases (all, or the one named), writes `hard.json` beside the results and
 /// redraws the report; fails when a case did not do what it expects.
 pub fn run(root: &Path, only: Option<&str>, out: &Path) -> Result<Vec<HardRecord>> {
     let dir = root.join("cases").join("hard");
-    let files = crate::ron_files(&dir)?;
+    let files = crate::verify::case::ron_files(&dir)?;
     let mut records = Vec::new();
     for file in &files {
-        let name = crate::stem(file);
+        let name = crate::verify::case::stem(file);
         if only.is_some_and(|o| o != name) {
             continue;
         }

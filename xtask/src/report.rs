@@ -402,6 +402,12 @@ fn html_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// The report's two documents, written side by side.
+struct Doc {
+    md: String,
+    html: String,
+}
+
 /// Writes `report.md`, `report.html` and `plots/*.svg` into `dir`; returns the plot files.
 pub fn write(
     cases: &[CaseInfo],
@@ -418,10 +424,37 @@ pub fn write(
         }
     }
     let mut written = Vec::new();
-    let mut md = String::from("# hfdem verification report\n\n");
-    let mut html = String::from(
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>hfdem verification report</title>\n<style>body{font-family:sans-serif;max-width:1150px;margin:auto;padding:1em}table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #aaa;padding:3px 6px}img{max-width:100%}.fail{color:#b00;font-weight:bold}</style></head><body>\n<h1>hfdem verification report</h1>\n",
-    );
+    let mut doc = Doc {
+        md: String::from("# hfdem verification report\n\n"),
+        html: String::from(
+            "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>hfdem verification report</title>\n<style>body{font-family:sans-serif;max-width:1150px;margin:auto;padding:1em}table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #aaa;padding:3px 6px}img{max-width:100%}.fail{color:#b00;font-weight:bold}</style></head><body>\n<h1>hfdem verification report</h1>\n",
+        ),
+    };
+    summary(&mut doc, records);
+    let evt = plots.join("error_vs_time.svg");
+    plot_error_vs_time(records, &evt)?;
+    written.push(evt);
+    doc.md
+        .push_str("\n![error against wall time](plots/error_vs_time.svg)\n\n");
+    doc.html.push_str("<h2>Speed against error</h2>\n<img src=\"plots/error_vs_time.svg\" alt=\"error against wall time\">\n");
+    for c in cases_of(records) {
+        let mine: Vec<&Record> = records.iter().filter(|r| r.case == c).collect();
+        case_text(&mut doc, &c, &mine, cases.iter().find(|i| i.name == c));
+        case_plots(&mut doc, &c, &mine, &plots, &mut written)?;
+        doc.md.push('\n');
+    }
+    if !hard.is_empty() {
+        hard_table(&mut doc, hard);
+    }
+    doc.html.push_str("</body></html>\n");
+    hfdem::io::write_atomic(dir.join("report.md"), doc.md.as_bytes())?;
+    hfdem::io::write_atomic(dir.join("report.html"), doc.html.as_bytes())?;
+    Ok(written)
+}
+
+/// The summary table: each record's headline error against its tolerance.
+fn summary(doc: &mut Doc, records: &[Record]) {
+    let Doc { md, html } = doc;
     // the summary table and the speed-against-error page
     md.push_str("| case | resolution | elements | steps | wall (s) | headline error | tolerance | pass |\n|---|---|---|---|---|---|---|---|\n");
     html.push_str("<h2>Summary</h2>\n<table><tr><th>case</th><th>resolution</th><th>elements</th><th>steps</th><th>wall (s)</th><th>headline error</th><th>tolerance</th><th>pass</th></tr>\n");
@@ -454,136 +487,141 @@ pub fn write(
         }
     }
     html.push_str("</table>\n");
-    let evt = plots.join("error_vs_time.svg");
-    plot_error_vs_time(records, &evt)?;
-    written.push(evt);
-    md.push_str("\n![error against wall time](plots/error_vs_time.svg)\n\n");
-    html.push_str("<h2>Speed against error</h2>\n<img src=\"plots/error_vs_time.svg\" alt=\"error against wall time\">\n");
-    // each case
-    for c in cases_of(records) {
-        let mine: Vec<&Record> = records.iter().filter(|r| r.case == c).collect();
-        let info = cases.iter().find(|i| i.name == c);
-        md.push_str(&format!("## {c}\n\n"));
-        html.push_str(&format!("<h2 id=\"{}\">{c}</h2>\n", file_safe(&c)));
-        if let Some(i) = info {
-            md.push_str(&format!(
-                "{}\n\nClosed form: {}\n\n",
-                i.description, i.closed_form
-            ));
-            html.push_str(&format!(
-                "<p>{}</p>\n<p><b>Closed form:</b> {}</p>\n",
-                html_escape(&i.description),
-                html_escape(&i.closed_form)
-            ));
-        }
-        md.push_str("| resolution | elements | h (m) | steps | wall (s) | threads | metrics | tolerance | pass |\n|---|---|---|---|---|---|---|---|---|\n");
-        html.push_str("<table><tr><th>resolution</th><th>elements</th><th>h (m)</th><th>steps</th><th>wall (s)</th><th>threads</th><th>metrics</th><th>tolerance</th><th>pass</th></tr>\n");
-        for r in &mine {
-            let cells = [
-                r.resolution.clone(),
-                r.elements.to_string(),
-                format!("{:.3e}", r.element_size),
-                r.steps.to_string(),
-                format!("{:.3}", r.wall_s),
-                r.threads.to_string(),
-                fmt_metrics(&r.metrics),
-                fmt_metrics(&r.tolerance),
-            ];
-            md.push_str(&md_row(&cells, r.pass));
-            html.push_str(&html_row(&cells, r.pass));
-        }
-        html.push_str("</table>\n");
-        let orders = observed_orders(&mine);
-        if !orders.is_empty() {
-            let text = orders
-                .iter()
-                .map(|(m, o)| format!("{m}: {}", o.join(", ")))
-                .collect::<Vec<_>>()
-                .join("; ");
-            md.push_str(&format!(
-                "\nObserved order (log of the error ratio over log of the element-size ratio) between successive resolutions: {text}\n"
-            ));
-            html.push_str(&format!(
-                "<p>Observed order between successive resolutions: {}</p>\n",
-                html_escape(&text)
-            ));
-        }
-        for n in info.map_or(&[][..], |i| &i.notes[..]) {
-            md.push_str(&format!("\n{n}\n"));
-            html.push_str(&format!("<p>{}</p>\n", html_escape(n)));
-        }
-        let sizes: Vec<f64> = mine.iter().map(|r| r.element_size).collect();
-        let varies = sizes.windows(2).any(|w| (w[0] / w[1] - 1.0).abs() > 1e-6);
-        if mine.len() > 1 && varies {
-            let name = format!("convergence_{}.svg", file_safe(&c));
+}
+
+/// A case's description, closed form, table of resolutions, observed orders and notes.
+fn case_text(doc: &mut Doc, c: &str, mine: &[&Record], info: Option<&CaseInfo>) {
+    let Doc { md, html } = doc;
+    md.push_str(&format!("## {c}\n\n"));
+    html.push_str(&format!("<h2 id=\"{}\">{c}</h2>\n", file_safe(c)));
+    if let Some(i) = info {
+        md.push_str(&format!(
+            "{}\n\nClosed form: {}\n\n",
+            i.description, i.closed_form
+        ));
+        html.push_str(&format!(
+            "<p>{}</p>\n<p><b>Closed form:</b> {}</p>\n",
+            html_escape(&i.description),
+            html_escape(&i.closed_form)
+        ));
+    }
+    md.push_str("| resolution | elements | h (m) | steps | wall (s) | threads | metrics | tolerance | pass |\n|---|---|---|---|---|---|---|---|---|\n");
+    html.push_str("<table><tr><th>resolution</th><th>elements</th><th>h (m)</th><th>steps</th><th>wall (s)</th><th>threads</th><th>metrics</th><th>tolerance</th><th>pass</th></tr>\n");
+    for r in mine {
+        let cells = [
+            r.resolution.clone(),
+            r.elements.to_string(),
+            format!("{:.3e}", r.element_size),
+            r.steps.to_string(),
+            format!("{:.3}", r.wall_s),
+            r.threads.to_string(),
+            fmt_metrics(&r.metrics),
+            fmt_metrics(&r.tolerance),
+        ];
+        md.push_str(&md_row(&cells, r.pass));
+        html.push_str(&html_row(&cells, r.pass));
+    }
+    html.push_str("</table>\n");
+    let orders = observed_orders(mine);
+    if !orders.is_empty() {
+        let text = orders
+            .iter()
+            .map(|(m, o)| format!("{m}: {}", o.join(", ")))
+            .collect::<Vec<_>>()
+            .join("; ");
+        md.push_str(&format!(
+            "\nObserved order (log of the error ratio over log of the element-size ratio) between successive resolutions: {text}\n"
+        ));
+        html.push_str(&format!(
+            "<p>Observed order between successive resolutions: {}</p>\n",
+            html_escape(&text)
+        ));
+    }
+    for n in info.map_or(&[][..], |i| &i.notes[..]) {
+        md.push_str(&format!("\n{n}\n"));
+        html.push_str(&format!("<p>{}</p>\n", html_escape(n)));
+    }
+}
+
+/// A case's convergence plot (where the element size varies) and its solution curves.
+fn case_plots(
+    doc: &mut Doc,
+    c: &str,
+    mine: &[&Record],
+    plots: &Path,
+    written: &mut Vec<PathBuf>,
+) -> Result<()> {
+    let Doc { md, html } = doc;
+    let sizes: Vec<f64> = mine.iter().map(|r| r.element_size).collect();
+    let varies = sizes.windows(2).any(|w| (w[0] / w[1] - 1.0).abs() > 1e-6);
+    if mine.len() > 1 && varies {
+        let name = format!("convergence_{}.svg", file_safe(c));
+        let path = plots.join(&name);
+        plot_convergence(c, mine, &path)?;
+        written.push(path);
+        md.push_str(&format!("\n![{c} convergence](plots/{name})\n"));
+        html.push_str(&format!(
+            "<img src=\"plots/{name}\" alt=\"{c} convergence\">\n"
+        ));
+    }
+    for r in mine {
+        for (k, curve) in r.curves.iter().enumerate() {
+            let name = format!(
+                "solution_{}_{}_{k}.svg",
+                file_safe(c),
+                file_safe(&r.resolution)
+            );
             let path = plots.join(&name);
-            plot_convergence(&c, &mine, &path)?;
+            plot_curve(
+                &format!("{c} / {}: {}", r.resolution, curve.name),
+                curve,
+                &path,
+            )?;
             written.push(path);
-            md.push_str(&format!("\n![{c} convergence](plots/{name})\n"));
-            html.push_str(&format!(
-                "<img src=\"plots/{name}\" alt=\"{c} convergence\">\n"
-            ));
-        }
-        for r in &mine {
-            for (k, curve) in r.curves.iter().enumerate() {
-                let name = format!(
-                    "solution_{}_{}_{k}.svg",
-                    file_safe(&c),
-                    file_safe(&r.resolution)
-                );
-                let path = plots.join(&name);
-                plot_curve(
-                    &format!("{c} / {}: {}", r.resolution, curve.name),
-                    curve,
-                    &path,
-                )?;
-                written.push(path);
-                md.push_str(&format!(
-                    "\n![{c} {} {}](plots/{name})\n",
-                    r.resolution, curve.name
-                ));
-                html.push_str(&format!(
-                    "<img src=\"plots/{name}\" alt=\"{c} {}\">\n",
-                    html_escape(&curve.name)
-                ));
-            }
-        }
-        md.push('\n');
-    }
-    if !hard.is_empty() {
-        md.push_str("## Hard cases (`--hard`)\n\nEach runs stably (with its invariants) or is refused or stopped with a message; a crash, a hang or a NaN without a diagnostic fails.\n\n| case | outcome | message / invariants | wall (s) | as expected |\n|---|---|---|---|---|\n");
-        html.push_str("<h2>Hard cases</h2>\n<table><tr><th>case</th><th>what</th><th>outcome</th><th>message / invariants</th><th>wall (s)</th><th>as expected</th></tr>\n");
-        for h in hard {
-            let detail = if h.message.is_empty() {
-                fmt_metrics(&h.metrics)
-            } else {
-                h.message.replace('\n', " ")
-            };
             md.push_str(&format!(
-                "| {} | {} | {} | {:.2} | {} |\n",
-                h.case,
-                h.outcome,
-                detail.replace('|', "\\|"),
-                h.wall_s,
-                if h.pass { "yes" } else { "**NO**" }
+                "\n![{c} {} {}](plots/{name})\n",
+                r.resolution, curve.name
             ));
             html.push_str(&format!(
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td{}>{}</td></tr>\n",
-                h.case,
-                html_escape(&h.description),
-                h.outcome,
-                html_escape(&detail),
-                h.wall_s,
-                if h.pass { "" } else { " class=\"fail\"" },
-                if h.pass { "yes" } else { "NO" }
+                "<img src=\"plots/{name}\" alt=\"{c} {}\">\n",
+                html_escape(&curve.name)
             ));
         }
-        html.push_str("</table>\n");
     }
-    html.push_str("</body></html>\n");
-    hfdem::io::write_atomic(dir.join("report.md"), md.as_bytes())?;
-    hfdem::io::write_atomic(dir.join("report.html"), html.as_bytes())?;
-    Ok(written)
+    Ok(())
+}
+
+/// The hard cases: each outcome, its message or invariants, and whether it was expected.
+fn hard_table(doc: &mut Doc, hard: &[HardRecord]) {
+    let Doc { md, html } = doc;
+    md.push_str("## Hard cases (`--hard`)\n\nEach runs stably (with its invariants) or is refused or stopped with a message; a crash, a hang or a NaN without a diagnostic fails.\n\n| case | outcome | message / invariants | wall (s) | as expected |\n|---|---|---|---|---|\n");
+    html.push_str("<h2>Hard cases</h2>\n<table><tr><th>case</th><th>what</th><th>outcome</th><th>message / invariants</th><th>wall (s)</th><th>as expected</th></tr>\n");
+    for h in hard {
+        let detail = if h.message.is_empty() {
+            fmt_metrics(&h.metrics)
+        } else {
+            h.message.replace('\n', " ")
+        };
+        md.push_str(&format!(
+            "| {} | {} | {} | {:.2} | {} |\n",
+            h.case,
+            h.outcome,
+            detail.replace('|', "\\|"),
+            h.wall_s,
+            if h.pass { "yes" } else { "**NO**" }
+        ));
+        html.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td{}>{}</td></tr>\n",
+            h.case,
+            html_escape(&h.description),
+            h.outcome,
+            html_escape(&detail),
+            h.wall_s,
+            if h.pass { "" } else { " class=\"fail\"" },
+            if h.pass { "yes" } else { "NO" }
+        ));
+    }
+    html.push_str("</table>\n");
 }
 
 /// One line of `history.jsonl`.
