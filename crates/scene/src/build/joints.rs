@@ -1,0 +1,254 @@
+//! The joint module's configuration: fracturable regions, the laws (angles in radians), the
+//! pre-existing fractures.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use hfdem_coupling::{JointsConfig, PreExisting};
+use hfdem_joint::{JointLaw, JointLawSpec as LawParams};
+use hfdem_mesh::TetMesh;
+
+use super::invalid;
+use crate::{JointLawSpec, JointsSpec, PreExistingSpec, SceneError, locate_nth};
+
+/// The joint law of a scene's `JointLaw(…)` (angles in degrees there, radians here).
+fn joint_law(l: &JointLawSpec) -> Result<JointLaw, hfdem_joint::JointError> {
+    LawParams {
+        penalty: l.penalty.0,
+        tensile_strength: l.tensile_strength.0,
+        cohesion: l.cohesion.0,
+        friction: l.friction.0.to_radians(),
+        g_i: l.g_i.0,
+        g_ii: l.g_ii.0,
+        residual_friction: l.residual_friction.0.to_radians(),
+    }
+    .build()
+}
+
+/// The joint module's configuration: region names resolved, angles in radians.
+pub(super) fn config(
+    js: &JointsSpec,
+    mesh: &TetMesh,
+    text: &str,
+    path: &Path,
+) -> Result<JointsConfig, SceneError> {
+    let fracturable = fracturable(js, mesh, text, path)?;
+    let law = joint_law(&js.law).map_err(|e| invalid(path, text, "JointLaw", e.to_string()))?;
+    let region_laws = region_laws(js, mesh, text, path)?;
+    let pre_existing = js
+        .pre_existing
+        .iter()
+        .map(|p| pre_existing(p, mesh, text, path))
+        .collect::<Result<Vec<_>, _>>()?;
+    if !js.interfaces && !fracturable.iter().any(|&f| f) {
+        return Err(invalid(
+            path,
+            text,
+            "Joints",
+            "joints need a fracturable region or `interfaces: true`".into(),
+        ));
+    }
+    Ok(JointsConfig {
+        fracturable,
+        interfaces: js.interfaces,
+        law,
+        region_laws,
+        pre_existing,
+    })
+}
+
+/// Whether each region of the mesh may fracture.
+fn fracturable(
+    js: &JointsSpec,
+    mesh: &TetMesh,
+    text: &str,
+    path: &Path,
+) -> Result<Vec<bool>, SceneError> {
+    let mut fracturable = vec![false; mesh.regions.len()];
+    for name in &js.fracturable {
+        if name == "*" {
+            fracturable.iter_mut().for_each(|f| *f = true);
+        } else if let Some(r) = mesh.region_index(name) {
+            fracturable[r as usize] = true;
+        } else {
+            return Err(invalid(
+                path,
+                text,
+                &format!("\"{name}\""),
+                format!(
+                    "fracturable region {name:?} is not in the mesh; regions: {}",
+                    mesh.regions.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(fracturable)
+}
+
+/// The region laws: for each, the regions it covers and its law.
+fn region_laws(
+    js: &JointsSpec,
+    mesh: &TetMesh,
+    text: &str,
+    path: &Path,
+) -> Result<Vec<(Vec<bool>, JointLaw)>, SceneError> {
+    if js.region_laws.len() >= usize::from(u16::MAX) {
+        return Err(invalid(
+            path,
+            text,
+            "region_laws",
+            format!(
+                "{} region laws: at most {} are allowed",
+                js.region_laws.len(),
+                u16::MAX - 1
+            ),
+        ));
+    }
+    let mut region_laws = Vec::with_capacity(js.region_laws.len());
+    for (k, rl) in js.region_laws.iter().enumerate() {
+        // the errors of an entry point at its own `RegionLaw(`
+        let at_entry = |message: String| {
+            let (line, col) = locate_nth(text, "RegionLaw", k);
+            SceneError::Invalid {
+                path: path.to_path_buf(),
+                line,
+                col,
+                message: format!("region law {}: {message}", k + 1),
+            }
+        };
+        if rl.regions.is_empty() {
+            return Err(at_entry("it needs at least one region".into()));
+        }
+        let mut covers = vec![false; mesh.regions.len()];
+        for name in &rl.regions {
+            let r = mesh.region_index(name).ok_or_else(|| {
+                at_entry(format!(
+                    "region {name:?} is not in the mesh; regions: {}",
+                    mesh.regions.join(", ")
+                ))
+            })?;
+            covers[r as usize] = true;
+        }
+        region_laws.push((
+            covers,
+            joint_law(&rl.law).map_err(|e| at_entry(e.to_string()))?,
+        ));
+    }
+    Ok(region_laws)
+}
+
+/// One pre-existing fracture; a disc's or polygon's tolerance defaults to 1e-6 of the mesh's
+/// extent.
+fn pre_existing(
+    p: &PreExistingSpec,
+    mesh: &TetMesh,
+    text: &str,
+    path: &Path,
+) -> Result<PreExisting, SceneError> {
+    let (lo, hi) = mesh.bounding_box();
+    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    Ok(match p {
+        PreExistingSpec::Disc {
+            center,
+            normal,
+            radius,
+            tolerance,
+            aperture,
+            sealed,
+        } => {
+            if normal.iter().all(|c| *c == 0.0) {
+                return Err(invalid(
+                    path,
+                    text,
+                    "Disc",
+                    "a pre-existing disc needs a non-zero normal".into(),
+                ));
+            }
+            PreExisting::Disc {
+                center: *center,
+                normal: *normal,
+                radius: radius.0,
+                tolerance: tolerance.map_or(1e-6 * extent, |t| t.0),
+                aperture: aperture.0,
+                sealed: *sealed,
+            }
+        }
+        PreExistingSpec::Polygon {
+            corners,
+            tolerance,
+            aperture,
+            sealed,
+        } => {
+            if corners.len() < 3 {
+                return Err(invalid(
+                    path,
+                    text,
+                    "Polygon",
+                    format!(
+                        "a pre-existing polygon needs at least 3 corners, got {}",
+                        corners.len()
+                    ),
+                ));
+            }
+            PreExisting::Polygon {
+                corners: corners.clone(),
+                tolerance: tolerance.map_or(1e-6 * extent, |t| t.0),
+                aperture: aperture.0,
+                sealed: *sealed,
+            }
+        }
+        PreExistingSpec::Surface {
+            name,
+            aperture,
+            sealed,
+        } => {
+            let surface = mesh.surface_index(name).ok_or_else(|| {
+                invalid(
+                    path,
+                    text,
+                    &format!("\"{name}\""),
+                    format!(
+                        "pre-existing fracture surface {name:?} is not in the mesh; surfaces: {}",
+                        mesh.surfaces.join(", ")
+                    ),
+                )
+            })?;
+            manifold(mesh, surface, name, text, path)?;
+            PreExisting::Surface {
+                surface,
+                aperture: aperture.0,
+                sealed: *sealed,
+            }
+        }
+    })
+}
+
+/// A fracture is a two-sided sheet: an edge of more than two of its triangles (a T-junction or
+/// fin) has no consistent pair of faces.
+fn manifold(
+    mesh: &TetMesh,
+    surface: u32,
+    name: &str,
+    text: &str,
+    path: &Path,
+) -> Result<(), SceneError> {
+    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    for f in mesh.faces.iter().filter(|f| f.surface == surface) {
+        let v = f.vertices;
+        for (a, b) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
+            *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    if let Some((&(a, b), &k)) = edges.iter().filter(|e| *e.1 > 2).min() {
+        let (xa, xb) = (mesh.vertices[a as usize], mesh.vertices[b as usize]);
+        return Err(invalid(
+            path,
+            text,
+            &format!("\"{name}\""),
+            format!(
+                "pre-existing fracture surface {name:?} is not manifold: {k} of its triangles share the edge from vertex {a} at {xa:?} to vertex {b} at {xb:?}; give each sheet its own physical surface (intersecting fractures are allowed as separate surfaces)"
+            ),
+        ));
+    }
+    Ok(())
+}
