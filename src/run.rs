@@ -555,6 +555,58 @@ pub fn events_csv(events: &[hfdem_joint::BreakEvent]) -> String {
     s
 }
 
+/// The hydraulic aperture and fluid flux of each network face, by joint (none without
+/// fracture flow), the flux taken on the joints' current mid-surfaces.
+fn network_face_fields(
+    m: &Model,
+    set: &hfdem_joint::JointSet,
+) -> std::collections::HashMap<u32, (f64, [f64; 3])> {
+    m.fracture
+        .as_ref()
+        .map(|f| {
+            f.flow
+                .face_fields(|j| {
+                    let jt = &set.joints()[j as usize];
+                    std::array::from_fn(|i| {
+                        let (a, b) = (
+                            m.state.position[jt.a[i] as usize],
+                            m.state.position[jt.b[i] as usize],
+                        );
+                        std::array::from_fn(|k| 0.5 * (a[k] + b[k]))
+                    })
+                })
+                .into_iter()
+                .map(|(j, _, a, q)| (j, (a, q)))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// A joint's three mid-surface points (the reference points' midpoints) and their mean
+/// displacement, appended.
+fn mid_surface(
+    m: &Model,
+    joint: &hfdem_joint::Joint,
+    points: &mut Vec<[f64; 3]>,
+    disp: &mut Vec<f64>,
+) {
+    for i in 0..3 {
+        let (a, b) = (joint.a[i] as usize, joint.b[i] as usize);
+        let (ra, rb) = (m.state.reference[a], m.state.reference[b]);
+        points.push([
+            0.5 * (ra[0] + rb[0]),
+            0.5 * (ra[1] + rb[1]),
+            0.5 * (ra[2] + rb[2]),
+        ]);
+        let (ua, ub) = (m.state.displacement(a), m.state.displacement(b));
+        disp.extend_from_slice(&[
+            0.5 * (ua[0] + ub[0]),
+            0.5 * (ua[1] + ub[1]),
+            0.5 * (ua[2] + ub[2]),
+        ]);
+    }
+}
+
 /// The crack surfaces of a model: every joint that is damaged or broken, as a triangle on its
 /// mid-surface (reference points with the mid-surface displacement), with damage, broken flag,
 /// mean normal opening and slip, mode (0 intact, 1 I, 2 II, 3 mixed), break time and initial
@@ -574,27 +626,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
     let (mut damage, mut broken, mut opening, mut slip, mut mode, mut time, mut aperture) =
         (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
     let mut separation = Vec::new();
-    // fracture-flow fields of the network faces, by joint
-    let flow_of: std::collections::HashMap<u32, (f64, [f64; 3])> = m
-        .fracture
-        .as_ref()
-        .map(|f| {
-            f.flow
-                .face_fields(|j| {
-                    let jt = &set.joints()[j as usize];
-                    std::array::from_fn(|i| {
-                        let (a, b) = (
-                            m.state.position[jt.a[i] as usize],
-                            m.state.position[jt.b[i] as usize],
-                        );
-                        std::array::from_fn(|k| 0.5 * (a[k] + b[k]))
-                    })
-                })
-                .into_iter()
-                .map(|(j, _, a, q)| (j, (a, q)))
-                .collect()
-        })
-        .unwrap_or_default();
+    let flow_of = network_face_fields(m, set);
     let saturation = m.fracture.as_ref().map(|f| f.flow.saturation());
     let (mut fluid_p, mut fluid_s, mut hyd, mut flux) = (vec![], vec![], vec![], vec![]);
     let mode_of: std::collections::HashMap<u32, i32> = set
@@ -610,21 +642,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
         let hfdem_joint::JointFrame { points: pts, .. } =
             hfdem_joint::kinematics(joint, &m.state.position);
         let base = points.len() as u32;
-        for i in 0..3 {
-            let (a, b) = (joint.a[i] as usize, joint.b[i] as usize);
-            let (ra, rb) = (m.state.reference[a], m.state.reference[b]);
-            points.push([
-                0.5 * (ra[0] + rb[0]),
-                0.5 * (ra[1] + rb[1]),
-                0.5 * (ra[2] + rb[2]),
-            ]);
-            let (ua, ub) = (m.state.displacement(a), m.state.displacement(b));
-            disp.extend_from_slice(&[
-                0.5 * (ua[0] + ub[0]),
-                0.5 * (ua[1] + ub[1]),
-                0.5 * (ua[2] + ub[2]),
-            ]);
-        }
+        mid_surface(m, joint, &mut points, &mut disp);
         tris.push([base, base + 1, base + 2]);
         if let (Some(f), Some(fd), Some(sat)) = (&m.fracture, &m.fdem, &saturation) {
             for i in 0..3 {

@@ -126,118 +126,7 @@ fn real_main() -> anyhow::Result<()> {
             let summary = hfdem::run::resume(&dir, &opts)?;
             println!("{summary}");
         }
-        Command::Check { scene } => {
-            let (text, path) = scene_text(&scene)?;
-            let (built, model) = hfdem::run::prepare(&text, &path)?;
-            let mut q = hfdem::mesh::quality::report(
-                &model.mesh,
-                hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG,
-            );
-            // name the slivers by their number in the mesh file, not the renumbered one
-            for s in &mut q.slivers {
-                s.0 = built.source_tet.get(s.0).map_or(s.0, |&t| t as usize);
-            }
-            q.slivers.sort_by_key(|s| s.0);
-            println!("scene:       {}", path.display());
-            let joints = model.joints.as_ref();
-            println!(
-                "model:       {} nodes, {} tetrahedra, {} joints ({} pre-existing)",
-                model.state.len(),
-                model.tets.len(),
-                joints.map_or(0, |j| j.len()),
-                joints.map_or(0, |j| j.broken_count())
-            );
-            if let Some(j) = joints.filter(|j| j.laws().len() > 1) {
-                let mut count = vec![0usize; j.laws().len()];
-                for &l in j.law_of() {
-                    count[l as usize] += 1;
-                }
-                let per: Vec<String> = count
-                    .iter()
-                    .enumerate()
-                    .map(|(k, n)| match k {
-                        0 => format!("{n} on `law`"),
-                        _ => format!("{n} on region law {k}"),
-                    })
-                    .collect();
-                println!("joint laws:  {}", per.join(", "));
-            }
-            println!("regions:     {}", model.mesh.regions.join(", "));
-            println!("modules:     {}", model.modules().join(", "));
-            println!(
-                "stable Δt:   {:.4e} s (tetrahedra and joints, damping included)",
-                model.stable_dt()
-            );
-            if let Some(c) = &model.contact {
-                let p = &c.params;
-                println!(
-                    "contact:     full (parry3d broad phase + node-to-surface penalty): k_n {:.3e} Pa/m, μ {:.3}, normal damping {} of critical, buffer {:.3e} m; {} candidate tetrahedra, {} surface nodes, {} pairs",
-                    p.penalty,
-                    p.friction,
-                    p.normal_damping,
-                    p.buffer,
-                    c.stats.tets,
-                    c.stats.nodes,
-                    c.stats.pairs
-                );
-            }
-            if let Some(s) = &model.seepage {
-                println!(
-                    "seepage:     {} vertices, explicit stable Δt {:.4e} s, solver {}",
-                    s.solver.len(),
-                    s.stable_dt,
-                    if s.config.implicit {
-                        "implicit (factorised once)"
-                    } else {
-                        "explicit"
-                    }
-                );
-            }
-            if let Some(f) = &model.fracture {
-                let limit = f.flow.stable_step();
-                println!(
-                    "fracture:    {} faces, {} vertices, explicit stable Δt {}, solver {}, leak-off {:?}",
-                    f.flow.face_count(),
-                    f.flow.len(),
-                    if limit.is_finite() {
-                        format!("{limit:.4e} s")
-                    } else {
-                        "none (no flow yet)".into()
-                    },
-                    if f.config.implicit {
-                        "implicit (active set, sparse Cholesky per step)".to_string()
-                    } else {
-                        format!(
-                            "explicit ({} substeps per step)",
-                            (model.dt() / limit).ceil().max(1.0)
-                        )
-                    },
-                    f.config.leak_off
-                );
-            }
-            if model.mass_scaling > 1.0 {
-                println!(
-                    "mass scaling: density × {:.4e} in the mechanics (waves and stable step × {:.3e} slower / longer; quasi-static only)",
-                    model.mass_scaling,
-                    model.mass_scaling.sqrt()
-                );
-            }
-            println!("Δt in use:   {:.4e} s", model.dt());
-            println!(
-                "steps:       {}",
-                hfdem::run::planned_steps(&built, model.dt())
-            );
-            println!(
-                "min dihedral {:.2}°, max aspect {:.2}, slivers: {}",
-                q.min_dihedral_deg,
-                q.max_aspect,
-                q.slivers.len()
-            );
-            for w in &model.warnings {
-                println!("warning:     {w}");
-            }
-            println!("ok");
-        }
+        Command::Check { scene } => check(&scene)?,
         Command::MeshInfo { file } => {
             let mesh = hfdem::mesh::gmsh::read_msh(Path::new(&file))?;
             let (lo, hi) = mesh.bounding_box();
@@ -253,4 +142,123 @@ fn real_main() -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// `hfdem check`: the model a scene builds, its modules, steps and mesh quality, and its
+/// warnings.
+fn check(scene: &Option<PathBuf>) -> anyhow::Result<()> {
+    let (text, path) = scene_text(scene)?;
+    let (built, model) = hfdem::run::prepare(&text, &path)?;
+    let mut q =
+        hfdem::mesh::quality::report(&model.mesh, hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG);
+    // name the slivers by their number in the mesh file, not the renumbered one
+    for s in &mut q.slivers {
+        s.0 = built.source_tet.get(s.0).map_or(s.0, |&t| t as usize);
+    }
+    q.slivers.sort_by_key(|s| s.0);
+    println!("scene:       {}", path.display());
+    let joints = model.joints.as_ref();
+    println!(
+        "model:       {} nodes, {} tetrahedra, {} joints ({} pre-existing)",
+        model.state.len(),
+        model.tets.len(),
+        joints.map_or(0, |j| j.len()),
+        joints.map_or(0, |j| j.broken_count())
+    );
+    if let Some(j) = joints.filter(|j| j.laws().len() > 1) {
+        let mut count = vec![0usize; j.laws().len()];
+        for &l in j.law_of() {
+            count[l as usize] += 1;
+        }
+        let per: Vec<String> = count
+            .iter()
+            .enumerate()
+            .map(|(k, n)| match k {
+                0 => format!("{n} on `law`"),
+                _ => format!("{n} on region law {k}"),
+            })
+            .collect();
+        println!("joint laws:  {}", per.join(", "));
+    }
+    println!("regions:     {}", model.mesh.regions.join(", "));
+    println!("modules:     {}", model.modules().join(", "));
+    println!(
+        "stable Δt:   {:.4e} s (tetrahedra and joints, damping included)",
+        model.stable_dt()
+    );
+    print_modules(&model);
+    if model.mass_scaling > 1.0 {
+        println!(
+            "mass scaling: density × {:.4e} in the mechanics (waves and stable step × {:.3e} slower / longer; quasi-static only)",
+            model.mass_scaling,
+            model.mass_scaling.sqrt()
+        );
+    }
+    println!("Δt in use:   {:.4e} s", model.dt());
+    println!(
+        "steps:       {}",
+        hfdem::run::planned_steps(&built, model.dt())
+    );
+    println!(
+        "min dihedral {:.2}°, max aspect {:.2}, slivers: {}",
+        q.min_dihedral_deg,
+        q.max_aspect,
+        q.slivers.len()
+    );
+    for w in &model.warnings {
+        println!("warning:     {w}");
+    }
+    println!("ok");
+    Ok(())
+}
+
+/// The contact, seepage and fracture-flow modules of a model, one line each.
+fn print_modules(model: &hfdem::coupling::Model) {
+    if let Some(c) = &model.contact {
+        let p = &c.params;
+        println!(
+            "contact:     full (parry3d broad phase + node-to-surface penalty): k_n {:.3e} Pa/m, μ {:.3}, normal damping {} of critical, buffer {:.3e} m; {} candidate tetrahedra, {} surface nodes, {} pairs",
+            p.penalty,
+            p.friction,
+            p.normal_damping,
+            p.buffer,
+            c.stats.tets,
+            c.stats.nodes,
+            c.stats.pairs
+        );
+    }
+    if let Some(s) = &model.seepage {
+        println!(
+            "seepage:     {} vertices, explicit stable Δt {:.4e} s, solver {}",
+            s.solver.len(),
+            s.stable_dt,
+            if s.config.implicit {
+                "implicit (factorised once)"
+            } else {
+                "explicit"
+            }
+        );
+    }
+    if let Some(f) = &model.fracture {
+        let limit = f.flow.stable_step();
+        println!(
+            "fracture:    {} faces, {} vertices, explicit stable Δt {}, solver {}, leak-off {:?}",
+            f.flow.face_count(),
+            f.flow.len(),
+            if limit.is_finite() {
+                format!("{limit:.4e} s")
+            } else {
+                "none (no flow yet)".into()
+            },
+            if f.config.implicit {
+                "implicit (active set, sparse Cholesky per step)".to_string()
+            } else {
+                format!(
+                    "explicit ({} substeps per step)",
+                    (model.dt() / limit).ceil().max(1.0)
+                )
+            },
+            f.config.leak_off
+        );
+    }
 }

@@ -381,9 +381,21 @@ impl ContactSet {
         self.cand_tets = (0..self.tets.len() as u32)
             .filter(|&t| tet_flag[t as usize])
             .collect();
+        let bvh = Bvh::from_iter(BvhBuildStrategy::Binned, self.candidate_boxes(x));
+        self.find_pairs(x, &bvh);
+        self.pairs.sort_unstable();
+        self.group_start = group_starts(&self.pairs, self.cand_nodes.len());
+        self.at_rebuild = x.to_vec();
+        self.stats.rebuilds += 1;
+        self.stats.pairs = self.pairs.len();
+        self.stats.tets = self.cand_tets.len();
+        self.stats.nodes = self.cand_nodes.len();
+    }
+
+    /// The candidate tetrahedra's boxes, each grown by the buffer.
+    fn candidate_boxes(&self, x: &[V3]) -> Vec<(usize, Aabb)> {
         let b = self.params.buffer;
-        let boxes: Vec<(usize, Aabb)> = self
-            .cand_tets
+        self.cand_tets
             .iter()
             .enumerate()
             .map(|(k, &t)| {
@@ -404,8 +416,13 @@ impl ContactSet {
                     ),
                 )
             })
-            .collect();
-        let bvh = Bvh::from_iter(BvhBuildStrategy::Binned, boxes);
+            .collect()
+    }
+
+    /// The (candidate node, tetrahedron) pairs within a buffer of each other, a node never
+    /// paired with a tetrahedron it belongs to (by mesh vertex: split nodes included).
+    fn find_pairs(&mut self, x: &[V3], bvh: &Bvh) {
+        let b = self.params.buffer;
         self.pairs.clear();
         for (k, &n) in self.cand_nodes.iter().enumerate() {
             let p = x[n as usize];
@@ -423,13 +440,6 @@ impl ContactSet {
                 }
             }
         }
-        self.pairs.sort_unstable();
-        self.group_start = group_starts(&self.pairs, self.cand_nodes.len());
-        self.at_rebuild = x.to_vec();
-        self.stats.rebuilds += 1;
-        self.stats.pairs = self.pairs.len();
-        self.stats.tets = self.cand_tets.len();
-        self.stats.nodes = self.cand_nodes.len();
     }
 
     /// Whether some node has moved more than half the buffer since the last rebuild (a node and
@@ -540,29 +550,7 @@ impl ContactSet {
         // the depth: the distance to the nearest surface triangle of the nearby tetrahedra
         // (the closest point on a polyhedral surface moves continuously, so the potential
         // ¼ k_n A d² is continuous and its forces conserve energy)
-        let mut best: Option<Nearest> = None;
-        let mut best_behind = false;
-        for &(_, t) in group {
-            let tet = self.tets[t as usize];
-            for i in 0..4 {
-                if !self.surface_face[t as usize][i] {
-                    continue;
-                }
-                let local = [(i + 1) % 4, (i + 2) % 4, (i + 3) % 4];
-                let tri = local.map(|j| x[tet[j] as usize]);
-                let (q, w) = closest_on_triangle(p, tri);
-                let d = sub(p, q);
-                let dist = dot(d, d).sqrt();
-                let nt = outward_normal(tri, x[tet[i] as usize]);
-                // behind the triangle's plane: the way out has a part along its outward
-                // normal (also when q lies on an edge or a vertex it shares)
-                let behind = dot(sub(q, p), nt) > 0.0;
-                if best.is_none_or(|b| dist < b.0) {
-                    best = Some((dist, q, t, local, w));
-                    best_behind = behind;
-                }
-            }
-        }
+        let (best, best_behind) = self.nearest_surface(group, x, p);
         // in front of the nearest triangle: a gap admitted by the round-off tolerance of the
         // inside test, not an overlap (a force would pull the bodies together)
         if !best_behind {
@@ -630,6 +618,36 @@ impl ContactSet {
             depth,
             k_node,
         })
+    }
+
+    /// The surface triangle of the tetrahedra of `group` nearest `p`, and whether `p` lies behind
+    /// its plane.
+    #[inline]
+    fn nearest_surface(&self, group: &[(u32, u32)], x: &[V3], p: V3) -> (Option<Nearest>, bool) {
+        let mut best: Option<Nearest> = None;
+        let mut best_behind = false;
+        for &(_, t) in group {
+            let tet = self.tets[t as usize];
+            for i in 0..4 {
+                if !self.surface_face[t as usize][i] {
+                    continue;
+                }
+                let local = [(i + 1) % 4, (i + 2) % 4, (i + 3) % 4];
+                let tri = local.map(|j| x[tet[j] as usize]);
+                let (q, w) = closest_on_triangle(p, tri);
+                let d = sub(p, q);
+                let dist = dot(d, d).sqrt();
+                let nt = outward_normal(tri, x[tet[i] as usize]);
+                // behind the triangle's plane: the way out has a part along its outward
+                // normal (also when q lies on an edge or a vertex it shares)
+                let behind = dot(sub(q, p), nt) > 0.0;
+                if best.is_none_or(|b| dist < b.0) {
+                    best = Some((dist, q, t, local, w));
+                    best_behind = behind;
+                }
+            }
+        }
+        (best, best_behind)
     }
 
     /// The area candidate node `k` presses with on a face of outward normal `n` (any length):

@@ -192,9 +192,12 @@ pub(crate) fn set_initial_velocity(
     }
 }
 
+/// A face of the solid's free surface (its split-node triangle) and the tetrahedron it bounds.
+pub(crate) type SurfaceFace = ([u32; 3], u32);
+
 /// The free-surface triangles of the mesh on the model's nodes, each with its tetrahedron: what
 /// general contact searches besides the broken joints' faces.
-pub(crate) fn free_surface(topo: &Topology, tet_nodes: &[[u32; 4]]) -> Vec<([u32; 3], u32)> {
+pub(crate) fn free_surface(topo: &Topology, tet_nodes: &[[u32; 4]]) -> Vec<SurfaceFace> {
     topo.faces
         .iter()
         .filter(|f| f.is_boundary())

@@ -11,14 +11,14 @@ use hfdem_mesh::fdem::{FdemMesh, split};
 use hfdem_mesh::{TetMesh, Topology};
 
 use crate::boundary::{
-    add_region_constraints, carry_boundaries, carry_platens, contact_surface, free_surface,
-    injection_walls, set_initial_velocity,
+    SurfaceFace, add_region_constraints, carry_boundaries, carry_platens, contact_surface,
+    free_surface, injection_walls, set_initial_velocity,
 };
 use crate::contribution::{BoundInput, ForceContribution, stable_omega_squared};
 use crate::diagnostics::snap_back_warnings;
 use crate::{
-    ContactMode, CouplingError, FractureModule, JointsConfig, MechanicsConfig, Model, ModelConfig,
-    PreExisting, SeepageModule, StepProfile, Warning,
+    ContactMode, CouplingError, FractureFlowConfig, FractureModule, JointsConfig, MechanicsConfig,
+    Model, ModelConfig, PreExisting, SeepageConfig, SeepageModule, StepProfile, Warning,
 };
 
 /// The solid's nodes and what acts on them, on mesh vertices or, with joints, on split nodes.
@@ -50,17 +50,7 @@ impl Model {
         // the mesh's faces, for the split and for contact's free surface: built once, when needed
         let mut topo: Option<Topology> = None;
         let solid = match &cfg.joints {
-            None => Solid {
-                nodes: mesh.vertices.clone(),
-                tet_nodes: mesh.tets.clone(),
-                fdem: None,
-                joints: None,
-                constraints: std::mem::take(&mut m.constraints),
-                face_loads: std::mem::take(&mut m.face_loads),
-                platens: std::mem::take(&mut m.platens),
-                wall_nodes: Vec::new(),
-                overstressed: 0,
-            },
+            None => Solid::continuum(&mesh, &mut m),
             Some(jc) => {
                 modules.push("joints");
                 let topo = topo.get_or_insert_with(|| Topology::build(&mesh));
@@ -68,33 +58,28 @@ impl Model {
             }
         };
         let Solid {
-            nodes,
             tet_nodes,
             fdem,
             joints,
             mut constraints,
-            face_loads,
-            platens,
-            wall_nodes,
-            overstressed,
+            ..
         } = solid;
         add_region_constraints(&mesh, &tet_nodes, m.region_constraints, &mut constraints);
-        let tets = ElasticTets::new(&nodes, &tet_nodes, &scaled, m.strain, m.prestress)?;
-        let mut state = NodalState::new(nodes, &tets);
+        let tets = ElasticTets::new(&solid.nodes, &tet_nodes, &scaled, m.strain, m.prestress)?;
+        let mut state = NodalState::new(solid.nodes, &tets);
         set_initial_velocity(&mesh, &tet_nodes, &m.initial_velocity, &mut state);
         let (contact, boundary_faces) = match cfg.contact {
             ContactMode::Full(params) => {
                 modules.push("contact");
                 let topo = topo.get_or_insert_with(|| Topology::build(&mesh));
-                let faces = free_surface(topo, &tet_nodes);
-                let node_vertex = fdem.as_ref().map_or_else(
-                    || (0..state.len() as u32).collect(),
-                    |f| f.node_vertex.clone(),
-                );
-                let mut set = ContactSet::new(params, tet_nodes.clone(), node_vertex)?;
-                // the bound counts the candidates of a first search on the surface as built
-                let surface = contact_surface(&faces, joints.as_ref(), fdem.as_ref());
-                set.rebuild(&state.position, &surface);
+                let (set, faces) = contact_set(
+                    params,
+                    topo,
+                    &tet_nodes,
+                    &state,
+                    fdem.as_ref(),
+                    joints.as_ref(),
+                )?;
                 (Some(set), faces)
             }
             _ => (None, Vec::new()),
@@ -106,110 +91,50 @@ impl Model {
             Some(sc) => SeepageModule::undrained_moduli(sc)?,
             None => None,
         };
-        let w2_solid = {
-            let mut parts: Vec<&dyn ForceContribution> = vec![&tets];
-            parts.extend(joints.iter().map(|j| j as &dyn ForceContribution));
-            parts.extend(contact.iter().map(|c| c as &dyn ForceContribution));
-            let input = BoundInput {
-                reference: &state.reference,
-                mass: &state.mass,
-                undrained: undrained.as_deref(),
-            };
-            stable_omega_squared(&parts, &input)
-        };
+        let w2_solid = solid_bound(
+            &tets,
+            joints.as_ref(),
+            contact.as_ref(),
+            &state,
+            undrained.as_deref(),
+        );
         let stable_dt = hfdem_mech::stable_time_step(w2_solid.sqrt(), alpha_max);
         let mut integrator = Integrator::new(
             state.len(),
             m.dt_factor * stable_dt,
             damping,
             constraints,
-            face_loads,
+            solid.face_loads,
             // weight is the true mass's: m_scaled · g/s
             m.gravity.map(|g| g.map(|c| c / m.mass_scaling)),
         )
-        .with_platens(platens);
+        .with_platens(solid.platens);
         let mut warnings: Vec<Warning> = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
-        if overstressed > 0 {
+        if solid.overstressed > 0 {
             warnings.push(Warning::Overstressed {
-                joints: overstressed,
+                joints: solid.overstressed,
             });
         }
-        let mut seepage = match cfg.seepage {
-            None => None,
-            Some(sc) => {
-                let s = SeepageModule::new(&mesh, sc)?;
-                modules.push("seepage");
-                Some(s)
-            }
+        let (mut seepage, mut fracture) = fluids(
+            cfg.seepage,
+            cfg.fracture,
+            &mesh,
+            (fdem.as_ref(), joints.as_ref()),
+            &state,
+            solid.wall_nodes,
+            &mut modules,
+        )?;
+        let room = FluidRoom {
+            alpha_max,
+            w2_solid,
         };
-        let mut fracture = match cfg.fracture {
-            None => None,
-            Some(fc) => {
-                let (Some(fd), Some(js)) = (fdem.as_ref(), joints.as_ref()) else {
-                    return Err(CouplingError::FractureFlowWithoutJoints);
-                };
-                if let Some(s) = &seepage
-                    && s.config.rigid != fc.rigid
-                {
-                    return Err(CouplingError::SolidModesDisagree {
-                        seepage_rigid: s.config.rigid,
-                    });
-                }
-                if fc.rigid && fc.implicit && fc.dt.is_none() {
-                    return Err(CouplingError::MissingStep {
-                        module: "fracture flow",
-                        field: "fracture_flow.dt",
-                    });
-                }
-                let module = FractureModule::new(
-                    fc,
-                    fd,
-                    js,
-                    &state.position,
-                    &mesh.vertices,
-                    seepage.is_some(),
-                    wall_nodes,
-                )?;
-                modules.push("fracture-flow");
-                Some(module)
-            }
-        };
-        if rigid_model_step(
+        model_step(
             &mut integrator,
-            fracture.as_ref(),
-            seepage.as_ref(),
-            m.dt_factor,
-            &mut warnings,
-        )? {
-            // the solid is not stepped: the model's step is the fluid step
-            modules.retain(|m| *m != "mechanics");
-        }
-        subcycling_warnings(
-            &integrator,
-            fracture.as_ref(),
-            seepage.as_ref(),
-            &mut warnings,
-        );
-        if let (Some(f), Some(js)) = (fracture.as_mut(), joints.as_ref())
-            && !f.config.rigid
-        {
-            // the room the step leaves: the central-difference limit ω² = (4 − 2α Δt)/Δt² at the
-            // step taken, less the solid's bound
-            let dt = integrator.dt;
-            let allowed = (4.0 - 2.0 * alpha_max * dt) / (dt * dt);
-            let n = f.set_spare(
-                (allowed - w2_solid).max(0.0),
-                js,
-                &state.position,
-                &state.mass,
-            );
-            if n > 0 {
-                warnings.push(Warning::FluidStiffnessScaled {
-                    vertices: n,
-                    min_ratio: f.min_bulk_ratio,
-                });
-            }
-        }
+            (fracture.as_mut(), seepage.as_ref()),
+            (joints.as_ref(), &state),
+            (m.dt_factor, room),
+            (&mut warnings, &mut modules),
+        )?;
         if let Some(s) = seepage.as_mut() {
             s.prefactor(integrator.dt)?;
         }
@@ -230,6 +155,191 @@ impl Model {
             profile: StepProfile::default(),
             mass_scaling: m.mass_scaling,
             warnings,
+        })
+    }
+}
+
+impl Solid {
+    /// A solid without joints: the mesh's own vertices, the conditions as given.
+    fn continuum(mesh: &TetMesh, m: &mut MechanicsConfig) -> Solid {
+        Solid {
+            nodes: mesh.vertices.clone(),
+            tet_nodes: mesh.tets.clone(),
+            fdem: None,
+            joints: None,
+            constraints: std::mem::take(&mut m.constraints),
+            face_loads: std::mem::take(&mut m.face_loads),
+            platens: std::mem::take(&mut m.platens),
+            wall_nodes: Vec::new(),
+            overstressed: 0,
+        }
+    }
+}
+
+/// The fluid modules the configuration asks for: the matrix seepage, then the fracture flow on
+/// the split solid's joints.
+fn fluids(
+    seepage: Option<SeepageConfig>,
+    fracture: Option<FractureFlowConfig>,
+    mesh: &TetMesh,
+    (fdem, joints): (Option<&FdemMesh>, Option<&JointSet>),
+    state: &NodalState,
+    wall_nodes: Vec<Vec<[u32; 3]>>,
+    modules: &mut Vec<&'static str>,
+) -> Result<(Option<SeepageModule>, Option<FractureModule>), CouplingError> {
+    let seepage = match seepage {
+        None => None,
+        Some(sc) => {
+            let s = SeepageModule::new(mesh, sc)?;
+            modules.push("seepage");
+            Some(s)
+        }
+    };
+    let fracture = match fracture {
+        None => None,
+        Some(fc) => {
+            let module =
+                fracture_module(fc, fdem, joints, seepage.as_ref(), state, mesh, wall_nodes)?;
+            modules.push("fracture-flow");
+            Some(module)
+        }
+    };
+    Ok((seepage, fracture))
+}
+
+/// The model's step once the fluids are in: the fluid step where the solid is rigid (it is then
+/// not stepped), the subcycling warnings, and the fluid's stiffness fitted into the room the
+/// solid's step leaves.
+fn model_step(
+    integrator: &mut Integrator,
+    (fracture, seepage): (Option<&mut FractureModule>, Option<&SeepageModule>),
+    (joints, state): (Option<&JointSet>, &NodalState),
+    (dt_factor, room): (f64, FluidRoom),
+    (warnings, modules): (&mut Vec<Warning>, &mut Vec<&'static str>),
+) -> Result<(), CouplingError> {
+    if rigid_model_step(
+        integrator,
+        fracture.as_deref(),
+        seepage,
+        dt_factor,
+        warnings,
+    )? {
+        modules.retain(|m| *m != "mechanics");
+    }
+    subcycling_warnings(integrator, fracture.as_deref(), seepage, warnings);
+    if let (Some(f), Some(js)) = (fracture, joints)
+        && !f.config.rigid
+    {
+        if let Some(w) = room.scale_fluid(integrator.dt, f, js, state) {
+            warnings.push(w);
+        }
+    }
+    Ok(())
+}
+
+/// Contact over the free surface of the solid as built (the boundary faces, the broken joints'
+/// faces); the first search is done, so the stable step's bound counts its candidates.
+fn contact_set(
+    params: hfdem_contact::ContactParams,
+    topo: &Topology,
+    tet_nodes: &[[u32; 4]],
+    state: &NodalState,
+    fdem: Option<&FdemMesh>,
+    joints: Option<&JointSet>,
+) -> Result<(ContactSet, Vec<SurfaceFace>), CouplingError> {
+    let faces = free_surface(topo, tet_nodes);
+    let node_vertex = fdem.map_or_else(
+        || (0..state.len() as u32).collect(),
+        |f| f.node_vertex.clone(),
+    );
+    let mut set = ContactSet::new(params, tet_nodes.to_vec(), node_vertex)?;
+    let surface = contact_surface(&faces, joints, fdem);
+    set.rebuild(&state.position, &surface);
+    Ok((set, faces))
+}
+
+/// The solid's ω² bound: the sum of the bounds of the tetrahedra, the joints and contact.
+fn solid_bound(
+    tets: &ElasticTets,
+    joints: Option<&JointSet>,
+    contact: Option<&ContactSet>,
+    state: &NodalState,
+    undrained: Option<&[f64]>,
+) -> f64 {
+    let mut parts: Vec<&dyn ForceContribution> = vec![tets];
+    parts.extend(joints.map(|j| j as &dyn ForceContribution));
+    parts.extend(contact.map(|c| c as &dyn ForceContribution));
+    let input = BoundInput {
+        reference: &state.reference,
+        mass: &state.mass,
+        undrained,
+    };
+    stable_omega_squared(&parts, &input)
+}
+
+/// The fracture-flow module, once the solid modes agree and a rigid implicit flow has its step.
+fn fracture_module(
+    fc: FractureFlowConfig,
+    fdem: Option<&FdemMesh>,
+    joints: Option<&JointSet>,
+    seepage: Option<&SeepageModule>,
+    state: &NodalState,
+    mesh: &TetMesh,
+    wall_nodes: Vec<Vec<[u32; 3]>>,
+) -> Result<FractureModule, CouplingError> {
+    let (Some(fd), Some(js)) = (fdem, joints) else {
+        return Err(CouplingError::FractureFlowWithoutJoints);
+    };
+    if let Some(s) = seepage
+        && s.config.rigid != fc.rigid
+    {
+        return Err(CouplingError::SolidModesDisagree {
+            seepage_rigid: s.config.rigid,
+        });
+    }
+    if fc.rigid && fc.implicit && fc.dt.is_none() {
+        return Err(CouplingError::MissingStep {
+            module: "fracture flow",
+            field: "fracture_flow.dt",
+        });
+    }
+    FractureModule::new(
+        fc,
+        fd,
+        js,
+        &state.position,
+        &mesh.vertices,
+        seepage.is_some(),
+        wall_nodes,
+    )
+}
+
+/// The room the step leaves for the fluid's stiffness in the joints: the central-difference
+/// limit ω² = (4 − 2α Δt)/Δt² at the step taken, less the solid's bound.
+struct FluidRoom {
+    alpha_max: f64,
+    w2_solid: f64,
+}
+
+impl FluidRoom {
+    /// Scales the fluid's stiffness where it would not fit; the warning, if any vertex was.
+    fn scale_fluid(
+        &self,
+        dt: f64,
+        f: &mut FractureModule,
+        js: &JointSet,
+        state: &NodalState,
+    ) -> Option<Warning> {
+        let allowed = (4.0 - 2.0 * self.alpha_max * dt) / (dt * dt);
+        let n = f.set_spare(
+            (allowed - self.w2_solid).max(0.0),
+            js,
+            &state.position,
+            &state.mass,
+        );
+        (n > 0).then_some(Warning::FluidStiffnessScaled {
+            vertices: n,
+            min_ratio: f.min_bulk_ratio,
         })
     }
 }

@@ -186,6 +186,62 @@ pub(crate) fn push_faces_apart(jt: &Joint, x: &[[f64; 3]], p: [f64; 3], force: &
     }
 }
 
+/// The mesh vertices of each injection: its own (a borehole or surface), or for a point the
+/// network vertex nearest it (any vertex, for a cavity before the network exists). An injection
+/// that touches no network vertex needs a cavity.
+fn injection_vertices(
+    config: &FractureFlowConfig,
+    vertices: &[[f64; 3]],
+    net_vertices: &[u32],
+    sealed_hint: &'static str,
+) -> Result<Vec<Vec<u32>>, CouplingError> {
+    let mut pending = Vec::new();
+    for inj in &config.injections {
+        let verts = match &inj.site {
+            Site::Vertices(v) => v.clone(),
+            Site::Point(at) => {
+                let nearest = |set: &mut dyn Iterator<Item = u32>| {
+                    set.min_by(|&a, &b| {
+                        let d = |v: u32| {
+                            let q = vertices[v as usize];
+                            (0..3).map(|k| (q[k] - at[k]).powi(2)).sum::<f64>()
+                        };
+                        d(a).total_cmp(&d(b))
+                    })
+                };
+                let v = if net_vertices.is_empty() {
+                    if inj.cavity <= 0.0 {
+                        return Err(CouplingError::NoFractureToInject {
+                            name: inj.name.clone(),
+                            at: *at,
+                            hint: sealed_hint,
+                        });
+                    }
+                    nearest(&mut (0..vertices.len() as u32))
+                } else {
+                    nearest(&mut net_vertices.iter().copied())
+                };
+                vec![v.unwrap_or(0)]
+            }
+        };
+        if verts.is_empty() {
+            return Err(CouplingError::InjectionWithoutVertex {
+                name: inj.name.clone(),
+            });
+        }
+        let touches = verts.iter().any(|v| net_vertices.binary_search(v).is_ok());
+        if !touches && inj.cavity <= 0.0 {
+            return Err(CouplingError::InjectionOffNetwork {
+                name: inj.name.clone(),
+                vertex: verts[0],
+                hint: sealed_hint,
+            });
+        }
+        pending.push(verts);
+    }
+    Ok(pending)
+}
+
 impl FractureModule {
     /// Builds the network of the joints broken now (the pre-existing fractures), the injection
     /// points and the initial fill.
@@ -225,50 +281,7 @@ impl FractureModule {
         net_vertices.sort_unstable();
         net_vertices.dedup();
         let mut cavity_vertices = Vec::new();
-        let mut pending = Vec::new();
-        for inj in &config.injections {
-            let verts = match &inj.site {
-                Site::Vertices(v) => v.clone(),
-                Site::Point(at) => {
-                    let nearest = |set: &mut dyn Iterator<Item = u32>| {
-                        set.min_by(|&a, &b| {
-                            let d = |v: u32| {
-                                let q = vertices[v as usize];
-                                (0..3).map(|k| (q[k] - at[k]).powi(2)).sum::<f64>()
-                            };
-                            d(a).total_cmp(&d(b))
-                        })
-                    };
-                    let v = if net_vertices.is_empty() {
-                        if inj.cavity <= 0.0 {
-                            return Err(CouplingError::NoFractureToInject {
-                                name: inj.name.clone(),
-                                at: *at,
-                                hint: sealed_hint,
-                            });
-                        }
-                        nearest(&mut (0..vertices.len() as u32))
-                    } else {
-                        nearest(&mut net_vertices.iter().copied())
-                    };
-                    vec![v.unwrap_or(0)]
-                }
-            };
-            if verts.is_empty() {
-                return Err(CouplingError::InjectionWithoutVertex {
-                    name: inj.name.clone(),
-                });
-            }
-            let touches = verts.iter().any(|v| net_vertices.binary_search(v).is_ok());
-            if !touches && inj.cavity <= 0.0 {
-                return Err(CouplingError::InjectionOffNetwork {
-                    name: inj.name.clone(),
-                    vertex: verts[0],
-                    hint: sealed_hint,
-                });
-            }
-            pending.push(verts);
-        }
+        let pending = injection_vertices(&config, vertices, &net_vertices, sealed_hint)?;
         // cavities first (their vertices map to them before any face joins); a single network
         // vertex is its own degree of freedom, known once the faces are in
         let sites: Vec<Result<u32, u32>> = config

@@ -544,6 +544,12 @@ impl JointSet {
                 .enumerate()
                 .for_each(pass);
         }
+        self.scatter(x, force, time)
+    }
+
+    /// Adds the joints' forces (computed by the pass) to the nodes, then records new onsets and
+    /// breaks (at `time`); returns the joints broken now.
+    fn scatter(&mut self, x: &[[f64; 3]], force: &mut [[f64; 3]], time: f64) -> usize {
         // Scatter in joint order (deterministic), then look for new onsets and breaks. (A parallel gather per
         // node in joint order gives the same bits but was 29 % slower on the fully jointed box:
         // its reads of the joint buffers in node order miss the cache.)

@@ -164,10 +164,9 @@ fn axis_nodes(lo: f64, hi: f64, n: usize, focus: Option<(f64, f64)>, ratio: f64)
     x
 }
 
-/// Builds the box mesh of `spec`.
-pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
-    let [nx, ny, nz] = spec.cells;
-    if nx == 0 || ny == 0 || nz == 0 {
+/// The spec's sizes and jitter in range.
+fn check_spec(spec: &BoxSpec) -> Result<(), MeshError> {
+    if spec.cells.contains(&0) {
         return Err(MeshError::Generator(format!(
             "box cells must be at least 1 along each axis, got {:?}",
             spec.cells
@@ -187,6 +186,11 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
             spec.jitter
         )));
     }
+    Ok(())
+}
+
+/// The node planes along each axis, graded towards the spec's focus.
+fn graded_axes(spec: &BoxSpec) -> Result<Vec<Vec<f64>>, MeshError> {
     let mut axes: Vec<Vec<f64>> = Vec::with_capacity(3);
     for k in 0..3 {
         let (focus, ratio) = match spec.grading {
@@ -230,8 +234,14 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
             )));
         }
     }
+    Ok(axes)
+}
+
+/// The grid's vertices, x fastest, each interior one moved by up to `jitter` of its smaller
+/// neighbouring cell (a node plane on the layer interface stays planar: its joints lie on it).
+fn grid_vertices(spec: &BoxSpec, axes: &[Vec<f64>]) -> Vec<[f64; 3]> {
+    let [nx, ny, nz] = spec.cells;
     let (ax, ay, az) = (&axes[0], &axes[1], &axes[2]);
-    let id = |i: usize, j: usize, k: usize| (i + (nx + 1) * (j + (ny + 1) * k)) as u32;
     let mut rng = SplitMix(spec.seed);
     let mut vertices = Vec::with_capacity((nx + 1) * (ny + 1) * (nz + 1));
     let local = |a: &Vec<f64>, i: usize| {
@@ -255,7 +265,6 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
                     let idx = [(i, nx, ax), (j, ny, ay), (k, nz, az)];
                     for (c, &(ii, n, a)) in idx.iter().enumerate() {
                         let r = rng.next_f64() - 0.5;
-                        // a node plane on the layer interface stays planar (its joints lie on it)
                         let on_layer = spec.layer.as_ref().is_some_and(|l| {
                             l.axis == c && (a[ii] - l.at).abs() <= 1e-12 * (a[n] - a[0]).abs()
                         });
@@ -268,7 +277,12 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
             }
         }
     }
-    // Kuhn triangulation: the six paths from corner (0,0,0) to (1,1,1) along the axes.
+    vertices
+}
+
+/// Kuhn triangulation of the grid: in each cell, the six paths from corner (0,0,0) to (1,1,1)
+/// along the axes.
+fn kuhn_tets(cells: [usize; 3]) -> Vec<[u32; 4]> {
     const PERMS: [[usize; 3]; 6] = [
         [0, 1, 2],
         [0, 2, 1],
@@ -277,6 +291,8 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
         [2, 0, 1],
         [2, 1, 0],
     ];
+    let [nx, ny, nz] = cells;
+    let id = |i: usize, j: usize, k: usize| (i + (nx + 1) * (j + (ny + 1) * k)) as u32;
     let mut tets = Vec::with_capacity(6 * nx * ny * nz);
     for k in 0..nz {
         for j in 0..ny {
@@ -293,6 +309,64 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
             }
         }
     }
+    tets
+}
+
+/// Two regions either side of the layer's plane, by the tetrahedra's centroids.
+fn assign_layer(mesh: &mut TetMesh, layer: &Layer) -> Result<(), MeshError> {
+    if layer.axis > 2 || layer.names[0] == layer.names[1] {
+        return Err(MeshError::Generator(
+            "a layer needs an axis 0..2 and two different region names".into(),
+        ));
+    }
+    mesh.regions = layer.names.to_vec();
+    for t in 0..mesh.tets.len() {
+        let c: f64 = mesh
+            .tet_vertices(t)
+            .iter()
+            .map(|v| v[layer.axis])
+            .sum::<f64>()
+            / 4.0;
+        mesh.tet_region[t] = u32::from(c >= layer.at);
+    }
+    Ok(())
+}
+
+/// Tags the boundary triangles by the box face their three vertices lie on (grid indices,
+/// exact).
+fn tag_box_faces(mesh: &mut TetMesh, cells: [usize; 3]) {
+    let [nx, ny, _] = cells;
+    let ijk = |v: u32| {
+        let v = v as usize;
+        [
+            v % (nx + 1),
+            (v / (nx + 1)) % (ny + 1),
+            v / ((nx + 1) * (ny + 1)),
+        ]
+    };
+    let topo = Topology::build(mesh);
+    for f in topo.boundary_faces() {
+        let g = f.vertices.map(ijk);
+        for axis in 0..3 {
+            for (side, at) in [(0usize, 0usize), (1, cells[axis])] {
+                if g.iter().all(|c| c[axis] == at) {
+                    let oriented = Topology::oriented_face(mesh, f.tet.0, f.tet.1);
+                    mesh.faces.push(TaggedFace {
+                        vertices: oriented,
+                        surface: (2 * axis + side) as u32,
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// Builds the box mesh of `spec`.
+pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
+    check_spec(spec)?;
+    let axes = graded_axes(spec)?;
+    let vertices = grid_vertices(spec, &axes);
+    let tets = kuhn_tets(spec.cells);
     let ntets = tets.len();
     let mut mesh = TetMesh {
         vertices,
@@ -307,47 +381,9 @@ pub fn box_mesh(spec: &BoxSpec) -> Result<TetMesh, MeshError> {
     };
     mesh.validate(true)?;
     if let Some(layer) = &spec.layer {
-        if layer.axis > 2 || layer.names[0] == layer.names[1] {
-            return Err(MeshError::Generator(
-                "a layer needs an axis 0..2 and two different region names".into(),
-            ));
-        }
-        mesh.regions = layer.names.to_vec();
-        for t in 0..mesh.tets.len() {
-            let c: f64 = mesh
-                .tet_vertices(t)
-                .iter()
-                .map(|v| v[layer.axis])
-                .sum::<f64>()
-                / 4.0;
-            mesh.tet_region[t] = u32::from(c >= layer.at);
-        }
+        assign_layer(&mut mesh, layer)?;
     }
-    // Tag boundary triangles by the box face their three vertices lie on (grid indices, exact).
-    let ijk = |v: u32| {
-        let v = v as usize;
-        [
-            v % (nx + 1),
-            (v / (nx + 1)) % (ny + 1),
-            v / ((nx + 1) * (ny + 1)),
-        ]
-    };
-    let topo = Topology::build(&mesh);
-    let n = [nx, ny, nz];
-    for f in topo.boundary_faces() {
-        let g = f.vertices.map(ijk);
-        for axis in 0..3 {
-            for (side, at) in [(0usize, 0usize), (1, n[axis])] {
-                if g.iter().all(|c| c[axis] == at) {
-                    let oriented = Topology::oriented_face(&mesh, f.tet.0, f.tet.1);
-                    mesh.faces.push(TaggedFace {
-                        vertices: oriented,
-                        surface: (2 * axis + side) as u32,
-                    });
-                }
-            }
-        }
-    }
+    tag_box_faces(&mut mesh, spec.cells);
     Ok(mesh)
 }
 
