@@ -11,31 +11,32 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// STREAM triad bandwidth of this machine (bytes/s), one or two threads alike (the environment
 /// notes of the project's machines; docs/design.md §5).
 pub const BANDWIDTH: f64 = 14.5e9;
 
-#[derive(Serialize)]
-struct Entry {
-    bench: String,
-    id: String,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    tets: Option<u64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    joints: Option<u64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    threads: Option<u64>,
-    median_s: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    tet_steps_per_s: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    ns_per_tet_step: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    bytes_per_tet_step: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    bandwidth_fraction: Option<f64>,
+/// One benchmark's median, and for the jointed step its rate, bytes and share of the bandwidth.
+#[derive(Serialize, Deserialize)]
+pub struct Entry {
+    pub bench: String,
+    pub id: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tets: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joints: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<u64>,
+    pub median_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tet_steps_per_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ns_per_tet_step: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bytes_per_tet_step: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bandwidth_fraction: Option<f64>,
 }
 
 /// `t2_tets196608_joints389120` → (threads, tets, joints).

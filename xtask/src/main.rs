@@ -4,11 +4,13 @@
 //!   [--mesh-order hilbert|as-given]`: the verification cases against their closed forms and
 //!   the hard cases (`verify/`, `hard.rs`), into `target/verify/` and its report (`report.rs`).
 //! - `cargo xtask report`: redraws the report from the JSON files of the last run.
+//! - `cargo xtask readme`: the README's tables of figures from the last runs (`readme.rs`).
 //! - `cargo xtask bench [--no-run]`: the criterion benchmarks of the step, into
 //!   `target/bench/results.json` (`bench.rs`).
 
 mod bench;
 mod hard;
+mod readme;
 mod report;
 mod verify;
 
@@ -31,6 +33,8 @@ enum Task {
     Verify(verify::Options),
     /// Redraw target/verify/report.* from its JSON files.
     Report,
+    /// Regenerate the README's tables from target/verify and target/bench results.
+    Readme,
     /// Run the criterion benchmarks of the step and record them in target/bench/results.json.
     Bench {
         /// Only gather the results criterion already wrote.
@@ -51,6 +55,7 @@ fn main() -> Result<()> {
         Task::Verify(opts) => verify::verify(&root(), &opts),
         Task::Bench { no_run } => bench::bench(&root(), !no_run),
         Task::Report => redraw_report(),
+        Task::Readme => readme::update(&root()),
     }
 }
 

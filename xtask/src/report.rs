@@ -792,7 +792,50 @@ pub fn compare(now: &[Record], before: &[HistoryLine]) -> Vec<String> {
     if lines.is_empty() {
         lines.push("no change beyond ±10 % in time or ±5 % in error".into());
     }
+    lines.insert(0, bitwise(now, before));
     lines
+}
+
+/// Whether the metrics of the records both runs have are bit for bit the same (a refactoring
+/// must leave them so): the count, and the first differences.
+fn bitwise(now: &[Record], before: &[HistoryLine]) -> String {
+    let (mut same, mut total, mut records) = (0usize, 0usize, 0usize);
+    let mut differ = Vec::new();
+    for r in now {
+        let Some(b) = before
+            .iter()
+            .find(|b| b.case == r.case && b.resolution == r.resolution)
+        else {
+            continue;
+        };
+        records += 1;
+        let keys: std::collections::BTreeSet<&String> =
+            r.metrics.keys().chain(b.metrics.keys()).collect();
+        for k in keys {
+            total += 1;
+            match (r.metrics.get(k), b.metrics.get(k)) {
+                (Some(v), Some(old)) if v.to_bits() == old.to_bits() => same += 1,
+                (v, old) => differ.push(format!(
+                    "{}/{} {k}: {} → {}",
+                    r.case,
+                    r.resolution,
+                    old.map_or("none".into(), |x| format!("{x:e}")),
+                    v.map_or("none".into(), |x| format!("{x:e}"))
+                )),
+            }
+        }
+    }
+    if differ.is_empty() {
+        format!("bitwise: all {total} metrics of the {records} records both runs have are equal")
+    } else {
+        let shown = differ.len().min(10);
+        format!(
+            "bitwise: {same} of {total} metrics of {records} records equal; {} differ: {}{}",
+            differ.len(),
+            differ[..shown].join("; "),
+            if differ.len() > shown { "; …" } else { "" }
+        )
+    }
 }
 
 #[cfg(test)]
@@ -917,7 +960,10 @@ mod tests {
             .collect();
         assert_eq!(
             compare(&now, &before),
-            ["no change beyond ±10 % in time or ±5 % in error"]
+            [
+                "bitwise: all 6 metrics of the 3 records both runs have are equal",
+                "no change beyond ±10 % in time or ±5 % in error"
+            ]
         );
         now[0].wall_s = 0.25; // faster
         now[2].wall_s = 0.21; // 10 % slower, but by less than 10 ms: noise
@@ -938,8 +984,9 @@ mod tests {
                 .iter()
                 .any(|l| l == "joint/one: now FAILS (passed before)")
         );
-        // the round-off-level metric is left out
-        assert!(!lines.iter().any(|l| l.contains("mass_rel")));
+        // the round-off-level metric is left out of the accuracy lines, not of the bitwise one
+        assert!(!lines[1..].iter().any(|l| l.contains("mass_rel")));
+        assert!(lines[0].starts_with("bitwise: 5 of 6 metrics of 3 records equal; 1 differ: seep/fine pressure_l2_rel: 1e-2 → 2e-2"), "{}", lines[0]);
     }
 
     #[test]

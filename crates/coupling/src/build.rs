@@ -229,10 +229,9 @@ fn model_step(
     subcycling_warnings(integrator, fracture.as_deref(), seepage, warnings);
     if let (Some(f), Some(js)) = (fracture, joints)
         && !f.config.rigid
+        && let Some(w) = room.scale_fluid(integrator.dt, f, js, state)
     {
-        if let Some(w) = room.scale_fluid(integrator.dt, f, js, state) {
-            warnings.push(w);
-        }
+        warnings.push(w);
     }
     Ok(())
 }
