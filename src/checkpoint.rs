@@ -8,7 +8,7 @@
 //! state (the factorised seepage operator) are not written; they are rebuilt on the first step
 //! after the restore, from the same numbers, to the same bits.
 //!
-//! A checkpoint is never half-written: it is written to `checkpoint.ron.tmp`, synced to the disk
+//! A checkpoint is never half-written: it is written to a temporary file beside it, synced to the disk
 //! and renamed over the last one, so a process killed while writing leaves the previous
 //! checkpoint whole. Its first line carries the length and an FNV-1a hash of the rest; a file that
 //! does not match them (truncated, corrupted, or not a checkpoint) is refused with the reason.
@@ -17,6 +17,8 @@ use std::path::{Path, PathBuf};
 
 use hfdem_coupling::Model;
 
+// FNV-1a, 64 bits: a checksum against truncation and damage (not against tampering)
+use crate::folder::fnv1a;
 use crate::run::Progress;
 
 /// The name of the checkpoint file in a run's output folder.
@@ -71,16 +73,6 @@ struct SavedRef<'a> {
 struct Saved {
     progress: Progress,
     model: Model,
-}
-
-/// FNV-1a, 64 bits: a checksum against truncation and damage (not against tampering).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 /// Writes the checkpoint of `model` and `progress` into `dir`, replacing the last one only once

@@ -24,6 +24,7 @@ pub use hfdem_porous as porous;
 pub use hfdem_scene as scene;
 
 pub mod checkpoint;
+pub mod folder;
 pub mod fuzzing;
 pub mod run;
 

@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use hfdem_coupling::{Instability, Model};
-use hfdem_io::{Cells, CsvSeries, DataArray, Grid, IoError, Pvd, ensure_writable_dir, write_vtu};
-use hfdem_scene::{Built, SceneError};
+use hfdem_io::{Cells, CsvSeries, DataArray, Grid, IoError, Pvd, write_vtu};
+use hfdem_scene::{Built, Limits, SceneError};
 
 /// Errors of a run: the scene, the model, the output, or an instability.
 #[derive(Debug, thiserror::Error)]
@@ -18,6 +18,33 @@ pub enum RunError {
     Unstable(Instability, PathBuf),
     #[error(transparent)]
     Checkpoint(#[from] crate::checkpoint::CheckpointError),
+    #[error(
+        "{path}: the run takes {figure} {what}, more than the limit of {limit}: {hint}, or raise the limit with {option}"
+    )]
+    Limit {
+        path: PathBuf,
+        what: &'static str,
+        figure: u64,
+        limit: u64,
+        hint: String,
+        option: &'static str,
+    },
+    #[error(
+        "output folder {dir} is in use by another hfdem (process {pid}, scene {scene}): wait for it to end, or write to another folder (--output)"
+    )]
+    FolderInUse {
+        dir: PathBuf,
+        pid: u32,
+        scene: String,
+    },
+    #[error(
+        "output folder {dir} holds the outputs or the checkpoint of another scene (or of this one with another mesh): write to another folder (--output), or give --force to clear them first"
+    )]
+    FolderHoldsAnotherRun { dir: PathBuf },
+    #[error(
+        "{path}: one time step, {dt:e} s, is longer than the whole run ({end:e} s): nothing between its start and its end would be computed; a mass scaling or a material far out of range gives this"
+    )]
+    StepBeyondEnd { path: PathBuf, dt: f64, end: f64 },
 }
 
 /// Options of a run that are not part of the scene.
@@ -30,6 +57,10 @@ pub struct RunOptions {
     /// Write a checkpoint (`checkpoint.ron` in the output folder) every this much simulated
     /// time (s); `hfdem resume` continues from the last one.
     pub checkpoint_every: Option<f64>,
+    /// How large a run may be (mesh, steps, snapshots).
+    pub limits: Limits,
+    /// Clear a folder holding another scene's outputs instead of refusing it.
+    pub force: bool,
 }
 
 /// What a finished run reports.
@@ -138,8 +169,18 @@ impl std::fmt::Display for RunSummary {
 
 /// Parses and builds a scene from text; `path` names it in errors and anchors relative paths.
 pub fn prepare(text: &str, path: &Path) -> Result<(Built, Model), RunError> {
+    prepare_within(text, path, &Limits::default())
+}
+
+/// [`prepare`] within `limits`: a mesh, a step count or a snapshot count beyond them, or a time
+/// step longer than the run, is refused before anything is written.
+pub fn prepare_within(
+    text: &str,
+    path: &Path,
+    limits: &Limits,
+) -> Result<(Built, Model), RunError> {
     let scene = hfdem_scene::parse(text, path)?;
-    let built = hfdem_scene::build(&scene, text, path)?;
+    let built = hfdem_scene::build_within(&scene, text, path, limits)?;
     let mut model = Model::new(built.mesh.clone(), built.config.clone()).map_err(|source| {
         SceneError::Model {
             path: path.to_path_buf(),
@@ -149,7 +190,63 @@ pub fn prepare(text: &str, path: &Path) -> Result<(Built, Model), RunError> {
     if let Some(duration) = built.end.or(built.steps.map(|n| n as f64 * model.dt())) {
         model.warn_for_duration(duration);
     }
+    check_limits(&built, &model, limits, path)?;
     Ok((built, model))
+}
+
+/// The run's steps and snapshots within `limits`, and its step no longer than the run.
+fn check_limits(
+    built: &Built,
+    model: &Model,
+    limits: &Limits,
+    path: &Path,
+) -> Result<(), RunError> {
+    let dt = model.dt();
+    if let Some(end) = built.end
+        && dt > end
+    {
+        return Err(RunError::StepBeyondEnd {
+            path: path.to_path_buf(),
+            dt,
+            end,
+        });
+    }
+    let steps = planned_steps(built, dt);
+    if steps > limits.max_steps {
+        return Err(RunError::Limit {
+            path: path.to_path_buf(),
+            what: "steps",
+            figure: steps,
+            limit: limits.max_steps,
+            hint: format!(
+                "at Δt = {dt:e} s; shorten the run (time.end, time.steps) or check the materials that set the step"
+            ),
+            option: "--max-steps",
+        });
+    }
+    let every = output_every(built, dt, steps);
+    let outputs = steps.div_ceil(every) + 1;
+    if outputs > limits.max_outputs {
+        return Err(RunError::Limit {
+            path: path.to_path_buf(),
+            what: "snapshots",
+            figure: outputs,
+            limit: limits.max_outputs,
+            hint: "write fewer (a longer output.interval or a larger output.every)".into(),
+            option: "--max-outputs",
+        });
+    }
+    Ok(())
+}
+
+/// Steps between snapshots: the scene's `every`, or its `interval` at the step `dt`, or a
+/// twentieth of the run.
+fn output_every(built: &Built, dt: f64, total: u64) -> u64 {
+    match (built.output.every, built.output.interval) {
+        (Some(n), _) => n.max(1),
+        (None, Some(iv)) => ((iv.0 / dt).round() as u64).max(1),
+        (None, None) => (total / 20).max(1),
+    }
 }
 
 /// Reads a scene file and runs it.
@@ -163,7 +260,7 @@ pub fn run_scene_file(path: &Path, opts: &RunOptions) -> Result<RunSummary, RunE
 
 /// Runs scene text (e.g. the built-in default scene).
 pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
-    let (built, model) = prepare(text, path)?;
+    let (built, model) = prepare_within(text, path, &opts.limits)?;
     for w in &model.warnings {
         eprintln!("warning: {w}");
     }
@@ -171,10 +268,13 @@ pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunS
         .output_dir
         .clone()
         .unwrap_or_else(|| PathBuf::from(&built.output.dir));
+    let print = crate::folder::fingerprint(text, &built.mesh);
     let mut runner = Runner::new(model, &built, dir.clone());
     runner.set_checkpoint_every(opts.checkpoint_every)?;
-    // Refuse an unwritable folder before any step is taken.
-    ensure_writable_dir(&dir)?;
+    runner.progress.fingerprint = print;
+    // the folder is this run's (writable, locked, no other scene's files) before any step
+    let _claim =
+        crate::folder::claim_for_run(&dir, &path.display().to_string(), print, opts.force)?;
     runner.run(!opts.quiet)
 }
 
@@ -184,7 +284,7 @@ pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunS
 pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let (model, progress) = crate::checkpoint::load(dir)?;
     let dir = opts.output_dir.clone().unwrap_or_else(|| dir.to_path_buf());
-    ensure_writable_dir(&dir)?;
+    let _claim = crate::folder::claim_for_resume(&dir, progress.fingerprint)?;
     let mut runner = Runner {
         model,
         dir,
@@ -232,17 +332,16 @@ pub struct Progress {
     /// Each tetrahedron's number in the mesh file (written as the `source_element` cell field).
     #[serde(default)]
     pub source_element: Vec<u32>,
+    /// The fingerprint of the scene and mesh (`crate::folder::fingerprint`; 0: not known).
+    #[serde(default)]
+    pub fingerprint: u64,
 }
 
 impl Runner {
     pub fn new(model: Model, built: &Built, dir: PathBuf) -> Runner {
         let dt = model.dt();
         let total = planned_steps(built, dt);
-        let every = match (built.output.every, built.output.interval) {
-            (Some(n), _) => n.max(1),
-            (None, Some(iv)) => ((iv.0 / dt).round() as u64).max(1),
-            (None, None) => (total / 20).max(1),
-        };
+        let every = output_every(built, dt, total);
         let mut header: Vec<String> = [
             "time",
             "step",
@@ -289,6 +388,7 @@ impl Runner {
                 outputs: 0,
                 events_written: 0,
                 source_element: built.source_tet.clone(),
+                fingerprint: 0,
             },
         }
     }

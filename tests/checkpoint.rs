@@ -51,6 +51,7 @@ fn resume_matches(name: &str, text: &str, at: f64, must: &[&str]) {
         output_dir: Some(dir.to_path_buf()),
         quiet: true,
         checkpoint_every: Some(at),
+        ..Default::default()
     };
     let full = run_scene_text(text, Path::new("scene.ron"), &opts(&a)).expect("run");
     std::fs::create_dir_all(&b).expect("folder");
@@ -206,6 +207,7 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
             output_dir: Some(dir.clone()),
             quiet: true,
             checkpoint_every: Some(2e-3),
+            ..Default::default()
         },
     )
     .expect("run");
@@ -251,6 +253,7 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
             output_dir: Some(dir.clone()),
             quiet: true,
             checkpoint_every: Some(-1.0),
+            ..Default::default()
         },
     )
     .expect_err("a negative interval");

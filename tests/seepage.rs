@@ -56,8 +56,18 @@ fn a_rigid_column_writes_pore_pressure_and_the_fluid_balance() {
 
 #[test]
 fn bad_seepage_input_is_refused_with_its_place() {
-    // coupled to the solid (Biot), the model steps both, at the mechanical step
-    let (_, model) = prepare(&scene("", "solid: Coupled,"), Path::new("c.ron")).unwrap();
+    // coupled to the solid (Biot), the model steps both, at the mechanical step (only built
+    // here: run, its 1.3e7 steps would write 2.5e5 snapshots, past the default limit)
+    let unlimited = hfdem::scene::Limits {
+        max_outputs: u64::MAX,
+        ..Default::default()
+    };
+    let (_, model) = hfdem::run::prepare_within(
+        &scene("", "solid: Coupled,"),
+        Path::new("c.ron"),
+        &unlimited,
+    )
+    .unwrap();
     assert_eq!(model.modules(), &["mechanics", "seepage"]);
     assert!(model.dt() < 1e-3);
     let e = prepare(&scene(", biot: 0.05", ""), Path::new("b.ron"))

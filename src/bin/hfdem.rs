@@ -17,6 +17,31 @@ struct Cli {
     command: Command,
 }
 
+/// How large a run may be; the defaults fit this machine.
+#[derive(clap::Args, Clone, Copy)]
+struct LimitArgs {
+    /// Most tetrahedra a mesh may have (default: the machine's memory at ≈ 4 kB each).
+    #[arg(long, value_name = "N")]
+    max_elements: Option<u64>,
+    /// Most steps a run may take (default 10⁸).
+    #[arg(long, value_name = "N")]
+    max_steps: Option<u64>,
+    /// Most snapshots a run may write (default 5000).
+    #[arg(long, value_name = "N")]
+    max_outputs: Option<u64>,
+}
+
+impl LimitArgs {
+    fn limits(self) -> hfdem::scene::Limits {
+        let d = hfdem::scene::Limits::default();
+        hfdem::scene::Limits {
+            max_elements: self.max_elements.unwrap_or(d.max_elements),
+            max_steps: self.max_steps.unwrap_or(d.max_steps),
+            max_outputs: self.max_outputs.unwrap_or(d.max_outputs),
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene (the built-in default scene when none is given).
@@ -32,6 +57,11 @@ enum Command {
         /// Write a checkpoint every T seconds of simulated time (`hfdem resume` continues it).
         #[arg(long, value_name = "T")]
         checkpoint_every: Option<f64>,
+        #[command(flatten)]
+        limits: LimitArgs,
+        /// Clear an output folder that holds another scene's outputs instead of refusing it.
+        #[arg(long)]
+        force: bool,
     },
     /// Continue a run from the checkpoint in its output folder, to the same result as had it
     /// not stopped.
@@ -49,6 +79,8 @@ enum Command {
     Check {
         /// Scene file (RON); the built-in default scene when omitted.
         scene: Option<PathBuf>,
+        #[command(flatten)]
+        limits: LimitArgs,
     },
     /// Read a mesh file and print its size, groups and quality.
     MeshInfo {
@@ -103,12 +135,16 @@ fn real_main() -> anyhow::Result<()> {
             output,
             quiet,
             checkpoint_every,
+            limits,
+            force,
         } => {
             let (text, path) = scene_text(&scene)?;
             let opts = hfdem::run::RunOptions {
                 output_dir: output,
                 quiet,
                 checkpoint_every,
+                limits: limits.limits(),
+                force,
             };
             let summary = hfdem::run::run_scene_text(&text, &path, &opts)?;
             println!("{summary}");
@@ -122,11 +158,12 @@ fn real_main() -> anyhow::Result<()> {
                 output_dir: None,
                 quiet,
                 checkpoint_every,
+                ..Default::default()
             };
             let summary = hfdem::run::resume(&dir, &opts)?;
             println!("{summary}");
         }
-        Command::Check { scene } => check(&scene)?,
+        Command::Check { scene, limits } => check(&scene, &limits.limits())?,
         Command::MeshInfo { file } => {
             let mesh = hfdem::mesh::gmsh::read_msh(Path::new(&file))?;
             let (lo, hi) = mesh.bounding_box();
@@ -146,9 +183,9 @@ fn real_main() -> anyhow::Result<()> {
 
 /// `hfdem check`: the model a scene builds, its modules, steps and mesh quality, and its
 /// warnings.
-fn check(scene: &Option<PathBuf>) -> anyhow::Result<()> {
+fn check(scene: &Option<PathBuf>, limits: &hfdem::scene::Limits) -> anyhow::Result<()> {
     let (text, path) = scene_text(scene)?;
-    let (built, model) = hfdem::run::prepare(&text, &path)?;
+    let (built, model) = hfdem::run::prepare_within(&text, &path, limits)?;
     let mut q =
         hfdem::mesh::quality::report(&model.mesh, hfdem::mesh::quality::SLIVER_DIHEDRAL_DEG);
     // name the slivers by their number in the mesh file, not the renumbered one

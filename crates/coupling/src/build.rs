@@ -44,7 +44,7 @@ impl Model {
     /// nodes.
     pub fn new(mesh: TetMesh, cfg: ModelConfig) -> Result<Model, CouplingError> {
         let mut m = cfg.mechanics;
-        check_time_controls(&m)?;
+        check_controls(&m, &mesh)?;
         let scaled = scaled_materials(&m);
         let mut modules = vec!["mechanics"];
         // the mesh's faces, for the split and for contact's free surface: built once, when needed
@@ -226,6 +226,12 @@ fn model_step(
     )? {
         modules.retain(|m| *m != "mechanics");
     }
+    if !(integrator.dt > 0.0 && integrator.dt.is_finite()) {
+        return Err(CouplingError::TimeStep {
+            dt: integrator.dt,
+            stable: hfdem_mech::stable_time_step(room.w2_solid.sqrt(), room.alpha_max),
+        });
+    }
     subcycling_warnings(integrator, fracture.as_deref(), seepage, warnings);
     if let (Some(f), Some(js)) = (fracture, joints)
         && !f.config.rigid
@@ -343,8 +349,11 @@ impl FluidRoom {
     }
 }
 
-/// The step factor in (0, 1] and the density scaling a finite factor ≥ 1.
-fn check_time_controls(m: &MechanicsConfig) -> Result<(), CouplingError> {
+/// A mesh with tetrahedra, the step factor in (0, 1] and the density scaling a finite factor ≥ 1.
+fn check_controls(m: &MechanicsConfig, mesh: &TetMesh) -> Result<(), CouplingError> {
+    if mesh.tets.is_empty() {
+        return Err(CouplingError::EmptyMesh);
+    }
     if !(m.dt_factor > 0.0 && m.dt_factor <= 1.0) {
         return Err(CouplingError::StepFactor(m.dt_factor));
     }

@@ -177,6 +177,9 @@ pub enum Note {
     /// Points of broken joints released (slid or turned too far for their pairing) in a scene
     /// with no general contact.
     ReleasedWithoutContact { points: usize },
+    /// Implicit fracture-flow steps whose filled set still changed after the active-set limit:
+    /// their pressures are those of the last iteration.
+    ActiveSetUnsettled { steps: u64, limit: usize },
 }
 
 impl std::fmt::Display for Note {
@@ -192,6 +195,10 @@ impl std::fmt::Display for Note {
                 100.0 * filled,
                 100.0 * leaked / injected,
             ),
+            Note::ActiveSetUnsettled { steps, limit } => write!(
+                f,
+                "{steps} implicit fracture-flow steps ended with the filled set of the network still changing after {limit} active-set iterations: their pressures are those of the last iteration (fluid mass is still conserved); a smaller fracture_flow.dt, or a larger fracture_flow.active_set_iterations, settles them"
+            ),
             Note::ReleasedWithoutContact { points } => write!(
                 f,
                 "{points} points of broken joints slid by more than half their joint's size, or their faces turned by more than 10° against each other, and were released (their node pairing no longer describes the contact); the scene has no general contact, so the faces they leave can pass through each other: add `contact: Contact(mode: Full, …)` where fragments move this far"
@@ -206,6 +213,7 @@ impl Note {
         match self {
             Note::FractureNeverFilled { .. } => "FractureNeverFilled",
             Note::ReleasedWithoutContact { .. } => "ReleasedWithoutContact",
+            Note::ActiveSetUnsettled { .. } => "ActiveSetUnsettled",
         }
     }
 }
@@ -250,7 +258,7 @@ impl Model {
     /// outpaces the injection; broken joints whose faces slid or turned so far that their pairing
     /// was released while the scene has no general contact.
     pub fn notes(&self) -> Vec<Note> {
-        let mut notes: Vec<Note> = self.fracture.iter().filter_map(|f| f.note()).collect();
+        let mut notes: Vec<Note> = self.fracture.iter().flat_map(|f| f.notes()).collect();
         if let Some(j) = &self.joints {
             let n = j.released_count();
             if n > 0 && self.contact.is_none() {

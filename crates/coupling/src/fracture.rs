@@ -84,6 +84,13 @@ pub struct FractureFlowConfig {
     pub rigid: bool,
     /// The fluid step for a rigid solid (s).
     pub dt: Option<f64>,
+    /// Most active-set iterations of an implicit step.
+    #[serde(default = "active_set_limit")]
+    pub active_set_iterations: usize,
+}
+
+fn active_set_limit() -> usize {
+    hfdem_fracflow::ACTIVE_SET_LIMIT
 }
 
 /// The fracture-flow module of a model.
@@ -255,6 +262,7 @@ impl FractureModule {
         wall_nodes: Vec<Vec<[u32; 3]>>,
     ) -> Result<FractureModule, CouplingError> {
         let mut flow = FractureFlow::new(config.params)?;
+        flow.set_active_set_limit(config.active_set_iterations);
         if config.leak_off == LeakOff::Continuity && !has_matrix {
             return Err(CouplingError::ContinuityWithoutMatrix);
         }
@@ -718,7 +726,20 @@ impl FractureModule {
     /// half its volume) while most of the injected fluid has left into the matrix — the leak-off
     /// outpaces the injection, so the fracture carries almost no pressure and cannot grow. (Only
     /// full vertices leak here, so such a fracture fills at the well and nowhere else.)
-    pub fn note(&self) -> Option<Note> {
+    /// What the run should be told about the fracture flow.
+    pub fn notes(&self) -> Vec<Note> {
+        let mut notes: Vec<Note> = self.never_filled().into_iter().collect();
+        let steps = self.flow.unsettled_steps();
+        if steps > 0 {
+            notes.push(Note::ActiveSetUnsettled {
+                steps,
+                limit: self.config.active_set_iterations,
+            });
+        }
+        notes
+    }
+
+    fn never_filled(&self) -> Option<Note> {
         let rate = self
             .config
             .injections

@@ -78,6 +78,12 @@ pub enum CouplingError {
     StepFactor(f64),
     #[error("mass scaling {0} must be a finite factor ≥ 1 (1: none)")]
     MassScaling(f64),
+    #[error("the mesh has no tetrahedra")]
+    EmptyMesh,
+    #[error(
+        "the time step is {dt:e} s (the solid's stable limit {stable:e} s): not a positive finite number, so no step can be taken; a density, modulus or permeability far out of range gives this (check the materials)"
+    )]
+    TimeStep { dt: f64, stable: f64 },
     #[error(transparent)]
     Joint(#[from] hfdem_joint::JointError),
     #[error(transparent)]

@@ -238,11 +238,25 @@ pub struct FractureFlow {
     balance: FlowBalance,
     /// Active-set iterations of the last implicit step.
     pub last_iterations: usize,
+    /// Most active-set iterations an implicit step takes ([`FractureFlow::set_active_set_limit`]).
+    #[serde(default = "default_active_set_limit")]
+    active_set_limit: usize,
+    /// Implicit steps whose filled set still changed at the limit: their pressures are those of
+    /// the last iteration, a reported approximation ([`FractureFlow::unsettled_steps`]).
+    #[serde(default)]
+    unsettled_steps: u64,
     /// Substeps of the last explicit advance.
     pub last_substeps: usize,
     /// The length of the last step (s).
     pub last_dt: f64,
     scratch: Vec<f64>,
+}
+
+/// The default limit of the implicit step's active-set iterations.
+pub const ACTIVE_SET_LIMIT: usize = 50;
+
+fn default_active_set_limit() -> usize {
+    ACTIVE_SET_LIMIT
 }
 
 /// Area and the P1 transmissibilities of a triangle with transmissivity `c`.
@@ -289,10 +303,24 @@ impl FractureFlow {
             held_last: Vec::new(),
             balance: FlowBalance::default(),
             last_iterations: 0,
+            active_set_limit: ACTIVE_SET_LIMIT,
+            unsettled_steps: 0,
             last_substeps: 0,
             last_dt: f64::NAN,
             scratch: Vec::new(),
         })
+    }
+
+    /// Sets the most active-set iterations of an implicit step (at least 1; default
+    /// [`ACTIVE_SET_LIMIT`]).
+    pub fn set_active_set_limit(&mut self, n: usize) {
+        self.active_set_limit = n.max(1);
+    }
+
+    /// Implicit steps that ended with the filled set still changing (see
+    /// [`FractureFlow::step_implicit`]).
+    pub fn unsettled_steps(&self) -> u64 {
+        self.unsettled_steps
     }
 
     fn push_dof(&mut self, vertex: u32, cavity: f64) -> u32 {
@@ -718,8 +746,10 @@ impl FractureFlow {
     /// (V_i/K_f + dt G_i) p_i + dt Σ_j K_ij p_j = v_i − V_i + dt (Q_i + G_i p_m,i), partly filled ones
     /// at p_c, held ones at their pressure; the filled set is found by an active-set iteration
     /// (a filled vertex whose pressure falls below p_c empties, a partly filled one whose fluid
-    /// exceeds its volume fills). The fluid is then updated from the fluxes at the new pressures,
-    /// so mass is conserved to round-off whatever the solver's accuracy.
+    /// exceeds its volume fills), at most the active-set limit of times — a step that reaches it
+    /// with the set still changing is counted ([`FractureFlow::unsettled_steps`]) for the
+    /// caller to report. The fluid is then updated from the fluxes at the new pressures, so mass
+    /// is conserved to round-off whatever the solver's accuracy.
     pub fn step_implicit(&mut self, dt: f64) -> Result<(), FlowError> {
         let n = self.len();
         let pc = self.params.cavitation;
@@ -756,7 +786,11 @@ impl FractureFlow {
                     }
                 }
             }
-            if !changed || iterations >= 50 {
+            if !changed {
+                break;
+            }
+            if iterations >= self.active_set_limit {
+                self.unsettled_steps += 1;
                 break;
             }
         }

@@ -48,7 +48,7 @@ pub enum IoError {
     },
 }
 
-/// Writes `bytes` to `path` whole: into `path.tmp`, then renamed over `path`.
+/// Writes `bytes` to `path` whole: into a temporary file beside it, then renamed over `path`.
 pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError> {
     write_whole(path.as_ref(), bytes, false)
 }
@@ -60,24 +60,56 @@ pub fn write_durable(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError
     write_whole(path.as_ref(), bytes, true)
 }
 
-/// `path.tmp`, then renamed over `path`; with `durable`, synced before the rename and the folder
-/// after it.
+/// A fresh temporary file beside `path`: `.NAME.PID-N-R.tmp`, created exclusively (an existing
+/// file or a planted symbolic link of that name is never opened, let alone followed), its name
+/// not guessable in advance (the process, a counter and the clock's nanoseconds).
+fn create_temp(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let name = path
+        .file_name()
+        .map_or("out".into(), |n| n.to_string_lossy());
+    let mut last = None;
+    for _ in 0..16 {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(
+            ".{name}.{}-{n}-{nanos:08x}.tmp",
+            std::process::id()
+        ));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => return Ok((tmp, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| std::io::Error::other("no free temporary name")))
+}
+
+/// A temporary file, then renamed over `path`; with `durable`, synced before the rename and the
+/// folder after it. On any error the temporary file is removed.
 fn write_whole(path: &Path, bytes: &[u8], durable: bool) -> Result<(), IoError> {
     use std::io::Write;
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
     let err = |source| IoError::Write {
         path: path.to_path_buf(),
         source,
     };
-    let mut f = std::fs::File::create(&tmp).map_err(err)?;
-    f.write_all(bytes).map_err(err)?;
-    if durable {
-        f.sync_all().map_err(err)?;
-    }
+    let (tmp, mut f) = create_temp(path).map_err(err)?;
+    let written = f
+        .write_all(bytes)
+        .and_then(|()| if durable { f.sync_all() } else { Ok(()) });
     drop(f);
-    std::fs::rename(&tmp, path).map_err(err)?;
+    if let Err(e) = written.and_then(|()| std::fs::rename(&tmp, path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(err(e));
+    }
     if durable && let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         // best effort: not every platform can open a folder to sync it
         if let Ok(d) = std::fs::File::open(dir) {
@@ -87,8 +119,8 @@ fn write_whole(path: &Path, bytes: &[u8], durable: bool) -> Result<(), IoError> 
     Ok(())
 }
 
-/// Creates `dir` and proves it writable by writing and removing a probe file, so that a run can
-/// refuse an unwritable folder before it starts.
+/// Creates `dir` and proves it writable by creating and removing a probe file (exclusively, under
+/// a fresh name), so that a run can refuse an unwritable folder before it starts.
 pub fn ensure_writable_dir(dir: impl AsRef<Path>) -> Result<(), IoError> {
     let dir = dir.as_ref();
     let err = |source| IoError::Folder {
@@ -96,8 +128,8 @@ pub fn ensure_writable_dir(dir: impl AsRef<Path>) -> Result<(), IoError> {
         source,
     };
     std::fs::create_dir_all(dir).map_err(err)?;
-    let probe = dir.join(".hfdem-write-probe");
-    std::fs::write(&probe, b"probe").map_err(err)?;
+    let (probe, f) = create_temp(&dir.join("hfdem-write-probe")).map_err(err)?;
+    drop(f);
     std::fs::remove_file(&probe).map_err(err)
 }
 
@@ -382,6 +414,42 @@ mod tests {
                 .to_string()
                 .contains("\"u\" has 5 values, expected 12")
         );
+    }
+
+    #[test]
+    fn a_planted_link_or_file_is_never_written_through() {
+        let dir = std::env::temp_dir().join(format!("hfdem-io-link-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let victim = dir.join("victim.txt");
+        std::fs::write(&victim, b"keep").unwrap();
+        // the name a writer of `path.tmp` would have used
+        #[cfg(unix)]
+        std::os::unix::fs::symlink(&victim, dir.join("run.pvd.tmp")).unwrap();
+        write_atomic(dir.join("run.pvd"), b"new").unwrap();
+        assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
+        assert_eq!(std::fs::read(dir.join("run.pvd")).unwrap(), b"new");
+        // temporary names are fresh each time and created exclusively
+        let (a, fa) = create_temp(&dir.join("x")).unwrap();
+        let (b, fb) = create_temp(&dir.join("x")).unwrap();
+        assert_ne!(a, b);
+        drop((fa, fb));
+        assert!(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&a)
+                .is_err()
+        );
+        // nothing of the writer's is left behind
+        let left: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with(".run.pvd."))
+            .collect();
+        assert!(left.is_empty(), "{left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -278,6 +278,13 @@ fn parse_v22(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
             format!("expected the number of nodes, found {count_line:?}"),
         )
     })?;
+    let left = lines.len().saturating_sub(at + 2);
+    if n > left {
+        return Err(perr(
+            at + 1,
+            format!("$Nodes announces {n} nodes, but the file has only {left} lines after it"),
+        ));
+    }
     for i in at + 2..at + 2 + n {
         let l = lines
             .get(i)
@@ -308,6 +315,15 @@ fn parse_v22(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
             format!("expected the number of elements, found {count_line:?}"),
         )
     })?;
+    let left = lines.len().saturating_sub(at + 2);
+    if n > left {
+        return Err(perr(
+            at + 1,
+            format!(
+                "$Elements announces {n} elements, but the file has only {left} lines after it"
+            ),
+        ));
+    }
     for i in at + 2..at + 2 + n {
         let l = lines
             .get(i)
@@ -354,12 +370,20 @@ fn assemble(
             ),
         });
     }
-    let tag_index: HashMap<u64, usize> = raw
-        .nodes
-        .iter()
-        .enumerate()
-        .map(|(i, (t, _))| (*t, i))
-        .collect();
+    // a node tag defined twice would leave the mesh to whichever definition came last
+    let mut tag_index: HashMap<u64, usize> = HashMap::with_capacity(raw.nodes.len());
+    for (i, (t, x)) in raw.nodes.iter().enumerate() {
+        if let Some(first) = tag_index.insert(*t, i) {
+            return Err(MeshError::InFile {
+                path: path.to_path_buf(),
+                inner: Box::new(MeshError::DuplicateTag {
+                    tag: *t,
+                    first: raw.nodes[first].1,
+                    second: *x,
+                }),
+            });
+        }
+    }
     // Keep only the vertices that tetrahedra use, in order of first use.
     let mut new_index = vec![u32::MAX; raw.nodes.len()];
     let mut vertices = Vec::new();

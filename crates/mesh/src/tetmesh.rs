@@ -50,6 +50,14 @@ pub enum MeshError {
         second: usize,
         coords: [f64; 3],
     },
+    #[error(
+        "node tag {tag} is defined twice, at {first:?} and at {second:?} m: each node needs its own tag"
+    )]
+    DuplicateTag {
+        tag: u64,
+        first: [f64; 3],
+        second: [f64; 3],
+    },
     #[error("vertex {vertex} has a non-finite coordinate {coords:?}")]
     NonFinite { vertex: usize, coords: [f64; 3] },
     /// A fault of the mesh read from a file, with the file.

@@ -21,9 +21,12 @@
 //! ```
 
 mod build;
+mod finite;
+mod limits;
 mod schema;
 
-pub use build::{Built, build, load_mesh};
+pub use build::{Built, build, build_within, load_mesh};
+pub use limits::{BYTES_PER_ELEMENT, Limits, MAX_OUTPUTS, MAX_STEPS, memory_bytes};
 pub use schema::*;
 
 use std::path::PathBuf;

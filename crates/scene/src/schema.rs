@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Deserializer, de::Error as _};
 
+use crate::finite::{box_cells, finite, table};
+
 macro_rules! checked {
     ($(#[$doc:meta])* $name:ident, |$v:ident| $ok:expr, $what:expr) => {
         $(#[$doc])*
@@ -115,6 +117,7 @@ pub struct Scene {
     pub initial_velocity: Vec<InitialVelocity>,
     /// Gravity acceleration (m/s²), e.g. (0, 0, -9.81); none by default.
     #[serde(default)]
+    #[serde(deserialize_with = "finite")]
     pub gravity: Option<[f64; 3]>,
     pub time: TimeSpec,
     #[serde(default)]
@@ -151,10 +154,12 @@ pub enum MeshSource {
 #[serde(deny_unknown_fields, rename = "Box")]
 pub struct BoxMesh {
     #[serde(default = "unit_min")]
+    #[serde(deserialize_with = "finite")]
     pub min: [f64; 3],
     #[serde(default = "unit_max")]
+    #[serde(deserialize_with = "finite")]
     pub max: [f64; 3],
-    #[serde(default = "default_cells")]
+    #[serde(default = "default_cells", deserialize_with = "box_cells")]
     pub cells: [usize; 3],
     #[serde(default = "zero_jitter")]
     pub jitter: Jitter,
@@ -176,6 +181,7 @@ pub struct BoxMesh {
 #[serde(deny_unknown_fields, rename = "Layer")]
 pub struct LayerSpec {
     pub axis: Axis,
+    #[serde(deserialize_with = "finite")]
     pub at: f64,
     pub below: String,
     pub above: String,
@@ -241,7 +247,9 @@ pub enum PreExistingSpec {
     /// within `tolerance` (m, default 1e-6 of the mesh size) of the plane and whose centroid lies
     /// within the radius. `aperture`: initial hydraulic aperture (m, default 0).
     Disc {
+        #[serde(deserialize_with = "finite")]
         center: [f64; 3],
+        #[serde(deserialize_with = "finite")]
         normal: [f64; 3],
         radius: Positive,
         #[serde(default)]
@@ -257,6 +265,7 @@ pub enum PreExistingSpec {
     /// within `tolerance` (m, default 1e-6 of the mesh size) of its plane and whose centroid lies
     /// inside it.
     Polygon {
+        #[serde(deserialize_with = "finite")]
         corners: Vec<[f64; 3]>,
         #[serde(default)]
         tolerance: Option<Positive>,
@@ -292,10 +301,16 @@ fn zero_jitter() -> Jitter {
 #[serde(rename = "Grading")]
 pub enum GradingSpec {
     /// Towards the plane x[axis] = at; axis is "x", "y" or "z".
-    Plane { axis: Axis, at: f64, ratio: Ratio },
+    Plane {
+        axis: Axis,
+        #[serde(deserialize_with = "finite")]
+        at: f64,
+        ratio: Ratio,
+    },
     /// Towards a disc of `radius` about `center` with normal along `axis`.
     Disc {
         axis: Axis,
+        #[serde(deserialize_with = "finite")]
         center: [f64; 3],
         radius: Positive,
         ratio: Ratio,
@@ -378,6 +393,7 @@ pub enum DampingSpec {
 #[serde(deny_unknown_fields)]
 pub struct InSitu {
     pub region: String,
+    #[serde(deserialize_with = "finite")]
     pub stress: [f64; 6],
 }
 
@@ -396,7 +412,7 @@ pub enum AmplitudeSpec {
     Hann {
         duration: Positive,
     },
-    Table(Vec<(f64, f64)>),
+    Table(#[serde(deserialize_with = "table")] Vec<(f64, f64)>),
 }
 
 /// A boundary condition on a named surface or a box face (`xmin` … `zmax` of the mesh's bounding
@@ -411,8 +427,10 @@ pub enum Boundary {
         on: String,
         axes: String,
         #[serde(default)]
+        #[serde(deserialize_with = "finite")]
         value: [f64; 3],
         #[serde(default)]
+        #[serde(deserialize_with = "finite")]
         gradient: Option<[[f64; 3]; 3]>,
         #[serde(default)]
         amplitude: AmplitudeSpec,
@@ -420,6 +438,7 @@ pub enum Boundary {
     /// A traction vector (Pa) per unit reference area.
     Traction {
         on: String,
+        #[serde(deserialize_with = "finite")]
         value: [f64; 3],
         #[serde(default)]
         amplitude: AmplitudeSpec,
@@ -429,6 +448,7 @@ pub enum Boundary {
     Platen {
         on: String,
         axis: Axis,
+        #[serde(deserialize_with = "finite")]
         force: f64,
         #[serde(default)]
         amplitude: AmplitudeSpec,
@@ -436,6 +456,7 @@ pub enum Boundary {
     /// A normal pressure (Pa, positive pushes into the body), following the deformed surface.
     Pressure {
         on: String,
+        #[serde(deserialize_with = "finite")]
         value: f64,
         #[serde(default)]
         amplitude: AmplitudeSpec,
@@ -463,6 +484,7 @@ pub struct SeepageSpec {
     pub media: Vec<MediumSpec>,
     /// Initial pore pressure (Pa), default 0.
     #[serde(default)]
+    #[serde(deserialize_with = "finite")]
     pub initial_pressure: f64,
     #[serde(default)]
     pub boundary: Vec<SeepageBoundary>,
@@ -499,17 +521,21 @@ pub struct FluidSpec {
     pub bulk_modulus: Positive,
 }
 
-/// Porous medium of a region.
+/// Porous medium of a region. Its own rules (porosity below 1, Biot coefficient in (φ, 1],
+/// permeabilities > 0, orthonormal axes) are checked as it is read, so that a bad value is
+/// refused at the entry's place in the file.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, rename = "Medium")]
+#[serde(try_from = "MediumRaw")]
 pub struct MediumSpec {
     pub region: String,
     /// φ in (0, 1)
     pub porosity: Positive,
     /// Principal permeabilities (m²).
+    #[serde(deserialize_with = "finite")]
     pub permeability: [f64; 3],
     /// Principal axes (rows, orthonormal); default the coordinate axes.
     #[serde(default)]
+    #[serde(deserialize_with = "finite")]
     pub axes: Option<[[f64; 3]; 3]>,
     /// Biot coefficient α in (φ, 1], default 1.
     #[serde(default)]
@@ -519,20 +545,93 @@ pub struct MediumSpec {
     pub solid_bulk_modulus: Option<Positive>,
 }
 
+/// A `Medium(…)` as written, before its rules are checked.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, rename = "Medium")]
+struct MediumRaw {
+    region: String,
+    /// φ in (0, 1)
+    porosity: Positive,
+    /// Principal permeabilities (m²).
+    #[serde(deserialize_with = "finite")]
+    permeability: [f64; 3],
+    /// Principal axes (rows, orthonormal); default the coordinate axes.
+    #[serde(default)]
+    #[serde(deserialize_with = "finite")]
+    axes: Option<[[f64; 3]; 3]>,
+    /// Biot coefficient α in (φ, 1], default 1.
+    #[serde(default)]
+    biot: Option<Positive>,
+    /// Bulk modulus of the solid grains K_s (Pa); default infinite (incompressible grains).
+    #[serde(default)]
+    solid_bulk_modulus: Option<Positive>,
+}
+
+impl TryFrom<MediumRaw> for MediumSpec {
+    type Error = String;
+
+    fn try_from(m: MediumRaw) -> Result<Self, String> {
+        let (r, phi) = (&m.region, m.porosity.0);
+        if phi >= 1.0 {
+            return Err(format!("porosity {phi} of medium {r:?} must be below 1"));
+        }
+        let alpha = m.biot.map_or(1.0, |a| a.0);
+        if !(alpha > phi && alpha <= 1.0) {
+            return Err(format!(
+                "Biot coefficient {alpha} of medium {r:?} must lie in (φ = {phi}, 1]"
+            ));
+        }
+        if let Some(k) = m.permeability.iter().find(|&&k| k <= 0.0) {
+            return Err(format!(
+                "permeability {k} m² of medium {r:?}: permeabilities must be > 0 (a practically impermeable rock: 1e-21 m²)"
+            ));
+        }
+        if let Some(a) = m.axes {
+            let dot = |i: usize, j: usize| (0..3).map(|k| a[i][k] * a[j][k]).sum::<f64>();
+            let off = (0..3)
+                .flat_map(|i| (0..3).map(move |j| (i, j)))
+                .any(|(i, j)| (dot(i, j) - if i == j { 1.0 } else { 0.0 }).abs() > 1e-9);
+            if off {
+                return Err(format!(
+                    "the axes of medium {r:?} must be orthonormal rows (unit length, at right angles)"
+                ));
+            }
+        }
+        Ok(MediumSpec {
+            region: m.region,
+            porosity: m.porosity,
+            permeability: m.permeability,
+            axes: m.axes,
+            biot: m.biot,
+            solid_bulk_modulus: m.solid_bulk_modulus,
+        })
+    }
+}
+
 /// Seepage boundary conditions on named surfaces or box faces.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 pub enum SeepageBoundary {
     /// Prescribed pore pressure (Pa), scaled by `amplitude`.
     Pressure {
         on: String,
+        #[serde(deserialize_with = "finite")]
         value: f64,
         #[serde(default)]
         amplitude: AmplitudeSpec,
     },
     /// Prescribed inflow (m/s, positive into the body).
-    Flux { on: String, value: f64 },
+    Flux {
+        on: String,
+        #[serde(deserialize_with = "finite")]
+        value: f64,
+    },
     /// A point source (m³/s, positive injects; negative is a sink) at the vertex nearest `at` (m).
-    Source { at: [f64; 3], rate: f64 },
+    Source {
+        #[serde(deserialize_with = "finite")]
+        at: [f64; 3],
+        #[serde(deserialize_with = "finite")]
+        rate: f64,
+    },
 }
 
 /// Time integration of the seepage.
@@ -636,9 +735,11 @@ pub struct FractureFlowSpec {
     pub aperture_max: Positive,
     /// The pressure never falls below this (Pa), default 0; partly filled fracture carries it.
     #[serde(default)]
+    #[serde(deserialize_with = "finite")]
     pub cavitation_pressure: f64,
     /// The pre-existing fractures start full at this pressure (Pa); default: they start dry.
     #[serde(default)]
+    #[serde(deserialize_with = "finite")]
     pub initial_pressure: Option<f64>,
     #[serde(default)]
     pub injection: Vec<InjectionSpec>,
@@ -660,6 +761,10 @@ pub struct FractureFlowSpec {
     /// `Rigid`: the solid is not stepped, apertures stay at their initial values.
     #[serde(default = "coupled")]
     pub solid: SolidMode,
+    /// Most active-set iterations of an implicit step (≥ 1, default 50); a step that reaches it
+    /// with the filled set still changing is reported at the end of the run.
+    #[serde(default = "active_set_iterations", deserialize_with = "at_least_one")]
+    pub active_set_iterations: usize,
     /// Fluid step (s) for a rigid solid (required with the implicit solver).
     #[serde(default)]
     pub dt: Option<Positive>,
@@ -699,8 +804,10 @@ pub struct InjectionSpec {
     #[serde(default = "zero_volume")]
     pub cavity: NonNegative,
     #[serde(default)]
+    #[serde(deserialize_with = "finite")]
     pub rate: Option<f64>,
     #[serde(default)]
+    #[serde(deserialize_with = "finite")]
     pub pressure: Option<f64>,
     #[serde(default)]
     pub amplitude: AmplitudeSpec,
@@ -711,10 +818,12 @@ pub struct InjectionSpec {
 #[serde(rename = "Site")]
 pub enum SiteSpec {
     /// The network vertex nearest the point (m).
-    Point([f64; 3]),
+    Point(#[serde(deserialize_with = "finite")] [f64; 3]),
     /// Every mesh vertex within `radius` (m) of the segment `from`–`to`, lumped into one pressure.
     Borehole {
+        #[serde(deserialize_with = "finite")]
         from: [f64; 3],
+        #[serde(deserialize_with = "finite")]
         to: [f64; 3],
         radius: Positive,
     },
@@ -729,6 +838,7 @@ pub enum FractureBoundary {
     /// fracture vertex) at `value` (Pa) times `amplitude`.
     Pressure {
         on: String,
+        #[serde(deserialize_with = "finite")]
         value: f64,
         #[serde(default)]
         amplitude: AmplitudeSpec,
@@ -743,8 +853,8 @@ fn full() -> ContactModeSpec {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, rename = "Contact")]
 pub struct ContactSpec {
-    /// `Full` (default), `BrokenJoints` (only the joints' own contact) or `None`.
-    #[serde(default = "full")]
+    /// `Full` (default) or `BrokenJoints` (only the joints' own contact).
+    #[serde(default = "full", deserialize_with = "contact_mode")]
     pub mode: ContactModeSpec,
     /// Normal stiffness per unit area k_n (Pa/m): F = k_n A d; about 10 E / h.
     pub penalty: Positive,
@@ -761,12 +871,29 @@ pub struct ContactSpec {
     pub normal_damping: Option<DampingFraction>,
 }
 
-/// Which contact a scene runs.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+/// Which contact a scene runs. Broken joints always keep their own small-sliding contact (it is
+/// part of the joint law), so there is no mode without contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ContactModeSpec {
-    None,
     BrokenJoints,
     Full,
+}
+
+/// A contact mode; `None` is refused with the reason, as it cannot turn the joints' contact off.
+fn contact_mode<'de, D: Deserializer<'de>>(d: D) -> Result<ContactModeSpec, D::Error> {
+    #[derive(Deserialize)]
+    enum Mode {
+        None,
+        BrokenJoints,
+        Full,
+    }
+    match Mode::deserialize(d)? {
+        Mode::BrokenJoints => Ok(ContactModeSpec::BrokenJoints),
+        Mode::Full => Ok(ContactModeSpec::Full),
+        Mode::None => Err(D::Error::custom(
+            "contact mode None is not offered: broken joints always keep their own contact (part of the joint law); leave `contact` out or write BrokenJoints for that alone, or Full for contact between bodies and fragments too",
+        )),
+    }
 }
 
 /// An initial velocity (m/s) of every node of a region.
@@ -774,5 +901,20 @@ pub enum ContactModeSpec {
 #[serde(deny_unknown_fields, rename = "InitialVelocity")]
 pub struct InitialVelocity {
     pub region: String,
+    #[serde(deserialize_with = "finite")]
     pub value: [f64; 3],
+}
+
+fn active_set_iterations() -> usize {
+    50
+}
+
+/// A count of at least one.
+fn at_least_one<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    let n = usize::deserialize(d)?;
+    if n >= 1 {
+        Ok(n)
+    } else {
+        Err(D::Error::custom("this count must be at least 1"))
+    }
 }

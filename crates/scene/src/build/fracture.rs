@@ -58,6 +58,7 @@ pub(super) fn config(
         implicit: fs.solver == SeepageSolver::Implicit,
         rigid: fs.solid == SolidMode::Rigid,
         dt: fs.dt.map(|d| d.0),
+        active_set_iterations: fs.active_set_iterations,
     })
 }
 

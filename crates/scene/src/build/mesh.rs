@@ -7,7 +7,7 @@ use hfdem_mesh::generate::{BoxSpec, Focus, Grading, Layer, box_mesh};
 use hfdem_mesh::{TetMesh, Topology};
 
 use super::{BOX_FACES, invalid};
-use crate::{GradingSpec, MeshSource, Scene, SceneError};
+use crate::{BYTES_PER_ELEMENT, GradingSpec, Limits, MeshSource, Scene, SceneError};
 
 /// The surfaces a condition may name: the mesh's own, then the box faces.
 pub(super) fn known_surfaces(mesh: &TetMesh) -> Vec<String> {
@@ -18,11 +18,31 @@ pub(super) fn known_surfaces(mesh: &TetMesh) -> Vec<String> {
 }
 
 /// Loads or generates the mesh of a scene; a mesh file is relative to the scene file's folder.
-pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, SceneError> {
+/// A generated mesh is refused before it is made, and a file's after it is read, where it passes
+/// `limits.max_elements`.
+pub fn load_mesh(
+    scene: &Scene,
+    text: &str,
+    path: &Path,
+    limits: &Limits,
+) -> Result<TetMesh, SceneError> {
     let mesh_err = |source| SceneError::Mesh {
         path: path.to_path_buf(),
         source,
     };
+    let too_many = |n: u64, needle: &str| {
+        invalid(
+            path,
+            text,
+            needle,
+            format!(
+                "the mesh has {n} tetrahedra, more than this machine's limit of {} (its memory at about {} kB a tetrahedron): use fewer cells or a coarser mesh, or raise the limit with --max-elements",
+                limits.max_elements,
+                BYTES_PER_ELEMENT / 1024
+            ),
+        )
+    };
+    let box_tets = |b: &crate::BoxMesh| 6 * b.cells.iter().map(|&n| n as u64).product::<u64>();
     match &scene.mesh {
         MeshSource::File { path: file } => {
             let base = path.parent().unwrap_or(Path::new("."));
@@ -35,9 +55,25 @@ pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, Scen
                     format!("mesh file {} does not exist", full.display()),
                 ));
             }
-            hfdem_mesh::gmsh::read_msh(&full).map_err(mesh_err)
+            let mesh = hfdem_mesh::gmsh::read_msh(&full).map_err(mesh_err)?;
+            if mesh.tets.len() as u64 > limits.max_elements {
+                return Err(too_many(mesh.tets.len() as u64, file));
+            }
+            Ok(mesh)
         }
         MeshSource::Boxes(list) => {
+            if list.is_empty() {
+                return Err(invalid(
+                    path,
+                    text,
+                    "Boxes",
+                    "`Boxes` needs at least one box".into(),
+                ));
+            }
+            let n: u64 = list.iter().map(box_tets).sum();
+            if n > limits.max_elements {
+                return Err(too_many(n, "Boxes"));
+            }
             let mut parts: Vec<(String, TetMesh)> = Vec::with_capacity(list.len());
             for (i, b) in list.iter().enumerate() {
                 let name = b.name.clone().unwrap_or_else(|| format!("box{i}"));
@@ -55,7 +91,12 @@ pub fn load_mesh(scene: &Scene, text: &str, path: &Path) -> Result<TetMesh, Scen
             }
             Ok(hfdem_mesh::generate::merge(parts))
         }
-        MeshSource::Box(b) => generate_box(b).map_err(mesh_err),
+        MeshSource::Box(b) => {
+            if box_tets(b) > limits.max_elements {
+                return Err(too_many(box_tets(b), "cells"));
+            }
+            generate_box(b).map_err(mesh_err)
+        }
     }
 }
 

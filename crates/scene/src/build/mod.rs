@@ -17,7 +17,9 @@ use hfdem_coupling::{MechanicsConfig, ModelConfig};
 use hfdem_mech::{Amplitude, StrainMeasure};
 use hfdem_mesh::{TetMesh, Topology};
 
-use crate::{AmplitudeSpec, MeshOrder, MeshSource, OutputSpec, Scene, SceneError, Strain, locate};
+use crate::{
+    AmplitudeSpec, Limits, MeshOrder, MeshSource, OutputSpec, Scene, SceneError, Strain, locate,
+};
 
 pub use mesh::load_mesh;
 
@@ -88,9 +90,20 @@ fn source_order(scene: &Scene, mesh: &mut TetMesh) -> Vec<u32> {
     }
 }
 
-/// Builds the mesh and the model configuration of `scene`. `text` is the scene's source (for the
-/// line and column of errors) and `path` its file (for errors and relative mesh paths).
+/// Builds the mesh and the model configuration of `scene` within this machine's [`Limits`].
+/// `text` is the scene's source (for the line and column of errors) and `path` its file (for
+/// errors and relative mesh paths).
 pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError> {
+    build_within(scene, text, path, &Limits::default())
+}
+
+/// [`build`] within the given limits (the mesh's size is checked before it is generated).
+pub fn build_within(
+    scene: &Scene,
+    text: &str,
+    path: &Path,
+    limits: &Limits,
+) -> Result<Built, SceneError> {
     if scene.time.end.is_none() && scene.time.steps.is_none() {
         return Err(invalid(
             path,
@@ -99,7 +112,7 @@ pub fn build(scene: &Scene, text: &str, path: &Path) -> Result<Built, SceneError
             "time needs `end` (s) or `steps` (or both)".into(),
         ));
     }
-    let mut mesh = load_mesh(scene, text, path)?;
+    let mut mesh = load_mesh(scene, text, path, limits)?;
     let source_tet = source_order(scene, &mut mesh);
     let topo = Topology::build(&mesh);
     let materials = solid::tet_materials(scene, &mesh, text, path)?;

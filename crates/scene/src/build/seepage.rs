@@ -83,24 +83,9 @@ fn region_media(
             ));
         };
         let at = format!("\"{}\"", m.region);
+        // (the medium's own rules, porosity and Biot coefficient, were checked as it was read)
         let phi = m.porosity.0;
-        if phi >= 1.0 {
-            return Err(invalid(
-                path,
-                text,
-                &at,
-                format!("porosity {phi} of region {r:?} must be below 1"),
-            ));
-        }
         let alpha = m.biot.map_or(1.0, |a| a.0);
-        if !(alpha > phi && alpha <= 1.0) {
-            return Err(invalid(
-                path,
-                text,
-                &at,
-                format!("Biot coefficient {alpha} of region {r:?} must lie in (φ = {phi}, 1]"),
-            ));
-        }
         let ks_term = m.solid_bulk_modulus.map_or(0.0, |ks| (alpha - phi) / ks.0);
         let storage = phi / kf + ks_term;
         let axes = m

@@ -164,7 +164,6 @@ pub(super) fn contact_mode(scene: &Scene, mesh: &TetMesh) -> ContactMode {
         return ContactMode::None;
     };
     match c.mode {
-        ContactModeSpec::None => ContactMode::None,
         ContactModeSpec::BrokenJoints => ContactMode::BrokenJoints,
         ContactModeSpec::Full => {
             let shortest = mesh
