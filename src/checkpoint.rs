@@ -42,6 +42,10 @@ pub enum CheckpointError {
         source: std::io::Error,
     },
     #[error(
+        "there is no checkpoint in {dir}: a run writes one only when given --checkpoint-every T (simulated seconds), e.g. `hfdem run SCENE --checkpoint-every 0.01`"
+    )]
+    Missing { dir: PathBuf },
+    #[error(
         "checkpoint {path} is not a whole checkpoint of this hfdem ({what}); it was not taken: resume from an intact checkpoint or run the scene again"
     )]
     Damaged { path: PathBuf, what: String },
@@ -97,9 +101,17 @@ pub fn save(dir: &Path, model: &Model, progress: &Progress) -> Result<(), Checkp
 /// Reads the checkpoint in `dir`, refusing one that is not whole.
 pub fn load(dir: &Path) -> Result<(Model, Progress), CheckpointError> {
     let path = dir.join(FILE);
-    let bytes = std::fs::read(&path).map_err(|source| CheckpointError::Read {
-        path: path.clone(),
-        source,
+    let bytes = std::fs::read(&path).map_err(|source| {
+        if source.kind() == std::io::ErrorKind::NotFound {
+            CheckpointError::Missing {
+                dir: dir.to_path_buf(),
+            }
+        } else {
+            CheckpointError::Read {
+                path: path.clone(),
+                source,
+            }
+        }
     })?;
     let damaged = |what: String| CheckpointError::Damaged {
         path: path.clone(),

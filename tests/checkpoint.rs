@@ -245,7 +245,10 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
     );
     std::fs::remove_file(&ck).expect("remove");
     let e = resume(&dir, &quiet).expect_err("no checkpoint").to_string();
-    assert!(e.contains("cannot be read"), "{e}");
+    assert!(
+        e.contains("there is no checkpoint in") && e.contains("--checkpoint-every"),
+        "{e}"
+    );
     let bad = run_scene_text(
         &text,
         Path::new("scene.ron"),

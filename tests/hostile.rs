@@ -312,3 +312,26 @@ fn a_bad_medium_is_refused_at_its_own_entry_not_where_its_region_name_first_appe
         "{e}"
     );
 }
+
+#[test]
+fn terse_parser_messages_say_what_to_write_and_a_byte_order_mark_is_accepted() {
+    let e = refusal(&block(|t| t.replace("young: 50e9", "young: \"50e9\"")));
+    assert!(
+        e.contains("hostile.ron:9:") && e.contains("without quotes"),
+        "{e}"
+    );
+    let e = refusal(&block(|t| t.replace("end: 6e-3, ", "steps: -3, ")));
+    assert!(
+        e.contains("hostile.ron:17:") && e.contains("out of range"),
+        "{e}"
+    );
+    let e = refusal(&block(|t| {
+        t.replace("safety: 0.8)", "safety: 0.8, mass_scaling: 0)")
+    }));
+    assert!(
+        e.contains("hostile.ron:17:") && e.contains("factor ≥ 1"),
+        "{e}"
+    );
+    let bom = format!("\u{feff}{}", demo());
+    prepare(&bom, Path::new("bom.ron")).expect("a scene saved with a byte-order mark");
+}

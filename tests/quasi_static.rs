@@ -71,7 +71,7 @@ fn a_mass_scaling_below_one_is_refused_at_its_place() {
     };
     let e = e.to_string();
     assert!(
-        e.starts_with("ms.ron:4:") && e.contains("must be ≥ 1"),
+        e.starts_with("ms.ron:4:") && e.contains("a finite factor ≥ 1"),
         "{e}"
     );
 }

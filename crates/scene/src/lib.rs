@@ -68,6 +68,21 @@ pub enum SceneError {
     },
 }
 
+/// The parser's message, with what to write where it is terse.
+fn syntax_message(code: &ron::Error) -> String {
+    match code {
+        ron::Error::ExpectedFloat => {
+            "expected a number here (written without quotes, e.g. 50e9)".into()
+        }
+        ron::Error::ExpectedInteger => "expected a whole number here (e.g. 10)".into(),
+        ron::Error::IntegerOutOfBounds => {
+            "this whole number is out of range (negative where a count is asked, or too large)"
+                .into()
+        }
+        other => other.to_string(),
+    }
+}
+
 /// Parses scene text; `path` names the file in error messages.
 pub fn parse(text: &str, path: impl Into<PathBuf>) -> Result<Scene, SceneError> {
     let path = path.into();
@@ -75,11 +90,13 @@ pub fn parse(text: &str, path: impl Into<PathBuf>) -> Result<Scene, SceneError> 
         ron::extensions::Extensions::IMPLICIT_SOME
             | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
     );
+    // a byte-order mark, as some editors save, is not part of the scene
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let scene: Scene = options.from_str(text).map_err(|e| SceneError::Syntax {
         path: path.clone(),
         line: e.span.start.line,
         col: e.span.start.col,
-        message: e.code.to_string(),
+        message: syntax_message(&e.code),
     })?;
     if scene.version != 1 {
         let (line, col) = locate(text, "version");

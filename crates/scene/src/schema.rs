@@ -43,6 +43,9 @@ checked!(
     /// An angle in degrees, 0 ≤ φ < 90.
     Degrees, |v| (0.0..90.0).contains(&v), "the angle must lie in [0, 90) degrees");
 checked!(
+    /// A density scaling factor ≥ 1 (1: none).
+    MassScaling, |v| v >= 1.0 && v.is_finite(), "the mass scaling multiplies the density: it must be a finite factor ≥ 1 (1: none)");
+checked!(
     /// A grading ratio ≥ 1.
     Ratio, |v| (1.0..=10.0).contains(&v), "the grading ratio must lie in [1, 10]");
 
@@ -668,7 +671,7 @@ pub struct TimeSpec {
     /// gravity weighs the true mass. Right when the loading (a fracture tip, a platen) moves far
     /// slower than the scaled wave speed.
     #[serde(default)]
-    pub mass_scaling: Option<Positive>,
+    pub mass_scaling: Option<MassScaling>,
 }
 
 /// What to write and how often.

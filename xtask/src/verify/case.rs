@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use hfdem::scene::{Boundary, MeshOrder, MeshSource, Positive, Scene};
+use hfdem::scene::{Boundary, MassScaling, MeshOrder, MeshSource, Positive, Scene};
 use serde::Deserialize;
 
 /// A verification case file.
@@ -285,7 +285,7 @@ impl Case {
             c.penalty = Positive(p);
         }
         if let Some(s) = res.mass_scaling {
-            scene.time.mass_scaling = Some(Positive(s));
+            scene.time.mass_scaling = Some(MassScaling(s));
         }
         if let Some(st) = res.stress {
             let situ = scene

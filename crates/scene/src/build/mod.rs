@@ -133,7 +133,7 @@ pub fn build_within(
         face_loads: held.face_loads,
         gravity: scene.gravity,
         dt_factor: scene.time.safety.0,
-        mass_scaling: solid::mass_scaling(scene, text, path)?,
+        mass_scaling: solid::mass_scaling(scene),
         initial_velocity,
     };
     let config = ModelConfig {

@@ -115,21 +115,9 @@ pub(super) fn damping(scene: &Scene) -> Damping {
     }
 }
 
-/// The density multiplier (1 without `mass_scaling`).
-pub(super) fn mass_scaling(scene: &Scene, text: &str, path: &Path) -> Result<f64, SceneError> {
-    match scene.time.mass_scaling {
-        None => Ok(1.0),
-        Some(s) if s.0 >= 1.0 => Ok(s.0),
-        Some(s) => Err(invalid(
-            path,
-            text,
-            "mass_scaling",
-            format!(
-                "mass_scaling {} must be ≥ 1: it multiplies the density (1 is none)",
-                s.0
-            ),
-        )),
-    }
+/// The density multiplier (1 without `mass_scaling`; its range is checked as it is read).
+pub(super) fn mass_scaling(scene: &Scene) -> f64 {
+    scene.time.mass_scaling.map_or(1.0, |s| s.0)
 }
 
 /// The initial velocity of each region that has one.
