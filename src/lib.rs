@@ -26,6 +26,7 @@ pub use hfdem_scene as scene;
 pub mod checkpoint;
 pub mod folder;
 pub mod fuzzing;
+mod grids;
 pub mod run;
 
 /// The built-in default scene (`cases/demos/default.ron`), run by `hfdem run` with no argument.

@@ -10,6 +10,7 @@
 
 mod bench;
 mod hard;
+mod history;
 mod readme;
 mod report;
 mod verify;

@@ -72,15 +72,13 @@ impl Model {
             ContactMode::Full(params) => {
                 modules.push("contact");
                 let topo = topo.get_or_insert_with(|| Topology::build(&mesh));
-                let (set, faces) = contact_set(
+                contact_set(
                     params,
                     topo,
                     &tet_nodes,
                     &state,
-                    fdem.as_ref(),
-                    joints.as_ref(),
-                )?;
-                (Some(set), faces)
+                    (fdem.as_ref(), joints.as_ref()),
+                )?
             }
             _ => (None, Vec::new()),
         };
@@ -109,12 +107,7 @@ impl Model {
             m.gravity.map(|g| g.map(|c| c / m.mass_scaling)),
         )
         .with_platens(solid.platens);
-        let mut warnings: Vec<Warning> = joints.as_ref().map_or_else(Vec::new, snap_back_warnings);
-        if solid.overstressed > 0 {
-            warnings.push(Warning::Overstressed {
-                joints: solid.overstressed,
-            });
-        }
+        let mut warnings = solid_warnings(joints.as_ref(), solid.overstressed);
         let (mut seepage, mut fracture) = fluids(
             cfg.seepage,
             cfg.fracture,
@@ -249,9 +242,8 @@ fn contact_set(
     topo: &Topology,
     tet_nodes: &[[u32; 4]],
     state: &NodalState,
-    fdem: Option<&FdemMesh>,
-    joints: Option<&JointSet>,
-) -> Result<(ContactSet, Vec<SurfaceFace>), CouplingError> {
+    (fdem, joints): (Option<&FdemMesh>, Option<&JointSet>),
+) -> Result<(Option<ContactSet>, Vec<SurfaceFace>), CouplingError> {
     let faces = free_surface(topo, tet_nodes);
     let node_vertex = fdem.map_or_else(
         || (0..state.len() as u32).collect(),
@@ -260,7 +252,19 @@ fn contact_set(
     let mut set = ContactSet::new(params, tet_nodes.to_vec(), node_vertex)?;
     let surface = contact_surface(&faces, joints, fdem);
     set.rebuild(&state.position, &surface);
-    Ok((set, faces))
+    Ok((Some(set), faces))
+}
+
+/// The warnings of the solid as built: joints whose law snaps back at their size, joints
+/// overstressed by the in-situ stress.
+fn solid_warnings(joints: Option<&JointSet>, overstressed: usize) -> Vec<Warning> {
+    let mut warnings: Vec<Warning> = joints.map_or_else(Vec::new, snap_back_warnings);
+    if overstressed > 0 {
+        warnings.push(Warning::Overstressed {
+            joints: overstressed,
+        });
+    }
+    warnings
 }
 
 /// The solid's ω² bound: the sum of the bounds of the tetrahedra, the joints and contact.

@@ -81,7 +81,7 @@ pub fn verify(root: &Path, opts: &Options) -> Result<()> {
     let baseline = opts
         .compare
         .as_deref()
-        .map(|spec| report::baseline(spec, &history))
+        .map(|spec| crate::history::baseline(spec, &history))
         .transpose()?;
     let dir = root.join("cases").join("verification");
     let json_path = opts
@@ -113,10 +113,10 @@ pub fn verify(root: &Path, opts: &Options) -> Result<()> {
             .unwrap_or_default()
     };
     let plots = report::write(&infos, &records, &hard_records, &out)?;
-    report::append_history(&out, &report::commit_id(root), &records)?;
+    crate::history::append_history(&out, &crate::history::commit_id(root), &records)?;
     if let (Some(spec), Some(before)) = (&opts.compare, &baseline) {
         println!("compared with {spec}:");
-        for line in report::compare(&records, before) {
+        for line in crate::history::compare(&records, before) {
             println!("  {line}");
         }
     }
