@@ -335,3 +335,31 @@ fn terse_parser_messages_say_what_to_write_and_a_byte_order_mark_is_accepted() {
     let bom = format!("\u{feff}{}", demo());
     prepare(&bom, Path::new("bom.ron")).expect("a scene saved with a byte-order mark");
 }
+
+#[test]
+fn a_fracture_surface_with_no_joints_is_named_and_told_where_joints_are() {
+    let dir = fresh_dir("surface");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mesh = hfdem::mesh::gmsh::fixture_dir().join("two_boxes_v22.msh");
+    std::fs::copy(mesh, dir.join("m.msh")).unwrap();
+    // "bottom" is the outer face of the lower box: no joint lies on a boundary
+    let text = "Scene(
+    mesh: File(path: \"m.msh\"),
+    materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+    joints: Joints(
+        fracturable: [\"*\"],
+        law: JointLaw(penalty: 2e11, tensile_strength: 4e6, cohesion: 8e6, friction: 35, g_i: 47, g_ii: 470, residual_friction: 30),
+        pre_existing: [Surface(name: \"bottom\", aperture: 1e-4)],
+    ),
+    time: Time(steps: 2),
+)";
+    let e = match prepare(text, &dir.join("s.ron")) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("mesh surface \"bottom\"") && e.contains("inside a fracturable region"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

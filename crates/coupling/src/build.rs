@@ -514,10 +514,17 @@ fn mark_pre_existing(
         };
         if ids.is_empty() {
             // asked for and silently absent would be worse than refused
-            return Err(CouplingError::PreExistingOnNoJoint {
-                index: k + 1,
-                what: pre.describe(),
-            });
+            // a surface by its name, and where its joints must be
+            let what = match pre {
+                PreExisting::Surface { surface, .. } => format!(
+                    "mesh surface {:?}: a fracture surface carries joints only where it lies inside a fracturable region or, with `interfaces`, between two regions",
+                    mesh.surfaces
+                        .get(*surface as usize)
+                        .map_or("?", String::as_str)
+                ),
+                _ => pre.describe(),
+            };
+            return Err(CouplingError::PreExistingOnNoJoint { index: k + 1, what });
         }
         for j in ids {
             set.set_pre_existing(j, aperture);
