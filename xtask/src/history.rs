@@ -276,6 +276,24 @@ mod tests {
     }
 
     #[test]
+    fn a_results_file_reads_back_to_the_same_bits() {
+        // a value serde_json's fast float parser reads one unit in the last place off, without
+        // its correctly rounded mode (`float_roundtrip`): the bitwise comparison must not see a
+        // difference that is only the parser's
+        let (_, mut records) = small_results();
+        let v = 1.157_832_671_601_601_9e7;
+        records[0].metrics.insert("breakdown_pressure".into(), v);
+        let dir = std::env::temp_dir().join(format!("hfdem-bits-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("r.json");
+        std::fs::write(&f, serde_json::to_string(&records).unwrap()).unwrap();
+        let b = baseline(f.to_str().unwrap(), &dir.join("h.jsonl")).unwrap();
+        assert_eq!(b[0].metrics["breakdown_pressure"].to_bits(), v.to_bits());
+        assert!(compare(&records, &b)[0].starts_with("bitwise: all"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn a_baseline_is_found_by_commit_in_the_history_or_read_from_a_results_file() {
         let dir = std::env::temp_dir().join(format!("hfdem-history-test-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
