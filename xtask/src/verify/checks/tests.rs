@@ -13,15 +13,28 @@ use crate::verify::case::{self, Case, Resolution};
 use crate::verify::runner::{self, Source};
 
 fn case_file(name: &str) -> PathBuf {
+    case_in("verification", name)
+}
+
+fn case_in(dir: &str, name: &str) -> PathBuf {
     crate::root()
         .join("cases")
-        .join("verification")
+        .join(dir)
         .join(format!("{name}.ron"))
 }
 
 /// Runs the first resolution of case `name`, changed by `edit` (cells, end time, tolerances).
 fn run(name: &str, edit: impl FnOnce(&mut Case, &mut Resolution)) -> Result<Record> {
-    let file = case_file(name);
+    run_file(&case_file(name), name, edit)
+}
+
+/// [`run`] for the case in `file`.
+fn run_file(
+    file: &std::path::Path,
+    name: &str,
+    edit: impl FnOnce(&mut Case, &mut Resolution),
+) -> Result<Record> {
+    let file = file.to_path_buf();
     let (mut case, text) = case::load(&file)?;
     let mut res = case.resolutions[0].clone();
     edit(&mut case, &mut res);
@@ -48,6 +61,13 @@ fn metric(r: &Record, k: &str) -> f64 {
             r.case,
             r.metrics.keys()
         ),
+    }
+}
+
+/// The case's time scaled by `f` (a shorter run: the check's bookkeeping, not its accuracy).
+fn shorter(c: &mut Case, f: f64) {
+    if let Some(end) = c.scene.time.end.as_mut() {
+        end.0 *= f;
     }
 }
 
@@ -176,7 +196,40 @@ fn mandel_check_sees_the_cryer_effect_once() {
     assert!(miss == 0.0 || miss == 1.0);
 }
 
+#[test]
+fn thiem_check_draws_the_profile_around_the_well() {
+    let r = run("thiem", |_, _| {}).unwrap();
+    reports_its_toleranced_metrics(&r);
+    assert_eq!(r.curves.len(), 1);
+}
+
+#[test]
+fn aniso_check_holds_its_boundary_at_the_closed_form() {
+    let r = run("aniso", |_, _| {}).unwrap();
+    reports_its_toleranced_metrics(&r);
+    // the cavity wall and the outer faces held at the closed form: the error is the interior's,
+    // a fraction of the field, not the O(1) of the scene's placeholder values left in place
+    assert!(metric(&r, "pressure_l2_rel") < 0.5, "{:?}", r.metrics);
+}
+
 // --- fracture ---
+
+#[test]
+fn plates_transient_check_counts_the_substeps() {
+    let r = run("plates-transient", |_, _| {}).unwrap();
+    reports_its_toleranced_metrics(&r);
+    // the explicit flow takes at least one substep per mechanical step
+    assert!(metric(&r, "substeps_per_step") >= 1.0, "{:?}", r.metrics);
+    assert!(metric(&r, "mass_balance_rel") < 1e-9, "{:?}", r.metrics);
+}
+
+#[test]
+fn sneddon_check_reads_the_opening_at_the_crack_vertices() {
+    let r = run("sneddon", |c, _| shorter(c, 0.1)).unwrap();
+    assert!(metric(&r, "crack_vertices") > 0.0);
+    assert!(metric(&r, "mass_balance_rel") < 1e-9, "{:?}", r.metrics);
+    assert_eq!(r.curves.len(), 1);
+}
 
 #[test]
 fn plates_check_measures_the_cubic_law_flux() {
@@ -228,7 +281,49 @@ fn stack_check_measures_every_interface() {
     }
 }
 
+#[test]
+fn fragments_check_watches_the_deepest_penetration() {
+    let r = run("fragments", |c, _| shorter(c, 0.2)).unwrap();
+    assert!(metric(&r, "max_depth_over_tolerance") >= 0.0);
+    assert!(metric(&r, "contact_rebuilds") >= 1.0);
+}
+
 // --- hf ---
+
+#[test]
+fn breakdown_check_reports_hubbert_willis_of_the_resolutions_stress() {
+    // the first few percent of the injection: the closed form and the bookkeeping
+    let r = run("breakdown", |c, _| shorter(c, 0.03)).unwrap();
+    let (case, _) = case::load(&case_file("breakdown")).unwrap();
+    let st = case.resolutions[0].stress.expect("a stress per resolution");
+    let t = case.scene.joints.as_ref().unwrap().law.tensile_strength.0;
+    // P_b = 3σ_h − σ_H + T with σ_h = −σ_xx, σ_H = −σ_yy
+    let hw = 3.0 * -st[0] - -st[1] + t;
+    assert!((metric(&r, "hubbert_willis") / hw - 1.0).abs() < 1e-12);
+    for k in [
+        "breakdown_pressure",
+        "peak_pressure",
+        "pressure_fell",
+        "broken_area",
+    ] {
+        metric(&r, k);
+    }
+    assert!(metric(&r, "mass_balance_rel") < 1e-9, "{:?}", r.metrics);
+}
+
+#[test]
+fn crossing_check_predicts_by_renshaw_pollard() {
+    let file = case_in("wip", "crossing");
+    let r = run_file(&file, "crossing", |c, _| shorter(c, 0.02)).unwrap();
+    // predicted exactly when the stress ratio passes the criterion's threshold
+    let over = metric(&r, "stress_ratio_over_threshold");
+    assert_eq!(metric(&r, "predicted"), f64::from(u8::from(over > 1.0)));
+    let disagree = metric(&r, "disagreement");
+    assert_eq!(
+        disagree,
+        (metric(&r, "crossed") - metric(&r, "predicted")).abs()
+    );
+}
 
 #[test]
 fn hydraulic_fracture_check_samples_the_second_half() {
