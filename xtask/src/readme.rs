@@ -66,9 +66,9 @@ fn replace_block(text: &str, name: &str, body: &str) -> Result<String> {
     Ok(format!("{}{open}\n{body}{}", &text[..a], &text[b..]))
 }
 
-/// The verification table: each case at its finest resolution, its toleranced metrics against
-/// their tolerances, whether every resolution passed, and its convergence note; then the hard
-/// cases' count.
+/// The verification table: each case at its last resolution (the finest, or the last of a
+/// parameter study), its toleranced metrics against their tolerances, whether every resolution
+/// passed, and its convergence note; then the hard cases' count.
 fn verification_table(records: &[Record], infos: &[CaseInfo], hard: &[HardRecord]) -> String {
     let mut cases: Vec<&str> = Vec::new();
     for r in records {
@@ -78,13 +78,13 @@ fn verification_table(records: &[Record], infos: &[CaseInfo], hard: &[HardRecord
     }
     let wall: f64 = records.iter().map(|r| r.wall_s).sum();
     let mut out = format!(
-        "{} records of {} cases, {:.0} s of case wall time ({} threads).\n\n",
+        "{} records of {} cases, {:.0} s of case wall time, threads: {}.\n\n",
         records.len(),
         cases.len(),
         wall,
         records.first().map_or(0, |r| r.threads)
     );
-    out.push_str("| case | resolutions | finest: elements | steps | wall (s) | error at the finest (tolerance) | all pass | note |\n|---|---|---|---|---|---|---|---|\n");
+    out.push_str("| case | resolutions | last resolution | elements | steps | wall (s) | its errors (tolerance) | all pass | note |\n|---|---|---|---|---|---|---|---|---|\n");
     for c in cases {
         let mine: Vec<&Record> = records.iter().filter(|r| r.case == c).collect();
         let Some(last) = mine.last() else { continue };
@@ -105,8 +105,9 @@ fn verification_table(records: &[Record], infos: &[CaseInfo], hard: &[HardRecord
             .map_or(String::new(), |i| i.notes.join("; "));
         let _ = writeln!(
             out,
-            "| {c} | {} | {} | {} | {:.2} | {} | {} | {note} |",
+            "| {c} | {} | {} | {} | {} | {:.2} | {} | {} | {note} |",
             mine.len(),
+            last.resolution,
             last.elements,
             last.steps,
             last.wall_s,
@@ -190,7 +191,7 @@ mod tests {
     }
 
     #[test]
-    fn the_verification_table_shows_the_finest_resolution_against_its_tolerance() {
+    fn the_verification_table_shows_the_last_resolution_against_its_tolerance() {
         let rec = |res: &str, err: f64, pass: bool| Record {
             case: "seep".into(),
             resolution: res.into(),
@@ -211,7 +212,9 @@ mod tests {
             &[],
         );
         assert!(
-            t.contains("| seep | 2 | 10 | 5 | 0.50 | pressure_l2_rel 5.00e-3 (1e-2) | **NO** |"),
+            t.contains(
+                "| seep | 2 | fine | 10 | 5 | 0.50 | pressure_l2_rel 5.00e-3 (1e-2) | **NO** |"
+            ),
             "{t}"
         );
         assert!(t.starts_with("2 records of 1 cases"));
