@@ -158,6 +158,19 @@ pub fn load(dir: &Path) -> Result<(Model, Progress), CheckpointError> {
     let body = std::str::from_utf8(body).map_err(|_| damaged("the state is not text".into()))?;
     let saved: Saved =
         ron::from_str(body).map_err(|e| damaged(format!("the state does not decode: {e}")))?;
+    // a file whose checksum matches can still hold a state no step may take (edited by hand,
+    // or written by a build with another layout): every size and index is checked first
+    saved
+        .model
+        .check_restored()
+        .map_err(|e| damaged(format!("the state does not hold together: {e}")))?;
+    let p = &saved.progress;
+    if p.every == 0 || p.total < saved.model.integrator.steps {
+        return Err(damaged(format!(
+            "its plan (every {} steps, {} steps in all, {} taken) is not one a run makes",
+            p.every, p.total, saved.model.integrator.steps
+        )));
+    }
     Ok((saved.model, saved.progress))
 }
 

@@ -109,12 +109,27 @@ fn lock(dir: &Path, scene: &str) -> Result<Claim, RunError> {
                     .find_map(|l| l.strip_prefix("scene "))
                     .unwrap_or("?")
                     .to_string();
+                // a lock without a process id yet is one being written: live while it is young
+                let young = || {
+                    std::fs::metadata(&path)
+                        .and_then(|m| m.modified())
+                        .ok()
+                        .and_then(|t| t.elapsed().ok())
+                        .is_some_and(|age| age.as_secs() < 10)
+                };
                 match pid {
                     Some(p) if alive(p) => {
                         return Err(RunError::FolderInUse {
                             dir: dir.to_path_buf(),
                             pid: p,
                             scene: holder,
+                        });
+                    }
+                    None if young() => {
+                        return Err(RunError::FolderInUse {
+                            dir: dir.to_path_buf(),
+                            pid: 0,
+                            scene: "(starting)".into(),
                         });
                     }
                     // a lock its process left behind (killed): taken over

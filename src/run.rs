@@ -32,7 +32,7 @@ pub enum RunError {
         option: &'static str,
     },
     #[error(
-        "output folder {dir} is in use by another hfdem (process {pid}, scene {scene}): wait for it to end, or write to another folder (--output)"
+        "output folder {dir} is in use by another hfdem (process {pid}, scene {scene}): wait for it to end, or write to another folder (--output); if no hfdem runs there, remove {dir}/.hfdem.lock"
     )]
     FolderInUse {
         dir: PathBuf,

@@ -263,3 +263,196 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
     assert!(bad.to_string().contains("checkpoint interval"), "{bad}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn every_demos_checkpoint_holds_together_when_read_back() {
+    // the restore check refuses a state whose sizes or indices disagree: the states runs write
+    // must all pass it (each demo run for a few of its snapshots)
+    for name in [
+        "block-pressure",
+        "bar-tension",
+        "fracture-injection",
+        "network",
+        "seepage-column",
+        "default",
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("cases/demos")
+            .join(format!("{name}.ron"));
+        let text = std::fs::read_to_string(&path).expect("demo");
+        let (built, model) = hfdem::run::prepare(&text, &path).expect("demo scene");
+        let dt = model.dt();
+        let end = built.end.unwrap_or(dt * 1e3).min(30.0 * dt);
+        let short = text.replacen("time: Time(", "time: Time(steps: 30, ", 1);
+        let dir = std::env::temp_dir().join(format!("hfdem-ck-demo-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        run_scene_text(
+            &short,
+            &path,
+            &RunOptions {
+                output_dir: Some(dir.clone()),
+                quiet: true,
+                checkpoint_every: Some(end / 3.0),
+                ..Default::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        hfdem::checkpoint::load(&dir).unwrap_or_else(|e| panic!("{name}: {e}"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn an_edited_checkpoint_whose_checksum_matches_is_refused_where_it_does_not_hold_together() {
+    let dir = fresh("edited");
+    let text = demo("fracture-injection.ron").replace("end: 0.02", "end: 0.004");
+    run_scene_text(
+        &text,
+        Path::new("scene.ron"),
+        &RunOptions {
+            output_dir: Some(dir.clone()),
+            quiet: true,
+            checkpoint_every: Some(2e-3),
+            ..Default::default()
+        },
+    )
+    .expect("run");
+    let ck = dir.join("checkpoint.ron");
+    let good = std::fs::read_to_string(&ck).expect("checkpoint");
+    let nl = good.find('\n').expect("header");
+    let body = &good[nl + 1..];
+    // FNV-1a, as the header's checksum: the edit is not damage the checksum would catch
+    let fnv = |b: &[u8]| {
+        b.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &x| {
+            (h ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3)
+        })
+    };
+    let rewrite = |body: &str| {
+        format!(
+            "hfdem-checkpoint 3 bytes {} fnv1a {:016x}\n{body}",
+            body.len(),
+            fnv(body.as_bytes())
+        )
+    };
+    // the first tetrahedron's first node, moved beyond the nodes; the output interval, zero
+    let at = body.find("tets:(nodes:[(").expect("the tetrahedra") + "tets:(nodes:[(".len();
+    let end = at + body[at..].find(',').expect("a node");
+    // and the run's plan: output every 0 steps
+    let ev = body.find("every:").expect("the plan") + "every:".len();
+    let ev_end = ev
+        + body[ev..]
+            .find(|c: char| !c.is_ascii_digit())
+            .expect("a count");
+    for edited in [
+        format!("{}4294967295{}", &body[..at], &body[end..]),
+        format!("{}0{}", &body[..ev], &body[ev_end..]),
+    ] {
+        std::fs::write(&ck, rewrite(&edited)).expect("write");
+        let e = resume(
+            &dir,
+            &RunOptions {
+                quiet: true,
+                ..Default::default()
+            },
+        )
+        .expect_err("an edited checkpoint")
+        .to_string();
+        assert!(
+            e.contains("does not hold together") || e.contains("not one a run makes"),
+            "{e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The integer tokens of a checkpoint's text (not parts of floats or names): (start, end).
+fn integer_tokens(body: &str) -> Vec<(usize, usize)> {
+    let b = body.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let starts = b[i].is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b"._-".contains(&b[i - 1])));
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        while i < b.len() && b[i].is_ascii_digit() {
+            i += 1;
+        }
+        if i < b.len() && b".eE".contains(&b[i]) {
+            continue;
+        }
+        out.push((s, i));
+    }
+    out
+}
+
+#[test]
+fn no_checkpoint_edited_in_one_integer_panics_on_load_or_on_the_next_steps() {
+    // a stable stand-in for a fuzz target: integers spread over the whole state (sizes,
+    // indices, counts, flags) set to 0, 3 or 2³² − 1 with the header made to match; each
+    // checkpoint is refused or loads and steps, and none panics
+    let dir = fresh("mutated");
+    let text = demo("fracture-injection.ron").replace("end: 0.02", "end: 0.004");
+    run_scene_text(
+        &text,
+        Path::new("scene.ron"),
+        &RunOptions {
+            output_dir: Some(dir.clone()),
+            quiet: true,
+            checkpoint_every: Some(2e-3),
+            ..Default::default()
+        },
+    )
+    .expect("run");
+    let ck = dir.join("checkpoint.ron");
+    let good = std::fs::read_to_string(&ck).expect("checkpoint");
+    let body = &good[good.find('\n').expect("header") + 1..];
+    let fnv = |b: &[u8]| {
+        b.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &x| {
+            (h ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3)
+        })
+    };
+    let ints = integer_tokens(body);
+    let stride = (ints.len() / 150).max(1);
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let (mut tried, mut panics) = (0, Vec::new());
+    for &(s, e) in ints.iter().step_by(stride) {
+        for value in ["0", "3", "4294967295"] {
+            let edited = format!("{}{value}{}", &body[..s], &body[e..]);
+            let file = format!(
+                "hfdem-checkpoint 3 bytes {} fnv1a {:016x}\n{edited}",
+                edited.len(),
+                fnv(edited.as_bytes())
+            );
+            std::fs::write(&ck, file).expect("write");
+            let r = std::panic::catch_unwind(|| {
+                if let Ok((mut m, _)) = hfdem::checkpoint::load(&dir) {
+                    for _ in 0..3 {
+                        m.step();
+                    }
+                    let _ = m.check();
+                }
+            });
+            tried += 1;
+            if r.is_err() {
+                panics.push(format!(
+                    "{value} at byte {s}: …{}",
+                    &body[s.saturating_sub(60)..s]
+                ));
+            }
+        }
+    }
+    std::panic::set_hook(hook);
+    assert!(tried >= 300, "{tried}");
+    assert!(
+        panics.is_empty(),
+        "{} of {tried} panicked: {:?}",
+        panics.len(),
+        &panics[..panics.len().min(5)]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

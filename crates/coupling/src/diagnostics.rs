@@ -268,6 +268,68 @@ impl Model {
         notes
     }
 
+    /// Whether the parts of a model read back (from a checkpoint) agree: every array a step
+    /// reads has its size and every index points inside what it indexes. The reason otherwise;
+    /// what is checked is what a step would index (general contact, rebuilt from the positions
+    /// at its next search, is checked by its own sizes only where it is built).
+    pub fn check_restored(&self) -> Result<(), String> {
+        let n = self.state.len();
+        self.state.check_sizes()?;
+        self.tets
+            .check_sizes(n)
+            .map_err(|e| format!("tetrahedra: {e}"))?;
+        self.integrator
+            .check_sizes(n)
+            .map_err(|e| format!("integrator: {e}"))?;
+        let (nv, nt) = (self.mesh.vertices.len(), self.tets.len());
+        if self.mesh.tets.len() != nt
+            || self.mesh.tets.iter().flatten().any(|&v| v as usize >= nv)
+            || self.mesh.tet_region.len() != nt
+            || self
+                .mesh
+                .tet_region
+                .iter()
+                .any(|&r| r as usize >= self.mesh.regions.len().max(1))
+        {
+            return Err("mesh: its tetrahedra do not fit its vertices or regions".into());
+        }
+        if self
+            .boundary_faces
+            .iter()
+            .any(|(f, t)| *t as usize >= nt || f.iter().any(|&i| i as usize >= n))
+        {
+            return Err(
+                "the free surface names a node or a tetrahedron that does not exist".into(),
+            );
+        }
+        let joints = self.joints.as_ref().map_or(0, |j| j.len());
+        if let Some(j) = &self.joints {
+            j.check_sizes(n).map_err(|e| format!("joints: {e}"))?;
+        }
+        if let Some(f) = &self.fdem
+            && (f.node_vertex.len() != n
+                || f.node_vertex.iter().any(|&v| v as usize >= nv)
+                || f.joints.len() != joints
+                || f.joints
+                    .iter()
+                    .any(|jf| jf.tet_a as usize >= nt || jf.tet_b as usize >= nt))
+        {
+            return Err(
+                "the split mesh does not fit the nodes, the joints or the tetrahedra".into(),
+            );
+        }
+        if let Some(f) = &self.fracture {
+            f.check_sizes(joints, nv)
+                .map_err(|e| format!("fracture flow: {e}"))?;
+        }
+        if let Some(s) = &self.seepage {
+            s.solver
+                .check_sizes(nv)
+                .map_err(|e| format!("seepage: {e}"))?;
+        }
+        Ok(())
+    }
+
     /// The fluid account of the whole model (fracture and matrix together), when it has a fluid.
     pub fn fluid_balance(&self) -> Option<FluidBalance> {
         if self.seepage.is_none() && self.fracture.is_none() {

@@ -726,6 +726,29 @@ impl FractureModule {
     /// half its volume) while most of the injected fluid has left into the matrix — the leak-off
     /// outpaces the injection, so the fracture carries almost no pressure and cannot grow. (Only
     /// full vertices leak here, so such a fracture fills at the well and nowhere else.)
+    /// Whether the module's own arrays fit the network, the joints and the mesh (a module read
+    /// back from a checkpoint must).
+    pub(crate) fn check_sizes(&self, joints: usize, vertices: usize) -> Result<(), String> {
+        self.flow.check_sizes()?;
+        let dofs = self.flow.len() as u32;
+        if self.in_network.len() != joints {
+            return Err("the network's joint flags do not fit the joints".into());
+        }
+        if self.flow.dof_vertex.iter().any(|&v| v as usize >= vertices)
+            || self
+                .cavity_vertices
+                .iter()
+                .any(|(d, vs)| *d >= dofs || vs.iter().any(|&v| v as usize >= vertices))
+            || self.injection_dof.iter().any(|&d| d >= dofs)
+            || self.walls.iter().any(|(d, _)| *d >= dofs)
+        {
+            return Err(
+                "the network names a vertex or a degree of freedom that does not exist".into(),
+            );
+        }
+        Ok(())
+    }
+
     /// What the run should be told about the fracture flow.
     pub fn notes(&self) -> Vec<Note> {
         let mut notes: Vec<Note> = self.never_filled().into_iter().collect();

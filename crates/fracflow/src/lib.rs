@@ -309,6 +309,44 @@ impl FractureFlow {
         })
     }
 
+    /// Whether the per-degree-of-freedom arrays agree and the faces name only existing degrees
+    /// of freedom: what a network read back (a checkpoint) must satisfy before a step.
+    pub fn check_sizes(&self) -> Result<(), String> {
+        let n = self.dof_vertex.len();
+        let lens = [
+            self.cavity.len(),
+            self.volume.len(),
+            self.volume_old.len(),
+            self.fluid.len(),
+            self.bulk.len(),
+            self.pressure.len(),
+            self.held.len(),
+            self.source.len(),
+            self.exchange.len(),
+            self.matrix_pressure.len(),
+            self.exchanged.len(),
+            self.held_last.len(),
+        ];
+        // (`volume_end` is empty until an explicit advance has set it)
+        let end = self.volume_end.len();
+        if lens.iter().any(|&l| l != n) || !(end == 0 || end == n) {
+            return Err(format!(
+                "the network's arrays have {lens:?} and {end} entries for {n} degrees of freedom"
+            ));
+        }
+        if self
+            .faces
+            .iter()
+            .any(|f| f.dof.iter().any(|&d| d as usize >= n))
+        {
+            return Err("a network face names a degree of freedom that does not exist".into());
+        }
+        if self.dof_of_vertex.values().any(|&d| d as usize >= n) {
+            return Err("a vertex maps to a degree of freedom that does not exist".into());
+        }
+        Ok(())
+    }
+
     /// Sets the most active-set iterations of an implicit step (at least 1; default
     /// [`ACTIVE_SET_LIMIT`]).
     pub fn set_active_set_limit(&mut self, n: usize) {

@@ -547,6 +547,45 @@ impl JointSet {
         self.scatter(x, force, time)
     }
 
+    /// Whether the per-joint arrays agree and the joints name only `nodes` nodes and existing
+    /// laws: what a state read back (a checkpoint) must satisfy before a pass.
+    pub fn check_sizes(&self, nodes: usize) -> Result<(), String> {
+        let n = self.joints.len();
+        let lens = [
+            self.law_of.len(),
+            self.states.len(),
+            self.broken.len(),
+            self.pre_existing.len(),
+            self.break_time.len(),
+            self.softened.len(),
+            self.history.len(),
+            self.offset.len(),
+        ];
+        // (`sealed` stays empty until a joint is sealed)
+        if lens.iter().any(|&l| l != n) || !(self.sealed.is_empty() || self.sealed.len() == n) {
+            return Err(format!(
+                "the per-joint arrays have {lens:?} and {} entries for {n} joints",
+                self.sealed.len()
+            ));
+        }
+        if let Some(j) = self
+            .joints
+            .iter()
+            .position(|j| j.a.iter().chain(&j.b).any(|&i| i as usize >= nodes))
+        {
+            return Err(format!("joint {j} names a node beyond the {nodes}"));
+        }
+        if self.law_of.iter().any(|&l| l as usize >= self.laws.len()) {
+            return Err("a joint names a law that does not exist".into());
+        }
+        if self.events.iter().any(|e| e.joint as usize >= n)
+            || self.onsets.iter().any(|&j| j as usize >= n)
+        {
+            return Err("a break or onset names a joint that does not exist".into());
+        }
+        Ok(())
+    }
+
     /// Adds the joints' forces (computed by the pass) to the nodes, then records new onsets and
     /// breaks (at `time`); returns the joints broken now.
     fn scatter(&mut self, x: &[[f64; 3]], force: &mut [[f64; 3]], time: f64) -> usize {

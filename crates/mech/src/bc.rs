@@ -139,6 +139,11 @@ fn tri_normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
 }
 
 impl FaceLoad {
+    /// Whether its per-face arrays agree (a state read back must).
+    pub fn sizes_agree(&self) -> bool {
+        self.reference_area.len() == self.faces.len()
+    }
+
     /// A face load on `faces` (outward oriented in the reference configuration `reference`).
     pub fn new(
         name: impl Into<String>,

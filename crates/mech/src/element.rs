@@ -114,6 +114,61 @@ pub struct ElasticTets {
 }
 
 impl ElasticTets {
+    /// Whether the arrays agree in length and index only `nodes` nodes: what a state read back
+    /// (a checkpoint) must satisfy before a force pass. The reason otherwise.
+    pub fn check_sizes(&self, nodes: usize) -> Result<(), String> {
+        let m = self.nodes.len();
+        let lens = [
+            ("dm_inv", self.dm_inv.len()),
+            ("volume", self.volume.len()),
+            ("lame", self.lame.len()),
+            ("density", self.density.len()),
+        ];
+        if let Some((name, n)) = lens.iter().find(|(_, n)| *n != m) {
+            return Err(format!("{name} has {n} entries for {m} tetrahedra"));
+        }
+        if let Some(p) = &self.prestress
+            && p.len() != m
+        {
+            return Err(format!(
+                "prestress has {} entries for {m} tetrahedra",
+                p.len()
+            ));
+        }
+        if let Some((e, t)) = self
+            .nodes
+            .iter()
+            .enumerate()
+            .find(|(_, t)| t.iter().any(|&i| i as usize >= nodes))
+        {
+            return Err(format!(
+                "tetrahedron {e} has nodes {t:?}, beyond the {nodes} nodes"
+            ));
+        }
+        if self.own_nodes {
+            if nodes != 4 * m {
+                return Err(format!(
+                    "{m} tetrahedra owning their nodes, but {nodes} nodes"
+                ));
+            }
+            return Ok(());
+        }
+        let slots = 4 * m;
+        let monotone = self.offsets.windows(2).all(|w| w[0] <= w[1]);
+        if self.offsets.len() != nodes + 1
+            || !monotone
+            || self
+                .offsets
+                .last()
+                .is_none_or(|&l| l as usize != self.gather.len())
+            || self.gather.iter().any(|&g| g as usize >= slots)
+            || self.scratch.len() != slots
+        {
+            return Err("the node-to-element gather lists do not fit the mesh".into());
+        }
+        Ok(())
+    }
+
     /// The bytes one force pass must move (reads plus writes): per tetrahedron its constants
     /// (nodes, D_m⁻¹, V₀, Lamé, prestress) and its four positions read and forces written; with
     /// shared nodes, also the slot buffer read back, the gather lists read, and the nodal force

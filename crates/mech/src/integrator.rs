@@ -118,6 +118,56 @@ impl Integrator {
                 + if loaded { v3 } else { 0 })
     }
 
+    /// Whether the integrator's arrays fit `nodes` nodes and its conditions name only those:
+    /// what a state read back (a checkpoint) must satisfy before a step. The reason otherwise.
+    pub fn check_sizes(&self, nodes: usize) -> Result<(), String> {
+        if !(self.dt > 0.0 && self.dt.is_finite()) {
+            return Err(format!("the time step is {}", self.dt));
+        }
+        let (nc, np) = (self.constraints.len(), self.platens.len());
+        let lens = [
+            ("damping", self.damping.len(), nodes),
+            ("external", self.external.len(), nodes),
+            ("prescribed", self.prescribed.len(), nodes),
+            ("reactions", self.reactions.len(), nc),
+            ("platen_velocity", self.platen_velocity.len(), np),
+            ("platen_displacement", self.platen_displacement.len(), np),
+        ];
+        if let Some((name, n, want)) = lens.iter().find(|(_, n, want)| n != want) {
+            return Err(format!("{name} has {n} entries, not {want}"));
+        }
+        let held = (nc + np) as u32;
+        if self
+            .prescribed
+            .iter()
+            .flatten()
+            .any(|&c| c != FREE && c >= held)
+        {
+            return Err("a node is prescribed by a condition that does not exist".into());
+        }
+        let beyond = |v: &[u32]| v.iter().any(|&i| i as usize >= nodes);
+        if let Some(c) = self.constraints.iter().find(|c| beyond(&c.nodes)) {
+            return Err(format!(
+                "constraint {:?} names a node beyond the {nodes}",
+                c.name
+            ));
+        }
+        if let Some(p) = self.platens.iter().find(|p| beyond(&p.nodes) || p.axis > 2) {
+            return Err(format!(
+                "platen {:?} names a node or an axis that does not exist",
+                p.name
+            ));
+        }
+        if let Some(f) = self
+            .face_loads
+            .iter()
+            .find(|f| f.faces.iter().any(|t| beyond(t)) || !f.sizes_agree())
+        {
+            return Err(format!("face load {:?} does not fit the mesh", f.name));
+        }
+        Ok(())
+    }
+
     /// An integrator for `nodes` nodes with step `dt`.
     pub fn new(
         nodes: usize,

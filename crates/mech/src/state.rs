@@ -18,6 +18,23 @@ pub struct NodalState {
 }
 
 impl NodalState {
+    /// Whether every nodal array has one entry per node (a state read back must).
+    pub fn check_sizes(&self) -> Result<(), String> {
+        let n = self.reference.len();
+        let lens = [
+            self.position.len(),
+            self.velocity.len(),
+            self.force.len(),
+            self.mass.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(format!(
+                "the nodal arrays have {lens:?} entries for {n} nodes"
+            ));
+        }
+        Ok(())
+    }
+
     /// A state at rest in the reference configuration with the lumped masses of `tets`.
     pub fn new(reference: Vec<[f64; 3]>, tets: &ElasticTets) -> NodalState {
         let n = reference.len();

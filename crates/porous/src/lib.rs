@@ -220,6 +220,34 @@ fn gradients(x: [[f64; 3]; 4]) -> Option<([[f64; 3]; 4], f64)> {
 }
 
 impl Seepage {
+    /// Whether the per-vertex arrays agree and the conductance's rows and columns name only its
+    /// vertices: what a solver read back (a checkpoint) must satisfy before a step.
+    pub fn check_sizes(&self, vertices: usize) -> Result<(), String> {
+        let n = self.pressure.len();
+        let lens = [
+            self.source.len(),
+            self.storage.len(),
+            self.gravity.len(),
+            self.fixed.len(),
+            self.held_volume.len(),
+        ];
+        if n != vertices || lens.iter().any(|&l| l != n) {
+            return Err(format!(
+                "the seepage arrays have {n} and {lens:?} entries for {vertices} vertices"
+            ));
+        }
+        let monotone = self.rows.windows(2).all(|w| w[0] <= w[1]);
+        if self.rows.len() != n + 1
+            || !monotone
+            || self.rows.last().is_none_or(|&r| r != self.cols.len())
+            || self.vals.len() != self.cols.len()
+            || self.cols.iter().any(|&c| c as usize >= n)
+        {
+            return Err("the conductance's compressed rows do not fit the vertices".into());
+        }
+        Ok(())
+    }
+
     /// Assembles K_ij = Σ_e V_e ∇N_iᵀ (k/μ) ∇N_j and the lumped storage; `gravity` is ρ_f g
     /// (N/m³ as a vector), or none.
     pub fn new(
