@@ -38,8 +38,11 @@ pub struct Incline {
 }
 
 impl Incline {
-    pub fn new(block: &str, angles: &[f64], friction: f64) -> Self {
-        Self {
+    pub fn new(block: &str, angles: &[f64], friction: f64) -> Result<Self> {
+        if angles.is_empty() {
+            bail!("incline: `angles` is empty, so nothing would be measured");
+        }
+        Ok(Self {
             block: block.into(),
             angles: angles.to_vec(),
             mu: friction.to_radians().tan(),
@@ -49,7 +52,7 @@ impl Incline {
             sums: [0.0; 5],
             worst_slide: 0.0,
             worst_rest: 0.0,
-        }
+        })
     }
 }
 
@@ -218,6 +221,9 @@ pub struct Stack {
 
 impl Stack {
     pub fn new(scene: &Scene, base: &str, blocks: &[String], steps_after: u64) -> Result<Self> {
+        if blocks.is_empty() {
+            bail!("stack: `blocks` is empty, so no interface would be measured");
+        }
         let (penalty, g) = penalty_and_gravity(scene, "stack")?;
         Ok(Self {
             base: base.into(),

@@ -80,7 +80,7 @@ pub fn for_case(name: &str, spec: &Check, scene: &Scene) -> Result<Box<dyn Measu
             block,
             angles,
             friction,
-        } => Box::new(contact::Incline::new(block, angles, *friction)),
+        } => Box::new(contact::Incline::new(block, angles, *friction)?),
         Check::Impact { left, right } => Box::new(contact::Impact::new(name, left, right)),
         Check::Stack {
             base,

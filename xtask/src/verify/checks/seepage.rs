@@ -202,12 +202,16 @@ struct Marks {
 }
 
 impl Marks {
-    fn new(times: &[f64], ramp: f64) -> Self {
-        Self {
+    /// The marks of `times` (at least one: a check without one would measure nothing).
+    fn new(what: &str, times: &[f64], ramp: f64) -> Result<Self> {
+        if times.is_empty() {
+            anyhow::bail!("{what}: `times` is empty, so nothing would be measured");
+        }
+        Ok(Self {
             times: times.to_vec(),
             offset: 0.5 * ramp,
             next: 0,
-        }
+        })
     }
 
     /// Whether the next mark is due at `time` (and takes it).
@@ -264,7 +268,7 @@ impl Terzaghi {
         Ok(Self {
             top: top.into(),
             load,
-            marks: Marks::new(times, ramp),
+            marks: Marks::new("terzaghi", times, ramp)?,
             alpha,
             p0,
             cv,
@@ -379,7 +383,7 @@ impl Mandel {
                 c,
                 roots: exact::mandel_roots(nu, nu_u, 400),
             },
-            marks: Marks::new(times, ramp),
+            marks: Marks::new("mandel", times, ramp)?,
             centre: 0,
             cryer: None,
             worst: 0.0,

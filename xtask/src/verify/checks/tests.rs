@@ -367,3 +367,49 @@ fn breakdown_and_hydraulic_fracture_checks_refuse_the_wrong_injection() {
     let e = for_case("kgd-k", &viscous, &case.scene).err().unwrap();
     assert!(e.to_string().contains("radial geometry only"), "{e}");
 }
+
+#[test]
+fn a_check_given_nothing_to_measure_is_refused_rather_than_passed() {
+    // an empty list of angles, blocks or times would leave the worst error at 0: a pass that
+    // measured nothing
+    let (incline, _) = case::load(&case_file("incline")).unwrap();
+    let e = for_case(
+        "incline",
+        &case::Check::Incline {
+            block: "block".into(),
+            angles: vec![],
+            friction: 30.0,
+        },
+        &incline.scene,
+    )
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("`angles` is empty"), "{e}");
+    let (stack, _) = case::load(&case_file("stack")).unwrap();
+    let e = for_case(
+        "stack",
+        &case::Check::Stack {
+            base: "base".into(),
+            blocks: vec![],
+            steps_after: 10,
+        },
+        &stack.scene,
+    )
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("`blocks` is empty"), "{e}");
+    let (terzaghi, _) = case::load(&case_file("terzaghi")).unwrap();
+    let e = for_case(
+        "terzaghi",
+        &case::Check::Terzaghi {
+            top: "zmax".into(),
+            load: 1e6,
+            ramp: 1e-3,
+            times: vec![],
+        },
+        &terzaghi.scene,
+    )
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("`times` is empty"), "{e}");
+}
