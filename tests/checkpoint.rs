@@ -196,9 +196,10 @@ fn a_run_killed_by_a_signal_resumes_to_the_uninterrupted_result() {
     let _ = std::fs::remove_dir_all(&base);
 }
 
-#[test]
-fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
-    let dir = fresh("damaged");
+/// The fracture-injection demo run for 4 ms into a fresh folder `name`, a checkpoint every 2 ms:
+/// the folder, holding its last checkpoint.
+fn checkpointed_fracture_run(name: &str) -> PathBuf {
+    let dir = fresh(name);
     let text = demo("fracture-injection.ron").replace("end: 0.02", "end: 0.004");
     run_scene_text(
         &text,
@@ -211,6 +212,24 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
         },
     )
     .expect("run");
+    dir
+}
+
+/// A checkpoint of state `body` with a header that matches it (length and FNV-1a checksum): an
+/// edit the checksum cannot catch.
+fn with_header(body: &str) -> String {
+    let hash = body.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, x| {
+        (h ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3)
+    });
+    format!(
+        "hfdem-checkpoint 3 bytes {} fnv1a {hash:016x}\n{body}",
+        body.len()
+    )
+}
+
+#[test]
+fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
+    let dir = checkpointed_fracture_run("damaged");
     let ck = dir.join("checkpoint.ron");
     let good = std::fs::read(&ck).expect("checkpoint");
     let quiet = RunOptions {
@@ -250,7 +269,7 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
         "{e}"
     );
     let bad = run_scene_text(
-        &text,
+        &demo("fracture-injection.ron"),
         Path::new("scene.ron"),
         &RunOptions {
             output_dir: Some(dir.clone()),
@@ -304,36 +323,11 @@ fn every_demos_checkpoint_holds_together_when_read_back() {
 
 #[test]
 fn an_edited_checkpoint_whose_checksum_matches_is_refused_where_it_does_not_hold_together() {
-    let dir = fresh("edited");
-    let text = demo("fracture-injection.ron").replace("end: 0.02", "end: 0.004");
-    run_scene_text(
-        &text,
-        Path::new("scene.ron"),
-        &RunOptions {
-            output_dir: Some(dir.clone()),
-            quiet: true,
-            checkpoint_every: Some(2e-3),
-            ..Default::default()
-        },
-    )
-    .expect("run");
+    let dir = checkpointed_fracture_run("edited");
     let ck = dir.join("checkpoint.ron");
     let good = std::fs::read_to_string(&ck).expect("checkpoint");
     let nl = good.find('\n').expect("header");
     let body = &good[nl + 1..];
-    // FNV-1a, as the header's checksum: the edit is not damage the checksum would catch
-    let fnv = |b: &[u8]| {
-        b.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &x| {
-            (h ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3)
-        })
-    };
-    let rewrite = |body: &str| {
-        format!(
-            "hfdem-checkpoint 3 bytes {} fnv1a {:016x}\n{body}",
-            body.len(),
-            fnv(body.as_bytes())
-        )
-    };
     // the first tetrahedron's first node, moved beyond the nodes; the output interval, zero
     let at = body.find("tets:(nodes:[(").expect("the tetrahedra") + "tets:(nodes:[(".len();
     let end = at + body[at..].find(',').expect("a node");
@@ -347,7 +341,7 @@ fn an_edited_checkpoint_whose_checksum_matches_is_refused_where_it_does_not_hold
         format!("{}4294967295{}", &body[..at], &body[end..]),
         format!("{}0{}", &body[..ev], &body[ev_end..]),
     ] {
-        std::fs::write(&ck, rewrite(&edited)).expect("write");
+        std::fs::write(&ck, with_header(&edited)).expect("write");
         let e = resume(
             &dir,
             &RunOptions {
@@ -394,27 +388,10 @@ fn no_checkpoint_edited_in_one_integer_panics_on_load_or_on_the_next_steps() {
     // a stable stand-in for a fuzz target: integers spread over the whole state (sizes,
     // indices, counts, flags) set to 0, 3 or 2³² − 1 with the header made to match; each
     // checkpoint is refused or loads and steps, and none panics
-    let dir = fresh("mutated");
-    let text = demo("fracture-injection.ron").replace("end: 0.02", "end: 0.004");
-    run_scene_text(
-        &text,
-        Path::new("scene.ron"),
-        &RunOptions {
-            output_dir: Some(dir.clone()),
-            quiet: true,
-            checkpoint_every: Some(2e-3),
-            ..Default::default()
-        },
-    )
-    .expect("run");
+    let dir = checkpointed_fracture_run("mutated");
     let ck = dir.join("checkpoint.ron");
     let good = std::fs::read_to_string(&ck).expect("checkpoint");
     let body = &good[good.find('\n').expect("header") + 1..];
-    let fnv = |b: &[u8]| {
-        b.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &x| {
-            (h ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3)
-        })
-    };
     let ints = integer_tokens(body);
     let stride = (ints.len() / 150).max(1);
     let hook = std::panic::take_hook();
@@ -423,12 +400,7 @@ fn no_checkpoint_edited_in_one_integer_panics_on_load_or_on_the_next_steps() {
     for &(s, e) in ints.iter().step_by(stride) {
         for value in ["0", "3", "4294967295"] {
             let edited = format!("{}{value}{}", &body[..s], &body[e..]);
-            let file = format!(
-                "hfdem-checkpoint 3 bytes {} fnv1a {:016x}\n{edited}",
-                edited.len(),
-                fnv(edited.as_bytes())
-            );
-            std::fs::write(&ck, file).expect("write");
+            std::fs::write(&ck, with_header(&edited)).expect("write");
             let r = std::panic::catch_unwind(|| {
                 if let Ok((mut m, _)) = hfdem::checkpoint::load(&dir) {
                     for _ in 0..3 {

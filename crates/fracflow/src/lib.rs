@@ -46,7 +46,11 @@
 
 use std::collections::HashMap;
 
+mod explicit;
+mod geometry;
 mod implicit;
+
+use geometry::in_plane_gradient;
 
 /// Errors of the fracture-flow module.
 #[derive(Debug, thiserror::Error)]
@@ -257,26 +261,6 @@ fn default_active_set_limit() -> usize {
     ACTIVE_SET_LIMIT
 }
 
-/// Area and the P1 transmissibilities of a triangle with transmissivity `c`.
-fn triangle(corners: [[f64; 3]; 3], c: f64) -> (f64, [f64; 3]) {
-    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    // edge opposite corner k
-    let e = [
-        sub(corners[2], corners[1]),
-        sub(corners[0], corners[2]),
-        sub(corners[1], corners[0]),
-    ];
-    let (u, v) = (e[2], sub(corners[2], corners[0]));
-    let cr = hfdem_geom::cross(u, v);
-    let area = 0.5 * dot(cr, cr).sqrt();
-    if area <= 0.0 || !area.is_finite() {
-        return (0.0, [0.0; 3]);
-    }
-    let t = PAIRS.map(|(a, b)| -c * dot(e[a], e[b]) / (4.0 * area));
-    (area, t)
-}
-
 impl FractureFlow {
     /// An empty network.
     pub fn new(params: FlowParams) -> Result<FractureFlow, FlowError> {
@@ -425,16 +409,6 @@ impl FractureFlow {
                 self.pressure[i] = self.pressure_of(i, self.fluid[i], self.volume[i]);
             }
         }
-    }
-
-    fn shape_face(&self, face: &mut Face, g: &FaceGeometry) {
-        let p = &self.params;
-        face.aperture = g.aperture.map(|a| p.clamp(a));
-        face.hydraulic = p.clamp((g.aperture[0] + g.aperture[1] + g.aperture[2]) / 3.0);
-        let c = face.hydraulic.powi(3) / (12.0 * p.viscosity);
-        let (area, trans) = triangle(g.corners, c);
-        face.area = area;
-        face.trans = trans;
     }
 
     /// Number of degrees of freedom.
@@ -666,118 +640,6 @@ impl FractureFlow {
         full > 0.0 && self.fluid[i] >= full
     }
 
-    /// Starts a step: the current volumes become the start-of-step volumes, then each face's
-    /// geometry is updated by `geometry(tag)`. The volume change is spread over the step.
-    pub fn update_geometry(&mut self, geometry: impl Fn(u32) -> FaceGeometry) {
-        std::mem::swap(&mut self.volume, &mut self.volume_old);
-        self.volume.copy_from_slice(&self.cavity);
-        let mut faces = std::mem::take(&mut self.faces);
-        for f in &mut faces {
-            let g = geometry(f.tag);
-            self.shape_face(f, &g);
-            for k in 0..3 {
-                self.volume[f.dof[k] as usize] += f.share(k);
-            }
-        }
-        self.faces = faces;
-    }
-
-    /// The explicit stable step: min over free, filled degrees of freedom of
-    /// V_i / (K_f (Σ_j |t_ij| + G_i)) (s). Within it the update of a filled vertex is a convex
-    /// combination (no overshoot). Infinite for a network with no flow.
-    pub fn stable_step(&self) -> f64 {
-        self.stable_step_with(&mut vec![0.0; self.len()])
-    }
-
-    /// [`FractureFlow::stable_step`] with `row` (one entry per degree of freedom) as scratch.
-    fn stable_step_with(&self, row: &mut [f64]) -> f64 {
-        row.iter_mut().for_each(|r| *r = 0.0);
-        for f in &self.faces {
-            for (k, &(a, b)) in PAIRS.iter().enumerate() {
-                row[f.dof[a] as usize] += f.trans[k].abs();
-                row[f.dof[b] as usize] += f.trans[k].abs();
-            }
-        }
-        (0..self.len())
-            .filter(|&i| self.held[i].is_nan())
-            .map(|i| {
-                let r = row[i] + self.exchange[i];
-                if r > 0.0 {
-                    self.volume[i].min(self.volume_old[i]) / (self.bulk[i] * r)
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .fold(f64::INFINITY, f64::min)
-    }
-
-    /// Net inflow into each degree of freedom from its neighbours at pressures `p` (m³/s).
-    fn inflow(&self, p: &[f64], out: &mut [f64]) {
-        out.iter_mut().for_each(|o| *o = 0.0);
-        for f in &self.faces {
-            for (k, &(a, b)) in PAIRS.iter().enumerate() {
-                let (da, db) = (f.dof[a] as usize, f.dof[b] as usize);
-                let q = f.trans[k] * (p[db] - p[da]);
-                out[da] += q;
-                out[db] -= q;
-            }
-        }
-    }
-
-    /// Advances by `dt` in explicit substeps of at most `factor` × the stable step, with the
-    /// volume change of [`FractureFlow::update_geometry`] spread linearly over them. Returns the
-    /// number of substeps.
-    pub fn advance_explicit(&mut self, dt: f64, factor: f64) -> usize {
-        let mut q = std::mem::take(&mut self.scratch);
-        let h = factor.clamp(f64::MIN_POSITIVE, 1.0) * self.stable_step_with(&mut q);
-        let n = if h.is_finite() {
-            (dt / h).ceil().max(1.0) as usize
-        } else {
-            1
-        };
-        let n_dof = self.len();
-        // the end-of-step volumes, kept while the current ones are interpolated (no allocation)
-        let mut target = std::mem::take(&mut self.volume_end);
-        target.clear();
-        target.extend_from_slice(&self.volume);
-        self.exchanged.iter_mut().for_each(|e| *e = 0.0);
-        self.held_last.iter_mut().for_each(|e| *e = 0.0);
-        let sub = dt / n as f64;
-        self.volume.copy_from_slice(&self.volume_old);
-        for s in 1..=n {
-            // pressures at the start of the substep, volumes at its end
-            self.refresh_pressure();
-            let w = s as f64 / n as f64;
-            for i in 0..n_dof {
-                self.volume[i] = self.volume_old[i] + w * (target[i] - self.volume_old[i]);
-            }
-            self.inflow(&self.pressure, &mut q);
-            for i in 0..n_dof {
-                let ex = self.exchange[i] * (self.pressure[i] - self.matrix_pressure[i]);
-                let dv = sub * (q[i] + self.source[i] - ex);
-                self.balance.injected += sub * self.source[i];
-                self.balance.leaked += sub * ex;
-                self.exchanged[i] += sub * ex;
-                self.fluid[i] += dv;
-                let h = self.held[i];
-                if !h.is_nan() {
-                    let t = self.fluid_at(i, h, self.volume[i]);
-                    self.balance.held += t - self.fluid[i];
-                    self.held_last[i] += t - self.fluid[i];
-                    self.fluid[i] = t;
-                }
-            }
-        }
-        self.volume.copy_from_slice(&target);
-        self.volume_end = target;
-        self.refresh_pressure();
-        self.scratch = q;
-        self.balance.stored = self.fluid.iter().sum();
-        self.last_substeps = n;
-        self.last_dt = dt;
-        n
-    }
-
     /// The fluid account of the network so far.
     pub fn balance(&self) -> FlowBalance {
         self.balance
@@ -819,26 +681,6 @@ impl FractureFlow {
             self.pressure[i] = self.pressure_of(i, self.fluid[i], self.volume[i]);
         }
     }
-}
-
-/// Gradient of the linear interpolation of `p` over the triangle `x`, in its plane.
-fn in_plane_gradient(x: [[f64; 3]; 3], p: [f64; 3]) -> [f64; 3] {
-    use hfdem_geom::{cross, sub};
-    let n = cross(sub(x[1], x[0]), sub(x[2], x[0]));
-    let nn = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
-    if nn <= 0.0 {
-        return [0.0; 3];
-    }
-    // ∇N_k = n × e_k / |n|², e_k the edge opposite k (counter-clockwise about n)
-    let e = [sub(x[2], x[1]), sub(x[0], x[2]), sub(x[1], x[0])];
-    let mut g = [0.0; 3];
-    for k in 0..3 {
-        let gk = cross(n, e[k]);
-        for c in 0..3 {
-            g[c] += p[k] * gk[c] / nn;
-        }
-    }
-    g
 }
 
 #[cfg(test)]
