@@ -88,11 +88,7 @@ pub fn save(dir: &Path, model: &Model, progress: &Progress) -> Result<(), Checkp
             path: path.clone(),
             what: format!("the state could not be encoded: {e}"),
         })?;
-    let mut text = format!(
-        "{FORMAT} bytes {} fnv1a {:016x}\n",
-        body.len(),
-        fnv1a(body.as_bytes())
-    );
+    let mut text = header(body.as_bytes());
     text.push_str(&body);
     hfdem_io::write_durable(&path, text.as_bytes())
         .map_err(|source| CheckpointError::Write { path, source })
@@ -113,8 +109,19 @@ pub fn load(dir: &Path) -> Result<(Model, Progress), CheckpointError> {
             }
         }
     })?;
+    decode(&bytes, &path)
+}
+
+/// The header a checkpoint of state `body` carries: format, length and checksum.
+pub fn header(body: &[u8]) -> String {
+    format!("{FORMAT} bytes {} fnv1a {:016x}\n", body.len(), fnv1a(body))
+}
+
+/// Decodes the bytes of a checkpoint file (`path` names it in errors): the header, the state,
+/// and the checks that the state holds together and its plan is one a run makes.
+pub fn decode(bytes: &[u8], path: &Path) -> Result<(Model, Progress), CheckpointError> {
     let damaged = |what: String| CheckpointError::Damaged {
-        path: path.clone(),
+        path: path.to_path_buf(),
         what,
     };
     let nl = bytes
@@ -131,7 +138,7 @@ pub fn load(dir: &Path) -> Result<(Model, Progress), CheckpointError> {
                 .and_then(|r| r.split_whitespace().next())
                 .ok_or_else(|| damaged(format!("header {header:?}, expected {FORMAT:?}")))?;
             return Err(CheckpointError::Format {
-                path: path.clone(),
+                path: path.to_path_buf(),
                 found: found.to_string(),
                 expected: &FORMAT[MAGIC.len()..],
             });

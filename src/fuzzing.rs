@@ -45,3 +45,25 @@ pub fn scene(bytes: &[u8]) {
 pub fn gmsh(bytes: &[u8]) {
     let _ = hfdem_mesh::gmsh::parse_msh(bytes, Path::new("fuzz.msh"));
 }
+
+/// Steps a model restored from a checkpoint takes in the checkpoint target: enough for every
+/// module to read every array it restored once (joints, contact, both flows, the integrator).
+pub const CHECKPOINT_STEPS: usize = 3;
+
+/// Decodes `bytes` as the state of a checkpoint (the part after its header line; the target
+/// writes a header that matches them, so that edits reach the decoder and the restore check
+/// instead of the checksum) and, when the state is accepted, takes [`CHECKPOINT_STEPS`] steps
+/// and the run's checks on it: a state the loader accepts must be one the step can take.
+pub fn checkpoint(bytes: &[u8]) {
+    let mut file = crate::checkpoint::header(bytes).into_bytes();
+    file.extend_from_slice(bytes);
+    let Ok((mut model, _progress)) =
+        crate::checkpoint::decode(&file, Path::new("fuzz/checkpoint.ron"))
+    else {
+        return;
+    };
+    for _ in 0..CHECKPOINT_STEPS {
+        model.step();
+    }
+    let _ = model.check();
+}

@@ -389,26 +389,35 @@ fn no_checkpoint_edited_in_one_integer_panics_on_load_or_on_the_next_steps() {
     // indices, counts, flags) set to 0, 3 or 2³² − 1 with the header made to match; each
     // checkpoint is refused or loads and steps, and none panics
     let dir = checkpointed_fracture_run("mutated");
-    let ck = dir.join("checkpoint.ron");
-    let good = std::fs::read_to_string(&ck).expect("checkpoint");
+    let good = std::fs::read_to_string(dir.join("checkpoint.ron")).expect("checkpoint");
     let body = &good[good.find('\n').expect("header") + 1..];
     let ints = integer_tokens(body);
     let stride = (ints.len() / 150).max(1);
+    let (tried, panics) = mutated_integers(body, ints.iter().step_by(stride));
+    assert!(tried >= 300, "{tried}");
+    assert!(
+        panics.is_empty(),
+        "{} of {tried} panicked: {:?}",
+        panics.len(),
+        &panics[..panics.len().min(5)]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Each integer token of `body` at `at` set to 0, 3 and 2³² − 1 in turn, fed to the checkpoint
+/// fuzz target's entry (a matching header, decode, restore check, three steps): how many were
+/// tried, and where each one that panicked was.
+fn mutated_integers<'a>(
+    body: &str,
+    at: impl Iterator<Item = &'a (usize, usize)>,
+) -> (usize, Vec<String>) {
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
     let (mut tried, mut panics) = (0, Vec::new());
-    for &(s, e) in ints.iter().step_by(stride) {
+    for &(s, e) in at {
         for value in ["0", "3", "4294967295"] {
             let edited = format!("{}{value}{}", &body[..s], &body[e..]);
-            std::fs::write(&ck, with_header(&edited)).expect("write");
-            let r = std::panic::catch_unwind(|| {
-                if let Ok((mut m, _)) = hfdem::checkpoint::load(&dir) {
-                    for _ in 0..3 {
-                        m.step();
-                    }
-                    let _ = m.check();
-                }
-            });
+            let r = std::panic::catch_unwind(|| hfdem::fuzzing::checkpoint(edited.as_bytes()));
             tried += 1;
             if r.is_err() {
                 panics.push(format!(
@@ -419,6 +428,57 @@ fn no_checkpoint_edited_in_one_integer_panics_on_load_or_on_the_next_steps() {
         }
     }
     std::panic::set_hook(hook);
+    (tried, panics)
+}
+
+#[test]
+fn a_contact_set_edited_in_one_integer_is_refused_or_steps_and_never_panics() {
+    // general contact's search state (candidates, Verlet pairs, their groups, the friction
+    // history's nodes), checked on restore like the rest of the model
+    let case = std::fs::read_to_string(root().join("cases/hard/fragments-colliding.ron"))
+        .expect("fragments case");
+    let start = case.find("scene: Scene(").expect("scene") + "scene: ".len();
+    let end = case.rfind(")").expect("end");
+    let scene = case[start..end]
+        .trim_end()
+        .trim_end_matches(',')
+        .replace("end: 1e-2", "end: 2e-3");
+    let dir = fresh("contact-edited");
+    run_scene_text(
+        &scene,
+        Path::new("scene.ron"),
+        &RunOptions {
+            output_dir: Some(dir.clone()),
+            quiet: true,
+            checkpoint_every: Some(1e-3),
+            ..Default::default()
+        },
+    )
+    .expect("run");
+    let good = std::fs::read_to_string(dir.join("checkpoint.ron")).expect("checkpoint");
+    let body = &good[good.find('\n').expect("header") + 1..];
+    let contact = body.find("contact:Some(").expect("a contact set");
+    let stats = contact + body[contact..].find("stats:").expect("its statistics");
+    // the pairs: a tetrahedron beyond the mesh is refused by name
+    let pairs = contact + body[contact..].find("pairs:[(").expect("pairs") + "pairs:[(".len();
+    let comma = pairs + body[pairs..].find(',').expect("a pair");
+    let t_end = comma + body[comma..].find(')').expect("a pair");
+    let edited = format!("{},4294967295{}", &body[..comma], &body[t_end..]);
+    let e = hfdem::checkpoint::decode(
+        (hfdem::checkpoint::header(edited.as_bytes()) + &edited).as_bytes(),
+        Path::new("checkpoint.ron"),
+    )
+    .map(|_| ())
+    .expect_err("an edited pair")
+    .to_string();
+    assert!(e.contains("contact:") && e.contains("pairs"), "{e}");
+    // and every integer of the set, edited, is refused or steps
+    let ints: Vec<_> = integer_tokens(body)
+        .into_iter()
+        .filter(|&(s, _)| (contact..stats).contains(&s))
+        .collect();
+    let stride = (ints.len() / 200).max(1);
+    let (tried, panics) = mutated_integers(body, ints.iter().step_by(stride));
     assert!(tried >= 300, "{tried}");
     assert!(
         panics.is_empty(),

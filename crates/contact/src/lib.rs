@@ -185,6 +185,7 @@ type Nearest = (f64, V3, u32, [usize; 3], [f64; 3]);
 
 use hfdem_geom::{dot, sub};
 
+mod check;
 mod geometry;
 use geometry::{barycentric, closest_on_triangle, face_opposite, outward_normal};
 

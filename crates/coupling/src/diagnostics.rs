@@ -270,8 +270,7 @@ impl Model {
 
     /// Whether the parts of a model read back (from a checkpoint) agree: every array a step
     /// reads has its size and every index points inside what it indexes. The reason otherwise;
-    /// what is checked is what a step would index (general contact, rebuilt from the positions
-    /// at its next search, is checked by its own sizes only where it is built).
+    /// what is checked is what a step would index.
     pub fn check_restored(&self) -> Result<(), String> {
         let n = self.state.len();
         self.state.check_sizes()?;
@@ -326,6 +325,9 @@ impl Model {
             s.solver
                 .check_sizes(nv)
                 .map_err(|e| format!("seepage: {e}"))?;
+        }
+        if let Some(c) = &self.contact {
+            c.check_sizes(n, nt).map_err(|e| format!("contact: {e}"))?;
         }
         Ok(())
     }
