@@ -363,3 +363,59 @@ fn a_fracture_surface_with_no_joints_is_named_and_told_where_joints_are() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn errors_found_after_parsing_point_at_their_own_entry_not_where_a_name_first_appears() {
+    // each scene's bad entry is marked `// HERE`; its name, its kind or its field appear
+    // earlier in the text (title, comments, a good entry of the same kind)
+    let base = |body: &str| {
+        format!(
+            "Scene(
+    title: \"soft rock, top injection, a Point and a Disc\", // \"soft\" \"top\" Point Disc
+    mesh: Box(cells: (4, 4, 4), layer: Layer(axis: \"z\", at: 0.5, below: \"low\", above: \"high\")),
+    materials: [Material(region: \"*\", density: 2500, young: 20e9, poisson: 0.25)],
+{body}
+    time: Time(steps: 2),
+)"
+        )
+    };
+    let joints = "    joints: Joints(fracturable: [\"*\"],
+        law: JointLaw(penalty: 2e11, tensile_strength: 3e6, cohesion: 6e6, friction: 35, g_i: 50, g_ii: 250, residual_friction: 30),
+        pre_existing: [";
+    let cases = [
+        // a boundary on a surface the mesh lacks, the third of three
+        "    boundary: [Fixed(on: \"zmin\", axes: \"z\"), Fixed(on: \"xmin\", axes: \"x\"),
+        Pressure(on: \"top\", value: 1e6)], // HERE"
+            .to_string(),
+        // a region the mesh lacks, named in the title
+        "    initial_velocity: [InitialVelocity(region: \"low\", value: (0, 0, 1)),
+        InitialVelocity(region: \"soft\", value: (0, 0, 1))], // HERE"
+            .to_string(),
+        // the second disc with no normal
+        format!(
+            "{joints}Disc(center: (0.5, 0.5, 0.5), normal: (0, 0, 1), radius: 0.2, aperture: 1e-5),
+            Disc(center: (0.5, 0.5, 0.5), normal: (0, 0, 0), radius: 0.2, aperture: 1e-5)]), // HERE"
+        ),
+        // the second injection point outside the mesh
+        format!(
+            "{joints}Disc(center: (0.5, 0.5, 0.5), normal: (0, 0, 1), radius: 0.2, aperture: 1e-5)]),
+    fracture_flow: FractureFlow(
+        fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
+        injection: [Injection(name: \"a\", at: Point(0.5, 0.5, 0.5), rate: 1e-6),
+            Injection(name: \"b\", at: Point(0.5, 0.5, 9), rate: 1e-6)], // HERE
+    ),"
+        ),
+    ];
+    for body in &cases {
+        let text = base(body);
+        let line = 1 + text
+            .lines()
+            .position(|l| l.ends_with("// HERE"))
+            .expect("a marked line");
+        let e = refusal(&text);
+        assert!(
+            e.contains(&format!("hostile.ron:{line}:")),
+            "line {line}: {e}"
+        );
+    }
+}

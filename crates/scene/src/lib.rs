@@ -24,6 +24,7 @@ mod build;
 mod finite;
 mod limits;
 mod schema;
+mod spans;
 
 pub use build::{Built, build, build_within, load_mesh};
 pub use limits::{BYTES_PER_ELEMENT, Limits, MAX_OUTPUTS, MAX_STEPS, memory_bytes};
@@ -99,7 +100,7 @@ pub fn parse(text: &str, path: impl Into<PathBuf>) -> Result<Scene, SceneError> 
         message: syntax_message(&e.code),
     })?;
     if scene.version != 1 {
-        let (line, col) = locate(text, "version");
+        let (line, col) = spans::locate_path(text, "version");
         return Err(SceneError::Invalid {
             path,
             line,
@@ -121,22 +122,4 @@ pub fn read(path: impl AsRef<std::path::Path>) -> Result<Scene, SceneError> {
         source,
     })?;
     parse(&text, path)
-}
-
-/// Line and column (1-based) of the first occurrence of `needle` in `text`, or (1, 1).
-pub(crate) fn locate(text: &str, needle: &str) -> (usize, usize) {
-    locate_nth(text, needle, 0)
-}
-
-/// Line and column (1-based) of the `n`-th (from 0) occurrence of `needle` in `text`, or (1, 1).
-pub(crate) fn locate_nth(text: &str, needle: &str, n: usize) -> (usize, usize) {
-    match text.match_indices(needle).nth(n).map(|(i, _)| i) {
-        Some(at) => {
-            let before = &text[..at];
-            let line = before.matches('\n').count() + 1;
-            let col = at - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
-            (line, col)
-        }
-        None => (1, 1),
-    }
 }

@@ -42,6 +42,7 @@ fn parse_axes(axes: &str) -> Option<[bool; 3]> {
 /// a constraint holds. Returns its outward faces (none for a region), its region, its nodes.
 fn resolve(
     on: &str,
+    at: &str,
     mesh: &TetMesh,
     topo: &Topology,
     text: &str,
@@ -57,7 +58,7 @@ fn resolve(
         return Err(invalid(
             path,
             text,
-            &format!("\"{on}\""),
+            &format!("{at}.on"),
             format!(
                 "surface {on:?} is not in the mesh; surfaces: {}; regions: {}",
                 known_surfaces(mesh).join(", "),
@@ -70,7 +71,7 @@ fn resolve(
         return Err(invalid(
             path,
             text,
-            &format!("\"{on}\""),
+            &format!("{at}.on"),
             format!("surface {on:?} has no boundary faces"),
         ));
     }
@@ -92,12 +93,13 @@ pub(super) fn conditions(
         face_loads: Vec::new(),
     };
     let mut held_by = HeldBy::new();
-    for b in &scene.boundary {
+    for (k, b) in scene.boundary.iter().enumerate() {
         let on = b.on();
-        let (faces, region) = resolve(on, mesh, topo, text, path)?;
-        let constraint = condition(b, faces, region, mesh, &mut out, text, path)?;
+        let at = format!("boundary[{k}]");
+        let (faces, region) = resolve(on, &at, mesh, topo, text, path)?;
+        let constraint = condition(b, &at, faces, region, mesh, &mut out, text, path)?;
         let prescribed = prescribed(b, constraint.as_ref(), region, mesh, &out.platens);
-        agree(&mut held_by, prescribed, on, mesh, text, path)?;
+        agree(&mut held_by, prescribed, on, &at, mesh, text, path)?;
         match (constraint, region) {
             (Some(c), Some(r)) => out.region_constraints.push((r, c)),
             (Some(c), None) => out.constraints.push(c),
@@ -108,8 +110,10 @@ pub(super) fn conditions(
 }
 
 /// One condition: a constraint it returns, or a platen or face load it adds to `out`.
+#[allow(clippy::too_many_arguments)]
 fn condition(
     b: &Boundary,
+    at: &str,
     faces: Vec<[u32; 3]>,
     region: Option<u32>,
     mesh: &TetMesh,
@@ -125,7 +129,7 @@ fn condition(
         invalid(
             path,
             text,
-            &format!("\"{axes}\""),
+            &format!("{at}.axes"),
             format!(
                 "axes {axes:?} is not allowed: use a combination of x, y, z such as \"xyz\" or \"z\""
             ),
@@ -135,7 +139,7 @@ fn condition(
         invalid(
             path,
             text,
-            &format!("\"{on}\""),
+            &format!("{at}.on"),
             format!("{on:?} is a region: {what}"),
         )
     };
@@ -258,6 +262,7 @@ fn agree(
     held_by: &mut HeldBy,
     prescribed: Vec<(u32, usize, f64, Amplitude)>,
     on: &str,
+    at: &str,
     mesh: &TetMesh,
     text: &str,
     path: &Path,
@@ -282,7 +287,7 @@ fn agree(
         return Err(invalid(
             path,
             text,
-            &format!("\"{on}\""),
+            at,
             format!(
                 "boundary conditions on {first:?} and {on:?} conflict: both prescribe the {} motion of vertex {n} at ({}, {}, {}) m, as {} and as {}; give the shared nodes one condition (restrict the axes of one, or split the surface)",
                 ["x", "y", "z"][k],

@@ -27,10 +27,14 @@ pub(super) fn config(
     let injections = fs
         .injection
         .iter()
-        .map(|inj| injection(inj, mesh, topo, text, path))
+        .enumerate()
+        .map(|(k, inj)| {
+            let at = format!("fracture_flow.injection[{k}]");
+            injection(inj, &at, mesh, topo, text, path)
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let mut pressure = Vec::new();
-    for b in &fs.boundary {
+    for (k, b) in fs.boundary.iter().enumerate() {
         let FractureBoundary::Pressure {
             on,
             value,
@@ -41,7 +45,10 @@ pub(super) fn config(
         } else {
             surface_vertices(mesh, topo, on)
                 .filter(|v| !v.is_empty())
-                .ok_or_else(|| unknown(mesh, on, "fracture-flow boundary", text, path))?
+                .ok_or_else(|| {
+                    let at = format!("fracture_flow.boundary[{k}].on");
+                    unknown(mesh, on, "fracture-flow boundary", &at, text, path)
+                })?
         };
         pressure.push((on.clone(), vertices, *value, amplitude(a)));
     }
@@ -62,11 +69,12 @@ pub(super) fn config(
     })
 }
 
-fn unknown(mesh: &TetMesh, on: &str, what: &str, text: &str, path: &Path) -> SceneError {
+/// The error for a surface `on` the mesh lacks, named at `at`.
+fn unknown(mesh: &TetMesh, on: &str, what: &str, at: &str, text: &str, path: &Path) -> SceneError {
     invalid(
         path,
         text,
-        &format!("\"{on}\""),
+        at,
         format!(
             "{what} surface {on:?} is not in the mesh; surfaces: {}",
             known_surfaces(mesh).join(", ")
@@ -89,7 +97,7 @@ fn flow_params(
             invalid(
                 path,
                 text,
-                "FractureFlow",
+                "fracture_flow",
                 "fracture_flow needs a `fluid` (or a `seepage` section whose fluid it shares)"
                     .into(),
             )
@@ -98,7 +106,7 @@ fn flow_params(
         return Err(invalid(
             path,
             text,
-            "FractureFlow",
+            "fracture_flow",
             "fracture_flow needs a `joints` section: pre-existing fractures or fracturable regions make the network".into(),
         ));
     }
@@ -113,7 +121,7 @@ fn flow_params(
         return Err(invalid(
             path,
             text,
-            "aperture_max",
+            "fracture_flow.aperture_max",
             format!(
                 "aperture_max {} m is below aperture_min {} m",
                 params.aperture_max, params.aperture_min
@@ -127,6 +135,7 @@ fn flow_params(
 /// control.
 fn injection(
     inj: &InjectionSpec,
+    at_entry: &str,
     mesh: &TetMesh,
     topo: &Topology,
     text: &str,
@@ -141,7 +150,7 @@ fn injection(
                 return Err(invalid(
                     path,
                     text,
-                    "Point",
+                    &format!("{at_entry}.at"),
                     format!(
                         "injection {:?} at {at:?} is outside the mesh (bounds {lo:?} .. {hi:?})",
                         inj.name
@@ -155,7 +164,7 @@ fn injection(
                 return Err(invalid(
                     path,
                     text,
-                    "Borehole",
+                    &format!("{at_entry}.at"),
                     format!(
                         "injection {:?}: the borehole {from:?} – {to:?} leaves the mesh (bounds {lo:?} .. {hi:?})",
                         inj.name
@@ -167,7 +176,7 @@ fn injection(
                 return Err(invalid(
                     path,
                     text,
-                    "Borehole",
+                    &format!("{at_entry}.at"),
                     format!(
                         "injection {:?}: no mesh vertex lies within {} m of the borehole",
                         inj.name, radius.0
@@ -193,7 +202,9 @@ fn injection(
             Site::Vertices(
                 surface_vertices(mesh, topo, on)
                     .filter(|v| !v.is_empty())
-                    .ok_or_else(|| unknown(mesh, on, "injection", text, path))?,
+                    .ok_or_else(|| {
+                        unknown(mesh, on, "injection", &format!("{at_entry}.at"), text, path)
+                    })?,
             )
         }
     };
@@ -211,7 +222,7 @@ fn injection(
             return Err(invalid(
                 path,
                 text,
-                &format!("\"{}\"", inj.name),
+                at_entry,
                 format!(
                     "injection {:?} needs exactly one of `rate` (m³/s) or `pressure` (Pa)",
                     inj.name
@@ -262,7 +273,7 @@ fn leak_off(
                 return Err(invalid(
                     path,
                     text,
-                    "Continuity",
+                    "fracture_flow.leak_off",
                     "leak_off: Continuity needs a `seepage` section (the matrix the fluid leaks into)".into(),
                 ));
             }

@@ -9,7 +9,7 @@ use hfdem_joint::{JointLaw, JointLawSpec as LawParams};
 use hfdem_mesh::TetMesh;
 
 use super::invalid;
-use crate::{JointLawSpec, JointsSpec, PreExistingSpec, SceneError, locate_nth};
+use crate::{JointLawSpec, JointsSpec, PreExistingSpec, SceneError};
 
 /// The joint law of a scene's `JointLaw(…)` (angles in degrees there, radians here).
 fn joint_law(l: &JointLawSpec) -> Result<JointLaw, hfdem_joint::JointError> {
@@ -33,18 +33,19 @@ pub(super) fn config(
     path: &Path,
 ) -> Result<JointsConfig, SceneError> {
     let fracturable = fracturable(js, mesh, text, path)?;
-    let law = joint_law(&js.law).map_err(|e| invalid(path, text, "JointLaw", e.to_string()))?;
+    let law = joint_law(&js.law).map_err(|e| invalid(path, text, "joints.law", e.to_string()))?;
     let region_laws = region_laws(js, mesh, text, path)?;
     let pre_existing = js
         .pre_existing
         .iter()
-        .map(|p| pre_existing(p, mesh, text, path))
+        .enumerate()
+        .map(|(k, p)| pre_existing(p, &format!("joints.pre_existing[{k}]"), mesh, text, path))
         .collect::<Result<Vec<_>, _>>()?;
     if !js.interfaces && !fracturable.iter().any(|&f| f) {
         return Err(invalid(
             path,
             text,
-            "Joints",
+            "joints",
             "joints need a fracturable region or `interfaces: true`".into(),
         ));
     }
@@ -65,7 +66,7 @@ fn fracturable(
     path: &Path,
 ) -> Result<Vec<bool>, SceneError> {
     let mut fracturable = vec![false; mesh.regions.len()];
-    for name in &js.fracturable {
+    for (k, name) in js.fracturable.iter().enumerate() {
         if name == "*" {
             fracturable.iter_mut().for_each(|f| *f = true);
         } else if let Some(r) = mesh.region_index(name) {
@@ -74,7 +75,7 @@ fn fracturable(
             return Err(invalid(
                 path,
                 text,
-                &format!("\"{name}\""),
+                &format!("joints.fracturable[{k}]"),
                 format!(
                     "fracturable region {name:?} is not in the mesh; regions: {}",
                     mesh.regions.join(", ")
@@ -96,7 +97,7 @@ fn region_laws(
         return Err(invalid(
             path,
             text,
-            "region_laws",
+            "joints.region_laws",
             format!(
                 "{} region laws: at most {} are allowed",
                 js.region_laws.len(),
@@ -106,15 +107,14 @@ fn region_laws(
     }
     let mut region_laws = Vec::with_capacity(js.region_laws.len());
     for (k, rl) in js.region_laws.iter().enumerate() {
-        // the errors of an entry point at its own `RegionLaw(`
+        // the errors of an entry point at that entry
         let at_entry = |message: String| {
-            let (line, col) = locate_nth(text, "RegionLaw", k);
-            SceneError::Invalid {
-                path: path.to_path_buf(),
-                line,
-                col,
-                message: format!("region law {}: {message}", k + 1),
-            }
+            invalid(
+                path,
+                text,
+                &format!("joints.region_laws[{k}]"),
+                format!("region law {}: {message}", k + 1),
+            )
         };
         if rl.regions.is_empty() {
             return Err(at_entry("it needs at least one region".into()));
@@ -141,6 +141,7 @@ fn region_laws(
 /// extent.
 fn pre_existing(
     p: &PreExistingSpec,
+    at: &str,
     mesh: &TetMesh,
     text: &str,
     path: &Path,
@@ -160,7 +161,7 @@ fn pre_existing(
                 return Err(invalid(
                     path,
                     text,
-                    "Disc",
+                    &format!("{at}.normal"),
                     "a pre-existing disc needs a non-zero normal".into(),
                 ));
             }
@@ -183,7 +184,7 @@ fn pre_existing(
                 return Err(invalid(
                     path,
                     text,
-                    "Polygon",
+                    &format!("{at}.corners"),
                     format!(
                         "a pre-existing polygon needs at least 3 corners, got {}",
                         corners.len()
@@ -206,14 +207,14 @@ fn pre_existing(
                 invalid(
                     path,
                     text,
-                    &format!("\"{name}\""),
+                    &format!("{at}.name"),
                     format!(
                         "pre-existing fracture surface {name:?} is not in the mesh; surfaces: {}",
                         mesh.surfaces.join(", ")
                     ),
                 )
             })?;
-            manifold(mesh, surface, name, text, path)?;
+            manifold(mesh, surface, name, at, text, path)?;
             PreExisting::Surface {
                 surface,
                 aperture: aperture.0,
@@ -229,6 +230,7 @@ fn manifold(
     mesh: &TetMesh,
     surface: u32,
     name: &str,
+    at: &str,
     text: &str,
     path: &Path,
 ) -> Result<(), SceneError> {
@@ -244,7 +246,7 @@ fn manifold(
         return Err(invalid(
             path,
             text,
-            &format!("\"{name}\""),
+            at,
             format!(
                 "pre-existing fracture surface {name:?} is not manifold: {k} of its triangles share the edge from vertex {a} at {xa:?} to vertex {b} at {xb:?}; give each sheet its own physical surface (intersecting fractures are allowed as separate surfaces)"
             ),

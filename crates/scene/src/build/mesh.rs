@@ -30,11 +30,11 @@ pub fn load_mesh(
         path: path.to_path_buf(),
         source,
     };
-    let too_many = |n: u64, needle: &str| {
+    let too_many = |n: u64| {
         invalid(
             path,
             text,
-            needle,
+            "mesh",
             format!(
                 "the mesh has {n} tetrahedra, more than this machine's limit of {} (its memory at about {} kB a tetrahedron): use fewer cells or a coarser mesh, or raise the limit with --max-elements",
                 limits.max_elements,
@@ -51,13 +51,13 @@ pub fn load_mesh(
                 return Err(invalid(
                     path,
                     text,
-                    file,
+                    "mesh.path",
                     format!("mesh file {} does not exist", full.display()),
                 ));
             }
             let mesh = hfdem_mesh::gmsh::read_msh(&full).map_err(mesh_err)?;
             if mesh.tets.len() as u64 > limits.max_elements {
-                return Err(too_many(mesh.tets.len() as u64, file));
+                return Err(too_many(mesh.tets.len() as u64));
             }
             Ok(mesh)
         }
@@ -66,13 +66,13 @@ pub fn load_mesh(
                 return Err(invalid(
                     path,
                     text,
-                    "Boxes",
+                    "mesh",
                     "`Boxes` needs at least one box".into(),
                 ));
             }
             let n: u64 = list.iter().map(box_tets).sum();
             if n > limits.max_elements {
-                return Err(too_many(n, "Boxes"));
+                return Err(too_many(n));
             }
             let mut parts: Vec<(String, TetMesh)> = Vec::with_capacity(list.len());
             for (i, b) in list.iter().enumerate() {
@@ -81,7 +81,7 @@ pub fn load_mesh(
                     return Err(invalid(
                         path,
                         text,
-                        &format!("\"{name}\""),
+                        &format!("mesh[{i}].name"),
                         format!(
                             "two boxes are named {name:?}: each box of `Boxes` needs its own name"
                         ),
@@ -93,7 +93,7 @@ pub fn load_mesh(
         }
         MeshSource::Box(b) => {
             if box_tets(b) > limits.max_elements {
-                return Err(too_many(box_tets(b), "cells"));
+                return Err(too_many(box_tets(b)));
             }
             generate_box(b).map_err(mesh_err)
         }

@@ -13,13 +13,13 @@ mod solid;
 
 use std::path::Path;
 
+use crate::spans::locate_path;
+
 use hfdem_coupling::{MechanicsConfig, ModelConfig};
 use hfdem_mech::{Amplitude, StrainMeasure};
 use hfdem_mesh::{TetMesh, Topology};
 
-use crate::{
-    AmplitudeSpec, Limits, MeshOrder, MeshSource, OutputSpec, Scene, SceneError, Strain, locate,
-};
+use crate::{AmplitudeSpec, Limits, MeshOrder, MeshSource, OutputSpec, Scene, SceneError, Strain};
 
 pub use mesh::load_mesh;
 
@@ -41,8 +41,10 @@ pub struct Built {
 /// The box faces a boundary condition may name on any mesh.
 pub const BOX_FACES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"];
 
-fn invalid(path: &Path, text: &str, needle: &str, message: String) -> SceneError {
-    let (line, col) = locate(text, needle);
+/// The error for the part of the scene at `at`, a scene path such as `boundary[3].on` (see
+/// [`crate::spans`]): its file, line and column, and the message.
+fn invalid(path: &Path, text: &str, at: &str, message: String) -> SceneError {
+    let (line, col) = locate_path(text, at);
     SceneError::Invalid {
         path: path.to_path_buf(),
         line,
@@ -51,12 +53,16 @@ fn invalid(path: &Path, text: &str, needle: &str, message: String) -> SceneError
     }
 }
 
-/// The entry for `region`: the one naming it, else the one for `"*"`.
-fn for_region<'a, T>(items: &'a [T], region: &str, name: impl Fn(&T) -> &str) -> Option<&'a T> {
-    items
-        .iter()
-        .find(|m| name(m) == region)
-        .or_else(|| items.iter().find(|m| name(m) == "*"))
+/// The entry for `region` and its index: the one naming it, else the one for `"*"`.
+fn for_region<'a, T>(
+    items: &'a [T],
+    region: &str,
+    name: impl Fn(&T) -> &str,
+) -> Option<(usize, &'a T)> {
+    let mut all = items.iter().enumerate();
+    all.clone()
+        .find(|(_, m)| name(m) == region)
+        .or_else(|| all.find(|(_, m)| name(m) == "*"))
 }
 
 fn amplitude(a: &AmplitudeSpec) -> Amplitude {

@@ -55,12 +55,12 @@ fn region_media(
     text: &str,
     path: &Path,
 ) -> Result<Vec<(Medium, f64)>, SceneError> {
-    for m in &sp.media {
+    for (k, m) in sp.media.iter().enumerate() {
         if m.region != "*" && !mesh.regions.contains(&m.region) {
             return Err(invalid(
                 path,
                 text,
-                &format!("\"{}\"", m.region),
+                &format!("seepage.media[{k}].region"),
                 format!(
                     "seepage medium region {:?} is not in the mesh; regions: {}",
                     m.region,
@@ -72,17 +72,17 @@ fn region_media(
     let kf = sp.fluid.bulk_modulus.0;
     let mut region_medium = Vec::with_capacity(mesh.regions.len());
     for r in &mesh.regions {
-        let Some(m) = for_region(&sp.media, r, |m| &m.region) else {
+        let Some((k, m)) = for_region(&sp.media, r, |m| &m.region) else {
             return Err(invalid(
                 path,
                 text,
-                "media",
+                "seepage.media",
                 format!(
                     "region {r:?} has no seepage medium: add Medium(region: {r:?}, …) or one for \"*\""
                 ),
             ));
         };
-        let at = format!("\"{}\"", m.region);
+        let at = format!("seepage.media[{k}]");
         // (the medium's own rules, porosity and Biot coefficient, were checked as it was read)
         let phi = m.porosity.0;
         let alpha = m.biot.map_or(1.0, |a| a.0);
@@ -124,12 +124,14 @@ fn boundaries(
         flux: Vec::new(),
         sources: Vec::new(),
     };
-    for b in &sp.boundary {
+    for (k, b) in sp.boundary.iter().enumerate() {
         let on = match b {
             SeepageBoundary::Pressure { on, .. } | SeepageBoundary::Flux { on, .. } => on,
             SeepageBoundary::Source { at, rate } => {
-                held.sources
-                    .push((nearest_vertex(mesh, at, text, path)?, *rate));
+                let vertex = nearest_vertex(mesh, at).map_err(|message| {
+                    invalid(path, text, &format!("seepage.boundary[{k}].at"), message)
+                })?;
+                held.sources.push((vertex, *rate));
                 continue;
             }
         };
@@ -139,7 +141,7 @@ fn boundaries(
                 invalid(
                     path,
                     text,
-                    &format!("\"{on}\""),
+                    &format!("seepage.boundary[{k}].on"),
                     format!(
                         "seepage boundary surface {on:?} is not in the mesh; surfaces: {}",
                         known_surfaces(mesh).join(", ")
@@ -165,20 +167,12 @@ fn boundaries(
 }
 
 /// The vertex nearest a source inside the mesh's bounds.
-fn nearest_vertex(
-    mesh: &TetMesh,
-    at: &[f64; 3],
-    text: &str,
-    path: &Path,
-) -> Result<u32, SceneError> {
+fn nearest_vertex(mesh: &TetMesh, at: &[f64; 3]) -> Result<u32, String> {
     let d = |v: &[f64; 3]| (0..3).map(|k| (v[k] - at[k]).powi(2)).sum::<f64>();
     let (lo, hi) = mesh.bounding_box();
     if (0..3).any(|k| at[k] < lo[k] || at[k] > hi[k]) {
-        return Err(invalid(
-            path,
-            text,
-            "Source",
-            format!("seepage source at {at:?} is outside the mesh (bounds {lo:?} .. {hi:?})"),
+        return Err(format!(
+            "seepage source at {at:?} is outside the mesh (bounds {lo:?} .. {hi:?})"
         ));
     }
     let v = (0..mesh.vertices.len())

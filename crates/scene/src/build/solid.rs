@@ -18,12 +18,12 @@ pub(super) fn tet_materials(
     path: &Path,
 ) -> Result<Vec<Material>, SceneError> {
     let regions = &mesh.regions;
-    for m in &scene.materials {
+    for (k, m) in scene.materials.iter().enumerate() {
         if m.region != "*" && !regions.contains(&m.region) {
             return Err(invalid(
                 path,
                 text,
-                &format!("\"{}\"", m.region),
+                &format!("materials[{k}].region"),
                 format!(
                     "material region {:?} is not in the mesh; regions: {}",
                     m.region,
@@ -34,7 +34,7 @@ pub(super) fn tet_materials(
     }
     let mut region_material = Vec::with_capacity(regions.len());
     for r in regions {
-        let Some(spec) = for_region(&scene.materials, r, |m| &m.region) else {
+        let Some((k, spec)) = for_region(&scene.materials, r, |m| &m.region) else {
             return Err(invalid(
                 path,
                 text,
@@ -48,7 +48,7 @@ pub(super) fn tet_materials(
             invalid(
                 path,
                 text,
-                &format!("\"{}\"", spec.region),
+                &format!("materials[{k}]"),
                 format!("material for region {:?}: {e}", spec.region),
             )
         })?;
@@ -74,7 +74,7 @@ pub(super) fn prestress(
     }
     let regions = &mesh.regions;
     let mut region_stress = vec![[0.0; 6]; regions.len()];
-    for s in &scene.in_situ {
+    for (k, s) in scene.in_situ.iter().enumerate() {
         let targets: Vec<usize> = if s.region == "*" {
             (0..regions.len()).collect()
         } else {
@@ -84,7 +84,7 @@ pub(super) fn prestress(
                     return Err(invalid(
                         path,
                         text,
-                        &format!("\"{}\"", s.region),
+                        &format!("in_situ[{k}].region"),
                         format!(
                             "in-situ stress region {:?} is not in the mesh; regions: {}",
                             s.region,
@@ -128,12 +128,12 @@ pub(super) fn initial_velocities(
     path: &Path,
 ) -> Result<Vec<(u32, [f64; 3])>, SceneError> {
     let mut initial_velocity = Vec::new();
-    for iv in &scene.initial_velocity {
+    for (k, iv) in scene.initial_velocity.iter().enumerate() {
         let Some(r) = mesh.region_index(&iv.region) else {
             return Err(invalid(
                 path,
                 text,
-                &format!("\"{}\"", iv.region),
+                &format!("initial_velocity[{k}].region"),
                 format!(
                     "initial velocity region {:?} is not in the mesh; regions: {}",
                     iv.region,
