@@ -1,4 +1,5 @@
-//! Reader for Gmsh `.msh` files: format 4.1 (ASCII and binary, body parsed by the `mshio` crate) and
+//! Reader for Gmsh `.msh` files: format 4.1 (ASCII and binary, body parsed by the `mshio` crate;
+//! node blocks with parametric coordinates made plain first, `parametric.rs`) and
 //! format 2.2 (ASCII, parsed here). `$PhysicalNames` is parsed here for both, since `mshio` drops it.
 //!
 //! Tetrahedra (element type 4) become the mesh, grouped into regions by their physical volume;
@@ -62,7 +63,13 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<TetMesh, MeshError> {
                 ),
             ));
         }
-        parse_v41(bytes, path)?
+        // parametric node blocks made plain first (the parser reads only plain ones)
+        let plain = crate::parametric::plain_nodes(
+            bytes,
+            file_type == "1",
+            if data_size == "4" { 4 } else { 8 },
+        );
+        parse_v41(plain.as_deref().unwrap_or(bytes), path)?
     } else if version.starts_with("2.2") {
         if file_type != "0" {
             return Err(MeshError::UnsupportedVersion {

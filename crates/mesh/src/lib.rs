@@ -31,6 +31,7 @@ pub mod fdem;
 pub mod generate;
 pub mod gmsh;
 mod order;
+mod parametric;
 pub mod quality;
 mod tetmesh;
 mod topology;

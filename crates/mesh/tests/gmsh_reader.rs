@@ -92,6 +92,22 @@ fn all_formats_give_the_same_mesh() {
 }
 
 #[test]
+fn files_saved_with_parametric_node_coordinates_give_the_same_mesh() {
+    // Gmsh's Mesh.SaveParametric: u (curves), u v (surfaces) after each node's x y z
+    for (plain, parametric) in [
+        ("two_boxes_v41.msh", "two_boxes_v41_parametric.msh"),
+        ("two_boxes_v41_bin.msh", "two_boxes_v41_parametric_bin.msh"),
+    ] {
+        let a = read_msh(fixture_dir().join(plain)).unwrap();
+        let p = read_msh(fixture_dir().join(parametric)).unwrap_or_else(|e| panic!("{e}"));
+        check_two_boxes(&p);
+        assert_eq!(a.tets, p.tets, "{parametric}");
+        assert_eq!(a.vertices, p.vertices, "{parametric}");
+        assert_eq!(a.faces.len(), p.faces.len(), "{parametric}");
+    }
+}
+
+#[test]
 fn missing_file_names_the_path() {
     let e = read_msh("/nonexistent/dir/block.msh")
         .unwrap_err()
