@@ -24,10 +24,10 @@ use crate::run::Progress;
 /// The name of the checkpoint file in a run's output folder.
 pub const FILE: &str = "checkpoint.ron";
 
-/// The checkpoint format this build reads and writes. Format 3: the model's warnings are typed
-/// (`hfdem_coupling::Warning`), the joint set's flags are all present (no defaults for older
-/// files). A file of another format is refused with its number ([`CheckpointError::Format`]).
-const FORMAT: &str = "hfdem-checkpoint 3";
+/// The checkpoint format this build reads and writes. Format 4: the run's snapshots and series
+/// rows keep schedules of their own (`crate::schedule`); format 3 had one step interval for both.
+/// A file of another format is refused with its number ([`CheckpointError::Format`]).
+const FORMAT: &str = "hfdem-checkpoint 4";
 
 /// The words every checkpoint header starts with, before its format number.
 const MAGIC: &str = "hfdem-checkpoint ";
@@ -172,10 +172,10 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(Model, Progress), Checkpoint
         .check_restored()
         .map_err(|e| damaged(format!("the state does not hold together: {e}")))?;
     let p = &saved.progress;
-    if p.every == 0 || p.total < saved.model.integrator.steps {
+    if !p.snapshots.is_valid() || !p.rows.is_valid() || p.total < saved.model.integrator.steps {
         return Err(damaged(format!(
-            "its plan (every {} steps, {} steps in all, {} taken) is not one a run makes",
-            p.every, p.total, saved.model.integrator.steps
+            "its plan (snapshots {:?}, rows {:?}, {} steps in all, {} taken) is not one a run makes",
+            p.snapshots, p.rows, p.total, saved.model.integrator.steps
         )));
     }
     Ok((saved.model, saved.progress))

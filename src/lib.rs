@@ -28,6 +28,7 @@ pub mod folder;
 pub mod fuzzing;
 mod grids;
 pub mod run;
+pub mod schedule;
 
 /// The built-in default scene (`cases/demos/default.ron`), run by `hfdem run` with no argument.
 pub const DEFAULT_SCENE: &str = include_str!("../cases/demos/default.ron");

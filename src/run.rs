@@ -7,6 +7,7 @@ use hfdem_coupling::{Instability, Model};
 use hfdem_io::{Cells, CsvSeries, DataArray, Grid, IoError, Pvd, write_vtu};
 
 pub use crate::grids::{cracks_grid, events_csv, fields_grid};
+use crate::schedule::Schedule;
 use hfdem_scene::{Built, Limits, SceneError};
 
 /// Errors of a run: the scene, the model, the output, or an instability.
@@ -120,11 +121,21 @@ impl std::fmt::Display for RunSummary {
             self.external_work
         )?;
         if let Some(b) = &self.fluid {
+            // the Biot source of a deforming solid is not an injection: a consolidation
+            // without a well injects nothing
+            let solid = if b.from_solid == 0.0 {
+                String::new()
+            } else {
+                format!(
+                    ", released by the solid's deformation {:.4e} m³",
+                    b.from_solid
+                )
+            };
             writeln!(
                 f,
-                "fluid:    stored {:.4e} m³, injected {:.4e} m³, through held boundaries {:.4e} m³ (balance error {:.1e})",
+                "fluid:    stored {:.4e} m³, injected {:.4e} m³{solid}, through held boundaries {:.4e} m³ (balance error {:.1e})",
                 b.stored,
-                b.injected,
+                b.injected - b.from_solid,
                 b.boundary,
                 b.relative_error()
             )?;
@@ -226,8 +237,8 @@ fn check_limits(
             option: "--max-steps",
         });
     }
-    let every = output_every(built, dt, steps);
-    let outputs = steps.div_ceil(every) + 1;
+    let (snapshots, rows) = schedules(built, dt, steps);
+    let outputs = snapshots.count(steps);
     if outputs > limits.max_outputs {
         return Err(RunError::Limit {
             path: path.to_path_buf(),
@@ -238,17 +249,32 @@ fn check_limits(
             option: "--max-outputs",
         });
     }
+    let row_count = rows.count(steps);
+    if built.output.series && row_count > limits.max_rows {
+        return Err(RunError::Limit {
+            path: path.to_path_buf(),
+            what: "series rows",
+            figure: row_count,
+            limit: limits.max_rows,
+            hint: "write fewer (a longer output.series_interval or a larger output.series_every)"
+                .into(),
+            option: "--max-rows",
+        });
+    }
     Ok(())
 }
 
-/// Steps between snapshots: the scene's `every`, or its `interval` at the step `dt`, or a
-/// twentieth of the run.
-fn output_every(built: &Built, dt: f64, total: u64) -> u64 {
-    match (built.output.every, built.output.interval) {
-        (Some(n), _) => n.max(1),
-        (None, Some(iv)) => ((iv.0 / dt).round() as u64).max(1),
-        (None, None) => (total / 20).max(1),
-    }
+/// When a run of `total` steps at the step `dt` writes its snapshots (the scene's `every` or
+/// `interval`, else 20 over the run) and the rows of its series (`series_every` or
+/// `series_interval`, else with the snapshots).
+fn schedules(built: &Built, dt: f64, total: u64) -> (Schedule, Schedule) {
+    let o = &built.output;
+    let snapshots = Schedule::new(o.every, o.interval.map(|i| i.0), dt, total, 20);
+    let rows = match (o.series_every, o.series_interval) {
+        (None, None) => snapshots,
+        (every, interval) => Schedule::new(every, interval.map(|i| i.0), dt, total, 20),
+    };
+    (snapshots, rows)
 }
 
 /// Reads a scene file and runs it.
@@ -320,9 +346,10 @@ pub struct Runner {
 /// a checkpoint, so that a resumed run writes the same files).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Progress {
-    /// Steps of the whole run, output every this many steps.
+    /// Steps of the whole run; when its snapshots and its series' rows are written.
     pub total: u64,
-    pub every: u64,
+    pub snapshots: Schedule,
+    pub rows: Schedule,
     /// Checkpoint every this many steps (0: none).
     pub checkpoint_every: u64,
     pub vtu: bool,
@@ -343,7 +370,7 @@ impl Runner {
     pub fn new(model: Model, built: &Built, dir: PathBuf) -> Runner {
         let dt = model.dt();
         let total = planned_steps(built, dt);
-        let every = output_every(built, dt, total);
+        let (snapshots, rows) = schedules(built, dt, total);
         let mut header: Vec<String> = [
             "time",
             "step",
@@ -357,6 +384,7 @@ impl Runner {
             "break_energy_in_interval",
             "fluid_stored",
             "fluid_injected",
+            "fluid_from_solid",
             "fluid_boundary_inflow",
             "fluid_balance_rel",
             "injection_pressure",
@@ -381,7 +409,8 @@ impl Runner {
             dir,
             progress: Progress {
                 total,
-                every,
+                snapshots,
+                rows,
                 checkpoint_every: 0,
                 vtu: built.output.vtu,
                 series_on: built.output.series,
@@ -407,7 +436,8 @@ impl Runner {
         Ok(())
     }
 
-    fn write_output(&mut self) -> Result<(), IoError> {
+    /// Adds the series' row of the current state (written with the next snapshot).
+    fn push_row(&mut self) {
         let m = &self.model;
         let p = &mut self.progress;
         if p.series_on {
@@ -435,7 +465,13 @@ impl Runner {
                 .as_ref()
                 .map(|s| s.solver.balance())
                 .unwrap_or_default();
-            row.extend_from_slice(&[b.stored, b.injected, b.boundary, b.relative_error()]);
+            row.extend_from_slice(&[
+                b.stored,
+                b.injected,
+                b.from_solid,
+                b.boundary,
+                b.relative_error(),
+            ]);
             match &m.fracture {
                 Some(f) => row.extend_from_slice(&[
                     f.injection_pressure(),
@@ -453,11 +489,20 @@ impl Runner {
                 row.extend_from_slice(r);
             }
             p.series.push(row);
+            p.events_written = events.len();
+        }
+    }
+
+    /// Writes a snapshot of the current state, and the series and events so far.
+    fn write_snapshot(&mut self) -> Result<(), IoError> {
+        let m = &self.model;
+        let p = &mut self.progress;
+        if p.series_on {
             p.series.write(self.dir.join("series.csv"))?;
-            if m.joints.is_some() {
+            if let Some(j) = &m.joints {
+                let events = j.events();
                 hfdem_io::write_atomic(self.dir.join("events.csv"), events_csv(events).as_bytes())?;
             }
-            p.events_written = events.len();
         }
         if p.vtu {
             let file = format!("fields_{:05}.vtu", p.outputs);
@@ -490,12 +535,13 @@ impl Runner {
         Ok(())
     }
 
-    /// Runs all steps, writing output every interval and at the end.
+    /// Runs all steps, writing a row and a snapshot at their schedules and at the end.
     pub fn run(mut self, progress: bool) -> Result<RunSummary, RunError> {
         let start = Instant::now();
-        let (total, every, ck) = (
+        let (total, snapshots, rows, ck) = (
             self.progress.total,
-            self.progress.every,
+            self.progress.snapshots,
+            self.progress.rows,
             self.progress.checkpoint_every,
         );
         let first = self.model.integrator.steps;
@@ -512,29 +558,35 @@ impl Runner {
             None
         };
         if first == 0 {
-            self.write_output()?;
+            self.push_row();
+            self.write_snapshot()?;
         }
         for s in first + 1..=total {
             self.model.step();
-            if s % every == 0 || s == total {
+            let snapshot = snapshots.due(s) || s == total;
+            if rows.due(s) || s == total {
+                self.push_row();
+            }
+            if snapshot {
                 if let Err(e) = self.model.check() {
                     // Keep what was written and add the state that failed, for diagnosis.
-                    let _ = self.write_output();
+                    if !rows.due(s) && s != total {
+                        self.push_row();
+                    }
+                    let _ = self.write_snapshot();
                     if let Some(b) = &bar {
                         b.abandon();
                     }
                     return Err(RunError::Unstable(e, self.dir.clone()));
                 }
-                self.write_output()?;
+                self.write_snapshot()?;
                 if let Some(b) = &bar {
                     b.set_position(s);
                 }
             }
-            // (an output step was checked just above)
+            // (a snapshot step was checked just above)
             if ck > 0 && s % ck == 0 && s < total {
-                if s % every != 0
-                    && let Err(e) = self.model.check()
-                {
+                if !snapshot && let Err(e) = self.model.check() {
                     if let Some(b) = &bar {
                         b.abandon();
                     }

@@ -218,13 +218,7 @@ fn checkpointed_fracture_run(name: &str) -> PathBuf {
 /// A checkpoint of state `body` with a header that matches it (length and FNV-1a checksum): an
 /// edit the checksum cannot catch.
 fn with_header(body: &str) -> String {
-    let hash = body.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, x| {
-        (h ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3)
-    });
-    format!(
-        "hfdem-checkpoint 3 bytes {} fnv1a {hash:016x}\n{body}",
-        body.len()
-    )
+    hfdem::checkpoint::header(body.as_bytes()) + body
 }
 
 #[test]
@@ -253,13 +247,13 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
     let e = refused(&flipped);
     assert!(e.contains("checksum"), "{e}");
     let e = refused(b"Scene(\n    title: \"not a checkpoint\",\n)");
-    assert!(e.contains("expected \"hfdem-checkpoint 3\""), "{e}");
+    assert!(e.contains("expected \"hfdem-checkpoint 4\""), "{e}");
     // a checkpoint of an older format is refused with both format numbers
     let mut old = b"hfdem-checkpoint 2".to_vec();
     old.extend_from_slice(&good[good.iter().position(|&b| b == b' ').unwrap() + 2..]);
     let e = refused(&old);
     assert!(
-        e.contains("checkpoint format 2") && e.contains("reads format 3"),
+        e.contains("checkpoint format 2") && e.contains("reads format 4"),
         "{e}"
     );
     std::fs::remove_file(&ck).expect("remove");
@@ -331,12 +325,12 @@ fn an_edited_checkpoint_whose_checksum_matches_is_refused_where_it_does_not_hold
     // the first tetrahedron's first node, moved beyond the nodes; the output interval, zero
     let at = body.find("tets:(nodes:[(").expect("the tetrahedra") + "tets:(nodes:[(".len();
     let end = at + body[at..].find(',').expect("a node");
-    // and the run's plan: output every 0 steps
-    let ev = body.find("every:").expect("the plan") + "every:".len();
+    // and the run's plan: snapshots every 0 s
+    let ev = body.find("interval:").expect("the plan") + "interval:".len();
     let ev_end = ev
         + body[ev..]
-            .find(|c: char| !c.is_ascii_digit())
-            .expect("a count");
+            .find(|c: char| !(c.is_ascii_digit() || ".eE-+".contains(c)))
+            .expect("a time");
     for edited in [
         format!("{}4294967295{}", &body[..at], &body[end..]),
         format!("{}0{}", &body[..ev], &body[ev_end..]),

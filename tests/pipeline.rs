@@ -553,3 +553,57 @@ fn auto_order_renumbers_a_mesh_file_and_keeps_a_generated_box() {
     let (same, n) = source("Box(cells: (4, 4, 4))", "Hilbert");
     assert!(!same && n == 4 * 4 * 4 * 6, "Hilbert renumbers a box too");
 }
+
+#[test]
+fn snapshots_land_at_or_just_after_each_asked_time_and_the_series_keeps_its_own_interval() {
+    // the block's step is not a divisor of the interval: snapshots every 1 ms over 6 ms, series
+    // rows every 0.2 ms
+    let text = BLOCK_SCENE.replace("interval: 2e-4", "interval: 1e-3, series_interval: 2e-4");
+    assert!(text.contains("series_interval"), "the block scene changed");
+    let out = temp("schedules");
+    let summary = run_scene_text(
+        &text,
+        Path::new("block-pressure.ron"),
+        &RunOptions {
+            output_dir: Some(out.clone()),
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let dt = summary.dt;
+    assert!((1e-3 / dt).fract() > 0.01, "the step divides the interval");
+    let pvd = std::fs::read_to_string(out.join("run.pvd")).unwrap();
+    let times: Vec<f64> = pvd
+        .split("timestep=\"")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap().parse().unwrap())
+        .collect();
+    let mut snaps = times.clone();
+    snaps.dedup();
+    // t = 0, then one at or within a step after each millisecond, the last at the end: no
+    // duplicate final snapshot
+    assert_eq!(snaps.len(), 7, "{snaps:?}");
+    assert_eq!(summary.outputs, 7);
+    for (k, t) in snaps.iter().enumerate() {
+        let asked = k as f64 * 1e-3;
+        assert!(
+            *t >= asked * (1.0 - 1e-9) && *t < asked + dt,
+            "snapshot {k} at {t} s"
+        );
+    }
+    let csv = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let rows: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(rows.len(), 31, "{rows:?}");
+    for (k, t) in rows.iter().enumerate() {
+        let asked = k as f64 * 2e-4;
+        assert!(
+            *t >= asked * (1.0 - 1e-9) && *t < asked + dt,
+            "row {k} at {t} s"
+        );
+    }
+}

@@ -29,6 +29,9 @@ struct LimitArgs {
     /// Most snapshots a run may write (default 5000).
     #[arg(long, value_name = "N")]
     max_outputs: Option<u64>,
+    /// Most rows a run's series.csv may have (default 10⁶).
+    #[arg(long, value_name = "N")]
+    max_rows: Option<u64>,
 }
 
 impl LimitArgs {
@@ -38,6 +41,7 @@ impl LimitArgs {
             max_elements: self.max_elements.unwrap_or(d.max_elements),
             max_steps: self.max_steps.unwrap_or(d.max_steps),
             max_outputs: self.max_outputs.unwrap_or(d.max_outputs),
+            max_rows: self.max_rows.unwrap_or(d.max_rows),
         }
     }
 }

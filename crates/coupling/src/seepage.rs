@@ -31,6 +31,8 @@ pub struct SeepageModule {
     stash: Vec<f64>,
     /// Volumetric strain of each tetrahedron at the last step.
     strain_v: Vec<f64>,
+    /// The solid's source of this step, Σ −α ∂ε_v/∂t V (m³/s; 0 with a rigid solid).
+    solid_rate: f64,
     /// α p̄ of each tetrahedron this step (Pa), p̄ the mean of its four vertices' pressures.
     #[serde(skip)]
     tet_pressure: Vec<f64>,
@@ -56,6 +58,7 @@ impl SeepageModule {
         } else {
             self.substeps += self.solver.advance_explicit(dt, 1.0) as u64;
         }
+        self.solver.book_from_solid(dt * self.solid_rate);
         if leak {
             std::mem::swap(&mut self.solver.source, &mut self.stash);
             self.leak_source.iter_mut().for_each(|q| *q = 0.0);
@@ -113,6 +116,7 @@ impl SeepageModule {
             user_held,
             stash: Vec::new(),
             strain_v: vec![0.0; mesh.tets.len()],
+            solid_rate: 0.0,
         })
     }
 
@@ -160,12 +164,14 @@ impl SeepageModule {
             return;
         }
         self.solver.source.copy_from_slice(&self.base_source);
+        self.solid_rate = 0.0;
         for e in 0..tets.len() {
             let f = tets.deformation_gradient(x, e);
             let ev = f[0][0] + f[1][1] + f[2][2] - 3.0;
             let rate = (ev - self.strain_v[e]) / dt;
             self.strain_v[e] = ev;
             let q = -self.config.biot[e] * rate * tets.volume[e] / 4.0;
+            self.solid_rate += 4.0 * q;
             for &v in &mesh.tets[e] {
                 self.solver.source[v as usize] += q;
             }

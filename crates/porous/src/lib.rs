@@ -161,6 +161,10 @@ pub struct MassBalance {
     pub injected: f64,
     /// Entered through the prescribed-pressure vertices (negative when leaving).
     pub boundary: f64,
+    /// Of `injected`, what a coupled solid's deformation gave the pores (Biot's −α ∂ε_v/∂t V, a
+    /// compaction's squeeze), booked by whoever adds that source ([`Seepage::book_from_solid`]):
+    /// a consolidation without a well injects nothing but this.
+    pub from_solid: f64,
 }
 
 impl MassBalance {
@@ -373,6 +377,12 @@ impl Seepage {
     /// The fluid account so far.
     pub fn balance(&self) -> MassBalance {
         self.balance
+    }
+
+    /// Books `volume` (m³) of the sources a step just applied as the solid's (see
+    /// [`MassBalance::from_solid`]); the account's sums are unchanged.
+    pub fn book_from_solid(&mut self, volume: f64) {
+        self.balance.from_solid += volume;
     }
 
     /// Lowers held vertex `v`'s pressure by `dp` (Pa) and books the fluid its storage gives back

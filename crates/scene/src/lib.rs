@@ -27,7 +27,7 @@ mod schema;
 mod spans;
 
 pub use build::{Built, build, build_within, load_mesh};
-pub use limits::{BYTES_PER_ELEMENT, Limits, MAX_OUTPUTS, MAX_STEPS, memory_bytes};
+pub use limits::{BYTES_PER_ELEMENT, Limits, MAX_OUTPUTS, MAX_ROWS, MAX_STEPS, memory_bytes};
 pub use schema::*;
 
 use std::path::PathBuf;

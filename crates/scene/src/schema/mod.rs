@@ -515,6 +515,12 @@ pub struct OutputSpec {
     /// …or every `every` steps. With neither, 20 outputs over the run.
     #[serde(default)]
     pub every: Option<u64>,
+    /// The series' rows every `series_interval` seconds of simulated time…
+    #[serde(default)]
+    pub series_interval: Option<Positive>,
+    /// …or every `series_every` steps. With neither, a row with every snapshot.
+    #[serde(default)]
+    pub series_every: Option<u64>,
     /// Write VTU/PVD fields.
     #[serde(default = "yes")]
     pub vtu: bool,
@@ -529,6 +535,8 @@ impl Default for OutputSpec {
             dir: out_dir(),
             interval: None,
             every: None,
+            series_interval: None,
+            series_every: None,
             vtu: true,
             series: true,
         }
