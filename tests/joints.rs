@@ -117,9 +117,73 @@ fn snap_back_law_is_reported_with_the_fix() {
     assert!(
         w.contains("snaps back in mode I")
             && w.contains("raise the penalty above")
-            && w.contains("refine joints below"),
+            && w.contains("refine them below"),
         "{w}"
     );
+}
+
+/// The demo bar, graded towards its middle plane (small joints there, large ones at its ends),
+/// with a law whose snap-back size lies between its smallest and largest joints.
+fn graded_bar(pull: bool) -> String {
+    let bar = include_str!("../cases/demos/bar-tension.ron")
+        .replace(
+            "cells: (2, 2, 8))",
+            "cells: (2, 2, 8), grading: Plane(axis: \"z\", at: 0.1, ratio: 2.0))",
+        )
+        .replace("penalty: 400e9", "penalty: 40e9");
+    if pull {
+        bar
+    } else {
+        bar.replace("value: (0, 0, 0.05)", "value: (0, 0, 0)")
+    }
+}
+
+#[test]
+fn the_snap_back_warning_counts_only_the_joints_of_its_law_too_large_and_notes_only_those_that_softened()
+ {
+    let (_, probe) = prepare(&graded_bar(false), Path::new("bar.ron")).unwrap();
+    let j = probe.joints.as_ref().unwrap();
+    let sizes: Vec<f64> = j.joints().iter().map(|j| j.h).collect();
+    let (lo, hi) = sizes
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &h| (a.min(h), b.max(h)));
+    assert!(
+        hi > 2.0 * lo,
+        "the grading made no large joints: {lo} .. {hi}"
+    );
+    // g_i putting the snap-back size h = 3 p G_I / (4 f_t²) halfway (geometrically)
+    let (p, ft) = (40e9, 5e6);
+    let g_i = (lo * hi).sqrt() * 4.0 * ft * ft / (3.0 * p);
+    let larger = sizes.iter().filter(|&&h| h >= (lo * hi).sqrt()).count();
+    for (pull, expect_note) in [(false, false), (true, true)] {
+        let text = graded_bar(pull).replace("g_i: 200", &format!("g_i: {g_i:e}"));
+        let (built, mut model) = prepare(&text, Path::new("bar.ron")).unwrap();
+        let mode_i: Vec<String> = model
+            .warnings
+            .iter()
+            .map(|w| w.to_string())
+            .filter(|w| w.contains("mode I "))
+            .collect();
+        assert_eq!(mode_i.len(), 1, "{mode_i:?}");
+        assert!(
+            mode_i[0].contains(&format!("on {larger} of its {} joints", sizes.len())),
+            "{} of {}: {}",
+            larger,
+            sizes.len(),
+            mode_i[0]
+        );
+        for _ in 0..hfdem::run::planned_steps(&built, model.dt()) {
+            model.step();
+        }
+        let notes: Vec<String> = model
+            .notes()
+            .iter()
+            .filter(|n| n.kind() == "SnappedBack")
+            .map(|n| n.to_string())
+            .collect();
+        // unloaded, no joint softens; pulled to failure, large joints soften with the crack
+        assert_eq!(!notes.is_empty(), expect_note, "pulled {pull}: {notes:?}");
+    }
 }
 
 #[test]

@@ -71,12 +71,16 @@ impl std::fmt::Display for Instability {
 /// text (`Display`) says what, the figures, and the fix.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Warning {
-    /// The joint law snaps back at the largest joint (size `h`): the elastic energy per area at
-    /// the peak of mode `mode` (I: opening, ⅔ f_t o_p; II: slip, ⅔ c s_p) exceeds its fracture
-    /// energy `g`, so the softening cannot be followed stably; a penalty above `min_penalty` or
-    /// joints below `max_size` would not.
+    /// A joint law snaps back at the largest of its joints (size `h`): the elastic energy per
+    /// area at the peak of mode `mode` (I: opening, ⅔ f_t o_p; II: slip, ⅔ c s_p) exceeds its
+    /// fracture energy `g`, so the softening cannot be followed stably there; a penalty above
+    /// `min_penalty` or joints below `max_size` would not. `joints` of the `of` joints under the
+    /// law are larger than `max_size`: only those that soften are affected (an intact far joint
+    /// in a graded mesh is not), and the run's end notes how many did ([`Note::SnappedBack`]).
     SnapBack {
         mode: hfdem_joint::Mode,
+        joints: usize,
+        of: usize,
         h: f64,
         energy: f64,
         g: f64,
@@ -104,6 +108,8 @@ impl std::fmt::Display for Warning {
         match *self {
             Warning::SnapBack {
                 mode,
+                joints,
+                of,
                 h,
                 energy,
                 g,
@@ -116,7 +122,7 @@ impl std::fmt::Display for Warning {
                 };
                 write!(
                     f,
-                    "joint law snaps back in mode {}: at h = {h:.3e} m the elastic energy at peak {peak} = {energy:.3e} J/m² exceeds {name} = {g:.3e} J/m²; raise the penalty above {min_penalty:.3e} Pa or refine joints below h = {max_size:.3e} m",
+                    "joint law snaps back in mode {} on {joints} of its {of} joints, those larger than h = {max_size:.3e} m: at the largest (h = {h:.3e} m) the elastic energy at peak {peak} = {energy:.3e} J/m² exceeds {name} = {g:.3e} J/m²; where such joints soften (near a fracture), refine them below h = {max_size:.3e} m or raise the penalty above {min_penalty:.3e} Pa; joints that stay intact are not affected (the run's end says how many softened)",
                     mode.name()
                 )
             }
@@ -180,6 +186,9 @@ pub enum Note {
     /// Implicit fracture-flow steps whose filled set still changed after the active-set limit:
     /// their pressures are those of the last iteration.
     ActiveSetUnsettled { steps: u64, limit: usize },
+    /// Joints that softened while their law snaps back at their size (in opening or in slip,
+    /// [`Warning::SnapBack`]): their softening was not followed stably.
+    SnappedBack { joints: usize, softened: usize },
 }
 
 impl std::fmt::Display for Note {
@@ -199,6 +208,10 @@ impl std::fmt::Display for Note {
                 f,
                 "{steps} implicit fracture-flow steps ended with the filled set of the network still changing after {limit} active-set iterations: their pressures are those of the last iteration (fluid mass is still conserved); a smaller fracture_flow.dt, or a larger fracture_flow.active_set_iterations, settles them"
             ),
+            Note::SnappedBack { joints, softened } => write!(
+                f,
+                "{joints} of the {softened} joints that softened are larger than their law allows (its elastic energy at peak exceeds its fracture energy there: the snap-back warning before the run): their softening jumped rather than followed the law, so the energy they dissipated and the fracture's path near them are not resolved; refine the mesh where the fracture runs, or raise the penalty"
+            ),
             Note::ReleasedWithoutContact { points } => write!(
                 f,
                 "{points} points of broken joints slid by more than half their joint's size, or their faces turned by more than 10° against each other, and were released (their node pairing no longer describes the contact); the scene has no general contact, so the faces they leave can pass through each other: add `contact: Contact(mode: Full, …)` where fragments move this far"
@@ -214,6 +227,7 @@ impl Note {
             Note::FractureNeverFilled { .. } => "FractureNeverFilled",
             Note::ReleasedWithoutContact { .. } => "ReleasedWithoutContact",
             Note::ActiveSetUnsettled { .. } => "ActiveSetUnsettled",
+            Note::SnappedBack { .. } => "SnappedBack",
         }
     }
 }
@@ -222,47 +236,86 @@ impl Note {
 /// opening, ⅔ c s_p in slip, both growing with the joint size h) must stay below G_I (G_II), or the
 /// softening cannot be followed stably. Reports the largest joint and the fix.
 pub(crate) fn snap_back_warnings(set: &JointSet) -> Vec<Warning> {
-    let h = set.joints().iter().map(|j| j.h).fold(0.0, f64::max);
     let mut out = Vec::new();
-    for law in set.laws() {
+    for (k, law) in set.laws().iter().enumerate() {
+        // the joints under this law (pre-existing ones are born broken: they never soften)
+        let sizes: Vec<f64> = (0..set.len())
+            .filter(|&j| usize::from(set.law_of()[j]) == k && !set.is_pre_existing(j))
+            .map(|j| set.joints()[j].h)
+            .collect();
+        let h = sizes.iter().copied().fold(0.0, f64::max);
         let (p, ft, c) = (law.penalty(), law.tensile_strength(), law.cohesion());
-        let e_i = law.peak_energy(h);
-        if e_i >= law.g_i() {
+        for (mode, g, strength, energy) in [
+            (hfdem_joint::Mode::I, law.g_i(), ft, law.peak_energy(h)),
+            (
+                hfdem_joint::Mode::II,
+                law.g_ii(),
+                c,
+                2.0 / 3.0 * c * (2.0 * h * c / p),
+            ),
+        ] {
+            if energy < g {
+                continue;
+            }
+            let max_size = snap_back_size(p, g, strength);
             out.push(Warning::SnapBack {
-                mode: hfdem_joint::Mode::I,
+                mode,
+                joints: sizes.iter().filter(|&&s| s >= max_size).count(),
+                of: sizes.len(),
                 h,
-                energy: e_i,
-                g: law.g_i(),
-                min_penalty: 4.0 * h * ft * ft / (3.0 * law.g_i()),
-                max_size: 3.0 * p * law.g_i() / (4.0 * ft * ft),
-            });
-        }
-        let e_ii = 2.0 / 3.0 * c * (2.0 * h * c / p);
-        if e_ii >= law.g_ii() {
-            out.push(Warning::SnapBack {
-                mode: hfdem_joint::Mode::II,
-                h,
-                energy: e_ii,
-                g: law.g_ii(),
-                min_penalty: 4.0 * h * c * c / (3.0 * law.g_ii()),
-                max_size: 3.0 * p * law.g_ii() / (4.0 * c * c),
+                energy,
+                g,
+                min_penalty: 4.0 * h * strength * strength / (3.0 * g),
+                max_size,
             });
         }
     }
     out
 }
 
+/// The joint size (m) at and above which a law of penalty `p` snaps back in a mode of fracture
+/// energy `g` and strength `strength`: ⅔ σ (2 h σ / p) = G, h = 3 p G / (4 σ²).
+fn snap_back_size(p: f64, g: f64, strength: f64) -> f64 {
+    3.0 * p * g / (4.0 * strength * strength)
+}
+
+/// Joints that softened during the run although their law snaps back at their size (in either
+/// mode), and all the joints that softened (pre-existing ones left out).
+fn snapped_back(set: &JointSet) -> (usize, usize) {
+    let laws = set.laws();
+    let (mut snapped, mut softened) = (0, 0);
+    for j in (0..set.len()).filter(|&j| set.is_softened(j) && !set.is_pre_existing(j)) {
+        softened += 1;
+        let law = &laws[usize::from(set.law_of()[j])];
+        let h = set.joints()[j].h;
+        if h >= snap_back_size(law.penalty(), law.g_i(), law.tensile_strength())
+            || h >= snap_back_size(law.penalty(), law.g_ii(), law.cohesion())
+        {
+            snapped += 1;
+        }
+    }
+    (snapped, softened)
+}
+
 impl Model {
     /// Notes on the run so far: what happened that a user would not expect and should know
     /// (not errors: the run is sound). Today: a fracture that never filled because the leak-off
     /// outpaces the injection; broken joints whose faces slid or turned so far that their pairing
-    /// was released while the scene has no general contact.
+    /// was released while the scene has no general contact; joints that softened at a size their
+    /// law snaps back at; an implicit fracture flow whose active set did not settle.
     pub fn notes(&self) -> Vec<Note> {
         let mut notes: Vec<Note> = self.fracture.iter().flat_map(|f| f.notes()).collect();
         if let Some(j) = &self.joints {
             let n = j.released_count();
             if n > 0 && self.contact.is_none() {
                 notes.push(Note::ReleasedWithoutContact { points: n });
+            }
+            let (snapped, softened) = snapped_back(j);
+            if snapped > 0 {
+                notes.push(Note::SnappedBack {
+                    joints: snapped,
+                    softened,
+                });
             }
         }
         notes
