@@ -49,7 +49,7 @@ fn mesh_info_reads_a_gmsh_file() {
             && text.contains("surfaces:    bottom, fault, top"),
         "{text}"
     );
-    assert!(text.contains("slivers (< 5°):"), "{text}");
+    assert!(text.contains("slivers (> 165°):"), "{text}");
 }
 
 #[test]

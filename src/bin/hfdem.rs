@@ -241,10 +241,14 @@ fn check(scene: &Option<PathBuf>, limits: &hfdem::scene::Limits) -> anyhow::Resu
         hfdem::run::planned_steps(&built, model.dt())
     );
     println!(
-        "min dihedral {:.2}°, max aspect {:.2}, slivers: {}",
+        "dihedral    {:.2}° .. {:.2}°, max aspect {:.2}, slivers (a dihedral > {}°): {}, flat (< {}°, well-shaped): {}",
         q.min_dihedral_deg,
+        q.max_dihedral_deg,
         q.max_aspect,
-        q.slivers.len()
+        q.sliver_threshold_deg,
+        q.slivers.len(),
+        hfdem::mesh::quality::FLAT_DIHEDRAL_DEG,
+        q.flat
     );
     for w in &model.warnings {
         println!("warning:     {w}");
