@@ -353,6 +353,9 @@ pub struct Progress {
     /// Checkpoint every this many steps (0: none).
     pub checkpoint_every: u64,
     pub vtu: bool,
+    /// The arrays the field snapshots hold (all when `None`; none, and no field file, when
+    /// empty).
+    pub fields: Option<Vec<String>>,
     pub series_on: bool,
     pub pvd: Pvd,
     pub series: CsvSeries,
@@ -413,6 +416,7 @@ impl Runner {
                 rows,
                 checkpoint_every: 0,
                 vtu: built.output.vtu,
+                fields: built.output.fields.clone(),
                 series_on: built.output.series,
                 pvd: Pvd::default(),
                 series: CsvSeries::new(header),
@@ -504,7 +508,8 @@ impl Runner {
                 hfdem_io::write_atomic(self.dir.join("events.csv"), events_csv(events).as_bytes())?;
             }
         }
-        if p.vtu {
+        let fields = p.fields.as_ref().is_none_or(|f| !f.is_empty());
+        if p.vtu && fields {
             let file = format!("fields_{:05}.vtu", p.outputs);
             let mut grid = fields_grid(m);
             if p.source_element.len() == m.mesh.tets.len() {
@@ -514,8 +519,14 @@ impl Runner {
                     p.source_element.iter().map(|&t| t as i32).collect(),
                 ));
             }
+            if let Some(keep) = &p.fields {
+                grid.point_data.retain(|a| keep.contains(&a.name));
+                grid.cell_data.retain(|a| keep.contains(&a.name));
+            }
             write_vtu(self.dir.join(&file), &grid)?;
             p.pvd.add(m.time(), file, 0);
+        }
+        if p.vtu {
             if m.joints.is_some() {
                 let file = format!("cracks_{:05}.vtu", p.outputs);
                 let (points, tris, grid) = cracks_grid(m);

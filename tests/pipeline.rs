@@ -607,3 +607,62 @@ fn snapshots_land_at_or_just_after_each_asked_time_and_the_series_keeps_its_own_
         );
     }
 }
+
+#[test]
+fn a_run_writes_only_the_fields_asked_for_or_only_the_crack_surfaces() {
+    let bar = include_str!("../cases/demos/bar-tension.ron").replace("end: 5e-3", "end: 1e-3");
+    let run = |fields: &str, name: &str| {
+        let out = temp(name);
+        let text = bar.replace(
+            "interval: 2.5e-4",
+            &format!("interval: 5e-4, fields: {fields}"),
+        );
+        run_scene_text(
+            &text,
+            Path::new("bar-tension.ron"),
+            &RunOptions {
+                output_dir: Some(out.clone()),
+                quiet: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        out
+    };
+    let names = |vtu: &Path| -> Vec<String> {
+        std::fs::read_to_string(vtu)
+            .unwrap()
+            .split("Name=\"")
+            .skip(1)
+            .map(|s| s.split('"').next().unwrap().to_string())
+            .filter(|n| !["connectivity", "offsets", "types", "Points"].contains(&n.as_str()))
+            .collect()
+    };
+    let out = run("[\"stress\", \"velocity\"]", "fields-some");
+    assert_eq!(names(&out.join("fields_00001.vtu")), ["velocity", "stress"]);
+    assert!(names(&out.join("cracks_00001.vtu")).contains(&"damage".to_string()));
+    let out = run("[]", "fields-none");
+    let files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(!files.iter().any(|f| f.starts_with("fields_")), "{files:?}");
+    assert!(files.iter().any(|f| f == "cracks_00002.vtu"), "{files:?}");
+    let pvd = std::fs::read_to_string(out.join("run.pvd")).unwrap();
+    assert!(
+        pvd.contains("cracks_00002.vtu") && !pvd.contains("fields_"),
+        "{pvd}"
+    );
+    // a field that does not exist is refused at its place, with the choices
+    let e = err_of(
+        &bar.replace(
+            "interval: 2.5e-4",
+            "interval: 5e-4, fields: [\"stress\", \"strain\"]",
+        ),
+        Path::new("bar.ron"),
+    );
+    assert!(
+        e.contains("bar.ron:19:") && e.contains("\"strain\"") && e.contains("von_mises"),
+        "{e}"
+    );
+}

@@ -118,6 +118,19 @@ pub fn build_within(
             "time needs `end` (s) or `steps` (or both)".into(),
         ));
     }
+    for (k, name) in scene.output.fields.iter().flatten().enumerate() {
+        if !crate::FIELD_NAMES.contains(&name.as_str()) {
+            return Err(invalid(
+                path,
+                text,
+                &format!("output.fields[{k}]"),
+                format!(
+                    "there is no field {name:?} to write; fields: {}",
+                    crate::FIELD_NAMES.join(", ")
+                ),
+            ));
+        }
+    }
     let mut mesh = load_mesh(scene, text, path, limits)?;
     let source_tet = source_order(scene, &mut mesh);
     let topo = Topology::build(&mesh);

@@ -524,10 +524,28 @@ pub struct OutputSpec {
     /// Write VTU/PVD fields.
     #[serde(default = "yes")]
     pub vtu: bool,
+    /// The arrays of the field snapshots (`fields_NNNNN.vtu`), by name ([`FIELD_NAMES`]); all
+    /// when absent; `[]` writes no field snapshots, only the crack surfaces.
+    #[serde(default)]
+    pub fields: Option<Vec<String>>,
     /// Write the CSV time series.
     #[serde(default = "yes")]
     pub series: bool,
 }
+
+/// The arrays a field snapshot can hold (`output.fields`): on the nodes `displacement`,
+/// `velocity` and (with seepage) `pore_pressure`; on the tetrahedra `stress`, `von_mises`,
+/// `region`, `source_element` and (with seepage) `darcy_velocity`.
+pub const FIELD_NAMES: [&str; 8] = [
+    "displacement",
+    "velocity",
+    "pore_pressure",
+    "stress",
+    "von_mises",
+    "region",
+    "source_element",
+    "darcy_velocity",
+];
 
 impl Default for OutputSpec {
     fn default() -> Self {
@@ -538,6 +556,7 @@ impl Default for OutputSpec {
             series_interval: None,
             series_every: None,
             vtu: true,
+            fields: None,
             series: true,
         }
     }
