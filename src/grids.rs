@@ -150,7 +150,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
     let (mut points, mut tris, mut disp) = (Vec::new(), Vec::new(), Vec::new());
     let (mut damage, mut broken, mut opening, mut slip, mut mode, mut time, mut aperture) =
         (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
-    let mut separation = Vec::new();
+    let (mut separation, mut point_damage) = (Vec::new(), Vec::new());
     let flow_of = network_face_fields(m, set);
     let saturation = m.fracture.as_ref().map(|f| f.flow.saturation());
     let (mut fluid_p, mut fluid_s, mut hyd, mut flux) = (vec![], vec![], vec![], vec![]);
@@ -188,6 +188,7 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
             flux.extend_from_slice(&q);
         }
         damage.push(d);
+        point_damage.extend(set.states()[j].iter().map(|s| s.damage));
         broken.push(i32::from(set.broken()[j]));
         opening.push(pts.iter().map(|p| p.opening).sum::<f64>() / 3.0);
         separation.push(set.separation(j, &m.state.position).iter().sum::<f64>() / 3.0);
@@ -203,7 +204,12 @@ pub fn cracks_grid(m: &Model) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Grid<'static>) {
         time.push(set.break_time(j));
         aperture.push(set.aperture0(j));
     }
-    let mut point_data = vec![DataArray::f64("displacement", 3, disp)];
+    // each triangle has its own three points, the joint's integration points: their damage is
+    // what the fracture's broken and softened areas are measured from
+    let mut point_data = vec![
+        DataArray::f64("displacement", 3, disp),
+        DataArray::f64("point_damage", 1, point_damage),
+    ];
     let mut flow_cells = Vec::new();
     if m.fracture.is_some() {
         point_data.push(DataArray::f64("fluid_pressure", 1, fluid_p));

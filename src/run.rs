@@ -367,6 +367,8 @@ pub struct Progress {
     /// The fingerprint of the scene and mesh (`crate::folder::fingerprint`; 0: not known).
     #[serde(default)]
     pub fingerprint: u64,
+    /// The mesh vertex of the first point injection, where the series' `well_opening` is.
+    pub well: Option<u32>,
 }
 
 impl Runner {
@@ -374,6 +376,7 @@ impl Runner {
         let dt = model.dt();
         let total = planned_steps(built, dt);
         let (snapshots, rows) = schedules(built, dt, total);
+        let well = model.well_vertex();
         let mut header: Vec<String> = [
             "time",
             "step",
@@ -394,6 +397,9 @@ impl Runner {
             "injected_volume",
             "fracture_volume",
             "wetted_area",
+            "broken_area",
+            "softened_area",
+            "well_opening",
             "leakoff_volume",
             "leakoff_rate",
             "network_faces",
@@ -424,6 +430,7 @@ impl Runner {
                 events_written: 0,
                 source_element: built.source_tet.clone(),
                 fingerprint: 0,
+                well,
             },
         }
     }
@@ -476,17 +483,38 @@ impl Runner {
                 b.boundary,
                 b.relative_error(),
             ]);
+            let extent = m.fracture_extent(p.well).unwrap_or_default();
+            let (broken, softened) = (extent.broken_area, extent.softened_area);
+            let well = if p.well.is_some() {
+                extent.well_opening
+            } else {
+                f64::NAN
+            };
             match &m.fracture {
                 Some(f) => row.extend_from_slice(&[
                     f.injection_pressure(),
                     f.injected_volume(),
                     f.flow.fracture_volume(),
                     f.flow.wetted_area(),
+                    broken,
+                    softened,
+                    well,
                     f.flow.balance().leaked,
                     f.leak_rate,
                     f.flow.face_count() as f64,
                 ]),
-                None => row.extend_from_slice(&[f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+                None => row.extend_from_slice(&[
+                    f64::NAN,
+                    0.0,
+                    0.0,
+                    0.0,
+                    broken,
+                    softened,
+                    well,
+                    0.0,
+                    0.0,
+                    0.0,
+                ]),
             }
             row.push(m.fluid_balance().map_or(0.0, |b| b.relative_error()));
             for r in &m.integrator.reactions {

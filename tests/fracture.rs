@@ -654,3 +654,94 @@ fn a_run_writes_the_fluid_fields_and_the_fluid_series() {
     assert!(col("total_balance_rel") < 1e-9);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn the_fracture_extent_in_the_series_is_what_the_crack_surfaces_show() {
+    // the pre-existing disc is born broken; injection opens it at the well
+    let text =
+        include_str!("../cases/demos/fracture-injection.ron").replace("end: 0.02", "end: 0.004");
+    let mut m = model(&text);
+    let set = m.joints.as_ref().unwrap();
+    let pre: f64 = (0..set.len())
+        .filter(|&j| set.is_pre_existing(j))
+        .map(|j| hfdem::joint::kinematics(&set.joints()[j], &m.state.position).area)
+        .sum();
+    let well = m.well_vertex();
+    assert!(well.is_some());
+    let e0 = m.fracture_extent(well).unwrap();
+    assert!(
+        (e0.broken_area - pre).abs() < 1e-12 * pre,
+        "{e0:?} vs {pre}"
+    );
+    assert!(e0.softened_area >= e0.broken_area);
+    let (built, _) = prepare(&text, Path::new("scene.ron")).unwrap();
+    for _ in 0..hfdem::run::planned_steps(&built, m.dt()) {
+        m.step();
+    }
+    let e = m.fracture_extent(well).unwrap();
+    assert!(e.well_opening > 0.0, "{e:?}");
+    // from the crack surfaces: each triangle's area, a third per point at damage 1 (> 0)
+    let (points, tris, grid) = hfdem::run::cracks_grid(&m);
+    let damage = grid
+        .point_data
+        .iter()
+        .find(|a| a.name == "point_damage")
+        .expect("point_damage");
+    let hfdem::io::Values::F64(d) = &damage.values else {
+        panic!("point_damage is not f64");
+    };
+    let (mut broken, mut softened) = (0.0, 0.0);
+    for t in &tris {
+        let [a, b, c] = t.map(|i| points[i as usize]);
+        let (u, v) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        let area = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        for &i in t {
+            let di = d[i as usize];
+            broken += if di >= 1.0 { area / 3.0 } else { 0.0 };
+            softened += if di > 0.0 { area / 3.0 } else { 0.0 };
+        }
+    }
+    // the triangles sit at the reference positions, the series' areas are the deformed joints'
+    assert!(
+        (broken - e.broken_area).abs() < 1e-3 * e.broken_area,
+        "{broken} vs {e:?}"
+    );
+    assert!(
+        (softened - e.softened_area).abs() < 1e-3 * e.softened_area,
+        "{softened} vs {e:?}"
+    );
+    // and the run writes the same figures in its series
+    let out = std::env::temp_dir().join(format!("hfdem-extent-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    hfdem::run::run_scene_text(
+        &text,
+        Path::new("scene.ron"),
+        &hfdem::run::RunOptions {
+            output_dir: Some(out.clone()),
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let last = support::last_row(&out.join("series.csv"));
+    for (col, value) in [
+        ("broken_area", e.broken_area),
+        ("softened_area", e.softened_area),
+        ("well_opening", e.well_opening),
+    ] {
+        assert!(
+            (last[col] - value).abs() <= 1e-9 * value.abs(),
+            "{col}: {} vs {value}",
+            last[col]
+        );
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

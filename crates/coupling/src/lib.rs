@@ -50,6 +50,7 @@ mod build;
 mod config;
 mod contribution;
 mod diagnostics;
+mod extent;
 mod fracture;
 mod model;
 mod seepage;
@@ -60,6 +61,7 @@ pub use config::{
 };
 pub use contribution::{BoundInput, ForceContribution, stable_omega_squared};
 pub use diagnostics::{FLUID_BALANCE_LIMIT, FluidBalance, Instability, Note, Warning};
+pub use extent::FractureExtent;
 pub use fracture::{
     Control, FractureFlowConfig, FractureModule, Injection, LeakOff, NetworkRule, Site,
 };

@@ -311,8 +311,7 @@ impl Measure for Crossing {
 pub struct HydraulicFracture {
     geometry: Geometry,
     regime: Regime,
-    /// The injection point, the end of the injection (s), the samples to take over it.
-    at: [f64; 3],
+    /// The end of the injection (s), the samples to take over it.
     end: f64,
     total: usize,
     /// E', K', μ', the rate of the whole fracture Q and the normal stress on the plane σ₀.
@@ -347,7 +346,7 @@ impl HydraulicFracture {
         let rate = inj
             .rate
             .context("the hydraulic-fracture case needs a rate-controlled injection")?;
-        let SiteSpec::Point(at) = inj.at else {
+        let SiteSpec::Point(_) = inj.at else {
             bail!("{name}: the injection must be at a Point");
         };
         if let (Geometry::Kgd { .. }, Regime::Viscosity) = (geometry, regime) {
@@ -367,7 +366,6 @@ impl HydraulicFracture {
         Ok(Self {
             geometry,
             regime,
-            at,
             end: scene.time.end.context("the case needs time.end")?.0,
             total: samples.max(1) * 2,
             ep,
@@ -403,33 +401,17 @@ impl HydraulicFracture {
         }
     }
 
-    /// One sample: (broken size, front size, opening at the well, net pressure).
+    /// One sample: (broken size, front size, opening at the well, net pressure), from the
+    /// model's own measure of its fracture (`Model::fracture_extent`, written in series.csv).
     fn measure(&self, model: &Model) -> Result<[f64; 4]> {
-        let joints = model.joints.as_ref().context("joints")?;
-        let fdem = model.fdem.as_ref().context("split")?;
-        let (mut broken, mut front, mut w, mut nw) = (0.0, 0.0, 0.0, 0usize);
-        for (j, jt) in joints.joints().iter().enumerate() {
-            let JointFrame {
-                area, points: pts, ..
-            } = kinematics(jt, &model.state.position);
-            for (i, st) in joints.states()[j].iter().enumerate() {
-                if st.damage >= 1.0 {
-                    broken += area / 3.0;
-                }
-                if st.damage > 0.0 {
-                    front += area / 3.0;
-                }
-                if fdem.node_vertex[jt.a[i] as usize] == self.well {
-                    w += pts[i].opening;
-                    nw += 1;
-                }
-            }
-        }
+        let e = model
+            .fracture_extent(Some(self.well))
+            .context("a hydraulic fracture needs joints")?;
         let f = model.fracture.as_ref().context("fracture module")?;
         Ok([
-            self.size_of(broken),
-            self.size_of(front),
-            w / nw.max(1) as f64,
+            self.size_of(e.broken_area),
+            self.size_of(e.softened_area),
+            e.well_opening,
             f.injection_pressure() - self.sigma0,
         ])
     }
@@ -514,13 +496,9 @@ impl HydraulicFracture {
 
 impl Measure for HydraulicFracture {
     fn start(&mut self, model: &mut Model, _: usize) -> Result<()> {
-        let (v, at) = (&model.mesh.vertices, self.at);
-        self.well = (0..v.len())
-            .min_by(|&a, &b| {
-                let d = |i: usize| (0..3).map(|k| (v[i][k] - at[k]).powi(2)).sum::<f64>();
-                d(a).total_cmp(&d(b))
-            })
-            .context("an empty mesh")? as u32;
+        self.well = model
+            .well_vertex()
+            .context("a hydraulic fracture needs a point injection")?;
         Ok(())
     }
 
