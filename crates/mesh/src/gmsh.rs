@@ -1,5 +1,5 @@
 //! Reader for Gmsh `.msh` files: format 4.1 (ASCII and binary, body parsed by the `mshio` crate;
-//! node blocks with parametric coordinates made plain first, `parametric.rs`) and
+//! what it cannot take as it is dealt with first, `msh41.rs`) and
 //! format 2.2 (ASCII, parsed here). `$PhysicalNames` is parsed here for both, since `mshio` drops it.
 //!
 //! Tetrahedra (element type 4) become the mesh, grouped into regions by their physical volume;
@@ -63,12 +63,24 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<TetMesh, MeshError> {
                 ),
             ));
         }
+        let (binary, size_t) = (file_type == "1", if data_size == "4" { 4 } else { 8 });
+        // headers the parser would overflow on, refused first
+        for (name, what) in [(&b"$Nodes"[..], "nodes"), (&b"$Elements"[..], "elements")] {
+            if let Some([_, n, lo, hi]) = crate::msh41::section_header(bytes, name, binary, size_t)
+                && (n == 0 || hi < lo)
+            {
+                let at = find(bytes, name).unwrap_or(0);
+                return Err(perr(
+                    line_of(bytes, at) + 1,
+                    format!(
+                        "{} announces {n} {what} with tags from {lo} to {hi}: a mesh needs at least one, and the largest tag cannot be below the smallest",
+                        String::from_utf8_lossy(name)
+                    ),
+                ));
+            }
+        }
         // parametric node blocks made plain first (the parser reads only plain ones)
-        let plain = crate::parametric::plain_nodes(
-            bytes,
-            file_type == "1",
-            if data_size == "4" { 4 } else { 8 },
-        );
+        let plain = crate::msh41::plain_nodes(bytes, binary, size_t);
         parse_v41(plain.as_deref().unwrap_or(bytes), path)?
     } else if version.starts_with("2.2") {
         if file_type != "0" {

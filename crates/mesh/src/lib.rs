@@ -30,8 +30,8 @@
 pub mod fdem;
 pub mod generate;
 pub mod gmsh;
+mod msh41;
 mod order;
-mod parametric;
 pub mod quality;
 mod tetmesh;
 mod topology;

@@ -160,3 +160,29 @@ fn not_a_msh_file_is_refused() {
     .to_string();
     assert!(e.contains("unsupported Gmsh format version 3.0"), "{e}");
 }
+
+#[test]
+fn section_headers_the_msh41_parser_would_overflow_on_are_refused() {
+    // (found by the gmsh fuzz target: no entries, or a largest tag below the smallest)
+    let good = std::fs::read_to_string(fixture_dir().join("two_boxes_v41.msh")).unwrap();
+    let header = |section: &str| {
+        let at = good.find(section).unwrap() + section.len() + 1;
+        let end = at + good[at..].find('\n').unwrap();
+        (at, end)
+    };
+    for (section, bad) in [
+        ("$Nodes", "1 0 1 0"),
+        ("$Nodes", "45 422 422 1"),
+        ("$Elements", "1 0 1 0"),
+    ] {
+        let (at, end) = header(section);
+        let text = format!("{}{bad}{}", &good[..at], &good[end..]);
+        let e = hfdem_mesh::gmsh::parse_msh(text.as_bytes(), std::path::Path::new("bad.msh"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("{section} announces")) && e.contains("at least one"),
+            "{section} {bad}: {e}"
+        );
+    }
+}

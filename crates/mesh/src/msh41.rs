@@ -1,8 +1,13 @@
-//! MSH 4.1 node blocks with parametric coordinates (Gmsh's `Mesh.SaveParametric`, on by default in
-//! some exports): the MSH 4.1 parser reads only plain blocks, so such a `$Nodes` section is
-//! rewritten as plain blocks — the same tags and positions, the parametric coordinates (u for a
-//! curve's nodes, u v for a surface's, u v w for a volume's) dropped, since a tetrahedral mesh
-//! needs only x y z. Reference: Gmsh reference manual, §10.1 (MSH 4.1, `$Nodes`).
+//! What the MSH 4.1 parser (`mshio`) cannot take as it is, dealt with before it reads a file.
+//!
+//! - Node blocks with parametric coordinates (Gmsh's `Mesh.SaveParametric`): it reads only plain
+//!   blocks, so such a `$Nodes` section is rewritten as plain blocks — the same tags and
+//!   positions, the parametric coordinates (u for a curve's nodes, u v for a surface's, u v w for
+//!   a volume's) dropped, since a tetrahedral mesh needs only x y z.
+//! - Section headers it would overflow on: a `$Nodes` or `$Elements` header announcing no entries
+//!   or a largest tag below the smallest (it subtracts them unchecked).
+//!
+//! Reference: Gmsh reference manual, §10.1 (MSH 4.1, `$Nodes`, `$Elements`).
 
 /// The file with its `$Nodes` section's parametric blocks made plain, or `None` when it has none
 /// or when the section does not read as MSH 4.1 (the parser then says what is wrong).
@@ -21,6 +26,39 @@ pub(crate) fn plain_nodes(bytes: &[u8], binary: bool, size_t: usize) -> Option<V
     out.extend_from_slice(&section);
     out.extend_from_slice(&bytes[body + end..]);
     Some(out)
+}
+
+/// The header of section `name` (`$Nodes` or `$Elements`): its block count, entry count and
+/// smallest and largest tags; `None` when the file has no such section or its header does not
+/// read (the parser then says what is wrong).
+pub(crate) fn section_header(
+    bytes: &[u8],
+    name: &[u8],
+    binary: bool,
+    size_t: usize,
+) -> Option<[u64; 4]> {
+    let at = bytes.windows(name.len()).position(|w| w == name)?;
+    let body = at + name.len() + bytes[at + name.len()..].iter().position(|&b| b == b'\n')? + 1;
+    let b = &bytes[body..];
+    if binary {
+        let mut out = [0u64; 4];
+        for (k, o) in out.iter_mut().enumerate() {
+            let s = b.get(k * size_t..(k + 1) * size_t)?;
+            *o = if size_t == 4 {
+                u64::from(u32::from_le_bytes(s.try_into().ok()?))
+            } else {
+                u64::from_le_bytes(s.try_into().ok()?)
+            };
+        }
+        Some(out)
+    } else {
+        let mut at = 0;
+        let mut out = [0u64; 4];
+        for o in &mut out {
+            *o = number(b, &mut at)?;
+        }
+        Some(out)
+    }
 }
 
 /// The whitespace-separated words of `b` from `*at`, one at a time.
