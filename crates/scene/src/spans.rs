@@ -226,7 +226,7 @@ fn walk(text: &str, root: usize, path: &[Segment]) -> (usize, usize) {
     let mut value = root;
     for seg in path {
         // a newtype (`Some(x)`, `Boxes([…])`, `Critical(0.5)`) is seen through
-        while is_ident(b[value]) {
+        while b.get(value).is_some_and(|&c| is_ident(c)) {
             match &entries(text, value)[..] {
                 [only] if only.field.is_none() && only.value != value => value = only.value,
                 _ => break,
@@ -336,6 +336,43 @@ Scene(
     }
 
     #[test]
+    fn every_scene_in_cases_and_every_cut_of_them_is_walked_without_a_panic() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
+        let paths = [
+            "",
+            "mesh",
+            "mesh[1].name",
+            "materials[0].young",
+            "boundary[2].on",
+            "joints.pre_existing[0].normal",
+            "fracture_flow.injection[0].at",
+            "seepage.media[0]",
+            "time.end",
+        ];
+        let mut files = 0;
+        for dir in ["demos", "verification", "hard"] {
+            for e in std::fs::read_dir(root.join(dir)).unwrap() {
+                let path = e.unwrap().path();
+                if path.extension().is_none_or(|x| x != "ron") {
+                    continue;
+                }
+                let text = std::fs::read_to_string(path).unwrap();
+                files += 1;
+                for cut in (0..text.len())
+                    .step_by(97)
+                    .filter(|&c| text.is_char_boundary(c))
+                {
+                    for p in paths {
+                        let (line, col) = locate_path(&text[..cut], p);
+                        assert!(line >= 1 && col >= 1);
+                    }
+                }
+            }
+        }
+        assert!(files > 30, "{files}");
+    }
+
+    #[test]
     fn paths_are_read_as_fields_and_indices() {
         use Segment::*;
         assert_eq!(
@@ -351,6 +388,9 @@ Scene(
             "",
             "(",
             "Scene(",
+            "Scene(a:",
+            "Scene(a: ",
+            "Scene(a: S",
             "Scene(a: [",
             "\"open",
             "/* open",
