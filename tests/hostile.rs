@@ -87,6 +87,25 @@ fn a_run_of_more_snapshots_than_the_limit_is_refused() {
 }
 
 #[test]
+fn a_series_of_more_rows_than_the_limit_is_refused() {
+    let text = block(|t| t.replace("interval: 2e-4", "interval: 2e-4, series_every: 1"));
+    let limits = Limits {
+        max_rows: 100,
+        ..Limits::default()
+    };
+    let e = prepare_within(&text, Path::new("b.ron"), &limits)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("series rows, more than the limit of 100") && e.contains("--max-rows"),
+        "{e}"
+    );
+    // and within the default limit the same scene is accepted
+    prepare_within(&text, Path::new("b.ron"), &Limits::default()).expect("within the limit");
+}
+
+#[test]
 fn a_step_longer_than_the_run_is_refused() {
     // mass scaling 1e300: one step of 1e145 s
     let text = block(|t| t.replace("safety: 0.8)", "safety: 0.8, mass_scaling: 1e300)"));
