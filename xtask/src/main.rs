@@ -11,6 +11,7 @@
 mod bench;
 mod hard;
 mod history;
+mod peers;
 mod readme;
 mod report;
 mod verify;

@@ -155,14 +155,18 @@ fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
 }
 
 /// A log–log plot of named series (points joined by lines), a hue per series.
-struct LogLog<'a> {
-    caption: &'a str,
-    x_desc: &'a str,
-    y_desc: &'a str,
-    size: (u32, u32),
+pub(crate) struct LogLog<'a> {
+    pub caption: &'a str,
+    pub x_desc: &'a str,
+    pub y_desc: &'a str,
+    pub size: (u32, u32),
 }
 
-fn plot_log_log(p: &LogLog, series: &[(String, Vec<(f64, f64)>)], path: &Path) -> Result<()> {
+pub(crate) fn plot_log_log(
+    p: &LogLog,
+    series: &[(String, Vec<(f64, f64)>)],
+    path: &Path,
+) -> Result<()> {
     let (x0, x1) = decades(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)));
     let (y0, y1) = decades(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)));
     let root = SVGBackend::new(path, p.size).into_drawing_area();
@@ -437,9 +441,14 @@ pub fn write(
     doc.md
         .push_str("\n![error against wall time](plots/error_vs_time.svg)\n\n");
     doc.html.push_str("<h2>Speed against error</h2>\n<img src=\"plots/error_vs_time.svg\" alt=\"error against wall time\">\n");
+    let peers = crate::peers::read(&crate::peers::file())?;
     for c in cases_of(records) {
         let mine: Vec<&Record> = records.iter().filter(|r| r.case == c).collect();
         case_text(&mut doc, &c, &mine, cases.iter().find(|i| i.name == c));
+        let theirs: Vec<&crate::peers::Peer> = peers.iter().filter(|p| p.case == c).collect();
+        if !theirs.is_empty() {
+            peer_section(&mut doc, &c, &mine, &theirs, &plots, &mut written)?;
+        }
         case_plots(&mut doc, &c, &mine, &plots, &mut written)?;
         doc.md.push('\n');
     }
@@ -588,6 +597,45 @@ fn case_plots(
             ));
         }
     }
+    Ok(())
+}
+
+/// A case's speed against error beside other codes: the plot (peers with a wall time) and the
+/// table of every peer figure with its source.
+fn peer_section(
+    doc: &mut Doc,
+    c: &str,
+    mine: &[&Record],
+    peers: &[&crate::peers::Peer],
+    plots: &Path,
+    written: &mut Vec<PathBuf>,
+) -> Result<()> {
+    let name = format!("peers_{}.svg", file_safe(c));
+    let path = plots.join(&name);
+    crate::peers::plot(c, mine, peers, &path)?;
+    written.push(path);
+    let Doc { md, html } = doc;
+    md.push_str(&format!(
+        "\n![{c} against other codes](plots/{name})\n\n| code | metric | wall (s) | error | source |\n|---|---|---|---|---|\n"
+    ));
+    html.push_str(&format!(
+        "<img src=\"plots/{name}\" alt=\"{c} against other codes\">\n<table><tr><th>code</th><th>metric</th><th>wall (s)</th><th>error</th><th>source</th></tr>\n"
+    ));
+    for p in peers {
+        let wall = p.wall_s.map_or("–".into(), |t| format!("{t:.1}"));
+        md.push_str(&format!(
+            "| {} | {} | {wall} | {:.2e} | {} |\n",
+            p.code, p.metric, p.error, p.source
+        ));
+        html.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{wall}</td><td>{:.2e}</td><td>{}</td></tr>\n",
+            html_escape(&p.code),
+            p.metric,
+            p.error,
+            html_escape(&p.source)
+        ));
+    }
+    html.push_str("</table>\n");
     Ok(())
 }
 
