@@ -342,6 +342,34 @@ fn fmt_metrics(m: &BTreeMap<String, f64>) -> String {
         .join(", ")
 }
 
+/// How a relative error moves as the mesh is refined, over the successive resolutions whose size
+/// changes: "falls" (each refinement lowers it by more than 5 %), "flat" (none moves it by more
+/// than 5 %), "rises" (the finest is more than 5 % above the coarsest), else "mixed"; `None` with
+/// fewer than two sizes or a value at round-off.
+pub fn trend(records: &[&Record], metric: &str) -> Option<&'static str> {
+    let pairs: Vec<(f64, f64)> = records
+        .windows(2)
+        .filter(|w| w[0].element_size / w[1].element_size > 1.0 + 1e-9)
+        .map(|w| {
+            let e = |r: &Record| r.metrics.get(metric).copied().unwrap_or(0.0);
+            (e(w[0]), e(w[1]))
+        })
+        .collect();
+    if pairs.is_empty() || pairs.iter().any(|&(a, b)| a <= 1e-9 || b <= 1e-9) {
+        return None;
+    }
+    let (first, last) = (pairs[0].0, pairs[pairs.len() - 1].1);
+    Some(if pairs.iter().all(|&(a, b)| b < 0.95 * a) {
+        "falls"
+    } else if pairs.iter().all(|&(a, b)| (b / a - 1.0).abs() <= 0.05) {
+        "flat"
+    } else if last > 1.05 * first {
+        "rises"
+    } else {
+        "mixed"
+    })
+}
+
 /// Observed order of each relative error between successive resolutions:
 /// log(e₀/e₁) / log(h₀/h₁), "–" where a value is round-off or the size did not change.
 pub fn observed_orders(records: &[&Record]) -> Vec<(String, Vec<String>)> {
@@ -535,7 +563,10 @@ fn case_text(doc: &mut Doc, c: &str, mine: &[&Record], info: Option<&CaseInfo>) 
     if !orders.is_empty() {
         let text = orders
             .iter()
-            .map(|(m, o)| format!("{m}: {}", o.join(", ")))
+            .map(|(m, o)| match trend(mine, m) {
+                Some(t) => format!("{m}: {} ({t})", o.join(", ")),
+                None => format!("{m}: {}", o.join(", ")),
+            })
             .collect::<Vec<_>>()
             .join("; ");
         md.push_str(&format!(
@@ -693,6 +724,36 @@ pub(crate) mod tests {
         }
     }
 
+    #[test]
+    fn a_trend_says_falls_flat_rises_or_mixed_over_the_sizes_that_change() {
+        let of = |errs: &[(f64, f64)]| {
+            let rs: Vec<Record> = errs
+                .iter()
+                .map(|&(h, e)| record("c", "r", h, 1.0, e, Vec::new()))
+                .collect();
+            let refs: Vec<&Record> = rs.iter().collect();
+            trend(&refs, "pressure_l2_rel")
+        };
+        assert_eq!(
+            of(&[(0.1, 0.08), (0.05, 0.04), (0.025, 0.02)]),
+            Some("falls")
+        );
+        // kgd-k's half-length at its two resolutions: 2.81 % and 2.81 %
+        assert_eq!(of(&[(0.012, 0.0281), (0.008, 0.0281)]), Some("flat"));
+        // shear-slide: 0.11, 1.31, 1.35 %
+        assert_eq!(
+            of(&[(0.1, 0.0011), (0.05, 0.0131), (0.025, 0.0135)]),
+            Some("rises")
+        );
+        assert_eq!(
+            of(&[(0.1, 0.05), (0.05, 0.02), (0.025, 0.03)]),
+            Some("mixed")
+        );
+        // one size (a mass-scaling variant at the same mesh) or a round-off value: none
+        assert_eq!(of(&[(0.1, 0.05), (0.1, 0.04)]), None);
+        assert_eq!(of(&[(0.1, 0.05), (0.05, 1e-12)]), None);
+    }
+
     pub(crate) fn small_results() -> (Vec<CaseInfo>, Vec<Record>) {
         let profile = Curve {
             name: "pressure profile at t = 1 s".into(),
@@ -774,6 +835,8 @@ pub(crate) mod tests {
                 .iter()
                 .any(|(m, o)| m == "pressure_l2_rel" && o == &["2.00"])
         );
+        assert_eq!(trend(&seep, "pressure_l2_rel"), Some("falls"));
+        assert!(md.contains("pressure_l2_rel: 2.00 (falls)"), "{md}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
