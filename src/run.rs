@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use hfdem_coupling::{Instability, Model};
+use hfdem_coupling::{FractureExtent, Instability, Model};
 use hfdem_io::{Cells, CsvSeries, DataArray, Grid, IoError, Pvd, write_vtu};
 
 pub use crate::grids::{cracks_grid, events_csv, fields_grid};
@@ -269,10 +269,10 @@ fn check_limits(
 /// `series_interval`, else with the snapshots).
 fn schedules(built: &Built, dt: f64, total: u64) -> (Schedule, Schedule) {
     let o = &built.output;
-    let snapshots = Schedule::new(o.every, o.interval.map(|i| i.0), dt, total, 20);
+    let snapshots = Schedule::new(o.every, o.interval.map(|i| i.0), dt, total);
     let rows = match (o.series_every, o.series_interval) {
         (None, None) => snapshots,
-        (every, interval) => Schedule::new(every, interval.map(|i| i.0), dt, total, 20),
+        (every, interval) => Schedule::new(every, interval.map(|i| i.0), dt, total),
     };
     (snapshots, rows)
 }
@@ -483,13 +483,13 @@ impl Runner {
                 b.boundary,
                 b.relative_error(),
             ]);
-            let extent = m.fracture_extent(p.well).unwrap_or_default();
+            // (the opening is NaN where no joint point is at the well, or there is no well)
+            let extent = m.fracture_extent(p.well).unwrap_or(FractureExtent {
+                well_opening: f64::NAN,
+                ..FractureExtent::default()
+            });
             let (broken, softened) = (extent.broken_area, extent.softened_area);
-            let well = if p.well.is_some() {
-                extent.well_opening
-            } else {
-                f64::NAN
-            };
+            let well = extent.well_opening;
             match &m.fracture {
                 Some(f) => row.extend_from_slice(&[
                     f.injection_pressure(),

@@ -16,24 +16,21 @@ pub enum Schedule {
     Time { interval: f64, dt: f64 },
 }
 
+/// Outputs over a run that asks for no schedule.
+pub const DEFAULT_COUNT: u64 = 20;
+
 /// Relative slack on a multiple of the interval: a step at 0.999 999 999 of it counts as at it
 /// (a step time is a product of rounded floats).
 const SLACK: f64 = 1e-9;
 
 impl Schedule {
     /// The schedule of `every` steps or of `interval` seconds at the step `dt`; with neither,
-    /// `default_count` outputs over `total` steps.
-    pub fn new(
-        every: Option<u64>,
-        interval: Option<f64>,
-        dt: f64,
-        total: u64,
-        default_count: u64,
-    ) -> Self {
+    /// [`DEFAULT_COUNT`] outputs over `total` steps.
+    pub fn new(every: Option<u64>, interval: Option<f64>, dt: f64, total: u64) -> Self {
         match (every, interval) {
             (Some(n), _) => Schedule::Steps(n.max(1)),
             (None, Some(interval)) => Schedule::Time { interval, dt },
-            (None, None) => Schedule::Steps((total / default_count.max(1)).max(1)),
+            (None, None) => Schedule::Steps((total / DEFAULT_COUNT).max(1)),
         }
     }
 
@@ -132,6 +129,6 @@ mod tests {
         ] {
             assert!(!Schedule::Time { interval, dt }.is_valid());
         }
-        assert!(Schedule::new(None, None, 1.0, 100, 20) == Schedule::Steps(5));
+        assert!(Schedule::new(None, None, 1.0, 100) == Schedule::Steps(5));
     }
 }

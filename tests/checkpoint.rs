@@ -2,6 +2,8 @@
 //! that never stopped — after an orderly stop, and after the process was killed by a signal — and
 //! a damaged checkpoint is refused, never taken for a good one.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -92,13 +94,7 @@ fn fracture_injection_resumed_from_a_checkpoint_ends_bitwise_equal() {
 #[test]
 fn falling_fragments_with_friction_resumed_from_a_checkpoint_end_bitwise_equal() {
     // general contact: the Verlet list and the tangential history of every contact point
-    let case = std::fs::read_to_string(root().join("cases/verification/fragments.ron"))
-        .expect("fragments case");
-    let start = case.find("scene: Scene(").expect("scene") + "scene: ".len();
-    let end = case.rfind(")").expect("end");
-    let scene = case[start..end]
-        .trim_end()
-        .trim_end_matches(',')
+    let scene = support::case_scene("cases/verification/fragments.ron")
         .replace("end: 0.15", "end: 0.03")
         .replace(
             "output: Output(vtu: false, series: false)",
@@ -429,14 +425,8 @@ fn mutated_integers<'a>(
 fn a_contact_set_edited_in_one_integer_is_refused_or_steps_and_never_panics() {
     // general contact's search state (candidates, Verlet pairs, their groups, the friction
     // history's nodes), checked on restore like the rest of the model
-    let case = std::fs::read_to_string(root().join("cases/hard/fragments-colliding.ron"))
-        .expect("fragments case");
-    let start = case.find("scene: Scene(").expect("scene") + "scene: ".len();
-    let end = case.rfind(")").expect("end");
-    let scene = case[start..end]
-        .trim_end()
-        .trim_end_matches(',')
-        .replace("end: 1e-2", "end: 2e-3");
+    let scene =
+        support::case_scene("cases/hard/fragments-colliding.ron").replace("end: 1e-2", "end: 2e-3");
     let dir = fresh("contact-edited");
     run_scene_text(
         &scene,

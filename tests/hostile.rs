@@ -30,6 +30,14 @@ fn refusal(text: &str) -> String {
     }
 }
 
+/// What refuses `text` within `limits` (it must be refused).
+fn refused_within(text: &str, limits: &Limits) -> RunError {
+    match prepare_within(text, Path::new("b.ron"), limits) {
+        Ok(_) => panic!("accepted within {limits:?}:\n{text}"),
+        Err(e) => e,
+    }
+}
+
 #[test]
 fn an_empty_or_unsorted_amplitude_table_is_refused_at_its_line() {
     for (table, says) in [
@@ -62,9 +70,7 @@ fn a_run_of_more_steps_than_the_limit_is_refused_with_the_option_that_allows_it(
         max_steps: 10,
         ..Limits::default()
     };
-    let e = prepare_within(&demo(), Path::new("b.ron"), &limits)
-        .err()
-        .unwrap();
+    let e = refused_within(&demo(), &limits);
     assert!(matches!(e, RunError::Limit { what: "steps", .. }), "{e}");
 }
 
@@ -75,9 +81,7 @@ fn a_run_of_more_snapshots_than_the_limit_is_refused() {
         max_outputs: 100,
         ..Limits::default()
     };
-    let e = prepare_within(&text, Path::new("b.ron"), &limits)
-        .err()
-        .unwrap();
+    let e = refused_within(&text, &limits);
     assert!(
         e.to_string()
             .contains("snapshots, more than the limit of 100")
@@ -93,10 +97,7 @@ fn a_series_of_more_rows_than_the_limit_is_refused() {
         max_rows: 100,
         ..Limits::default()
     };
-    let e = prepare_within(&text, Path::new("b.ron"), &limits)
-        .err()
-        .unwrap()
-        .to_string();
+    let e = refused_within(&text, &limits).to_string();
     assert!(
         e.contains("series rows, more than the limit of 100") && e.contains("--max-rows"),
         "{e}"
@@ -131,10 +132,7 @@ fn a_box_too_large_to_number_or_to_hold_is_refused_before_it_is_generated() {
         max_elements: 1000,
         ..Limits::default()
     };
-    let e = prepare_within(&text, Path::new("b.ron"), &limits)
-        .err()
-        .unwrap()
-        .to_string();
+    let e = refused_within(&text, &limits).to_string();
     assert!(
         e.contains("12000 tetrahedra") && e.contains("--max-elements"),
         "{e}"

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 /// The elastic block under a top pressure (the first default scene).
 const BLOCK_SCENE: &str = include_str!("../cases/demos/block-pressure.ron");
 
-use hfdem::run::{RunError, RunOptions, run_scene_text};
+use hfdem::run::{RunError, RunOptions, RunSummary, run_scene_text};
 
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("hfdem-test-{}-{name}", std::process::id()));
@@ -16,17 +16,21 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
-fn err_of(text: &str, path: &Path) -> String {
-    let out = temp("err-out");
-    match run_scene_text(
+/// Runs `text` (read as the file `path`) into the folder `out`, quietly.
+fn run_quiet(text: &str, path: &Path, out: &Path) -> Result<RunSummary, RunError> {
+    run_scene_text(
         text,
         path,
         &RunOptions {
-            output_dir: Some(out),
+            output_dir: Some(out.to_path_buf()),
             quiet: true,
             ..Default::default()
         },
-    ) {
+    )
+}
+
+fn err_of(text: &str, path: &Path) -> String {
+    match run_quiet(text, path, &temp("err-out")) {
         Ok(_) => panic!("scene was accepted:\n{text}"),
         Err(e) => e.to_string(),
     }
@@ -51,16 +55,7 @@ fn b64_len(s: &str) -> usize {
 #[test]
 fn the_elastic_block_writes_a_pvd_of_whole_vtu_files() {
     let out = temp("default");
-    let summary = run_scene_text(
-        BLOCK_SCENE,
-        Path::new("block-pressure.ron"),
-        &RunOptions {
-            output_dir: Some(out.clone()),
-            quiet: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let summary = run_quiet(BLOCK_SCENE, Path::new("block-pressure.ron"), &out).unwrap();
     assert!(summary.steps > 100);
     let pvd = std::fs::read_to_string(out.join("run.pvd")).unwrap();
     let files: Vec<&str> = pvd
@@ -356,15 +351,7 @@ fn a_scene_without_end_or_steps_is_refused_and_nothing_is_written() {
     let out = std::env::temp_dir().join(format!("hfdem-refused-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let text = scene(BOX, ROCK, "").replace("steps: 5", "safety: 0.5");
-    let r = run_scene_text(
-        &text,
-        Path::new("n.ron"),
-        &RunOptions {
-            output_dir: Some(out.clone()),
-            quiet: true,
-            ..Default::default()
-        },
-    );
+    let r = run_quiet(&text, Path::new("n.ron"), &out);
     let e = r.expect_err("refused").to_string();
     assert!(
         e.starts_with("n.ron:") && e.contains("time needs `end` (s) or `steps`"),
@@ -409,16 +396,7 @@ fn conflicting_boundary_conditions_on_shared_nodes_are_refused() {
         "axes: \"x\", value: (0, 0, 1)",
     );
     let out = temp("bc-fine");
-    run_scene_text(
-        &fine,
-        Path::new("bc.ron"),
-        &RunOptions {
-            output_dir: Some(out),
-            quiet: true,
-            ..Default::default()
-        },
-    )
-    .expect("no conflict");
+    run_quiet(&fine, Path::new("bc.ron"), &out).expect("no conflict");
 }
 
 #[test]
@@ -485,16 +463,8 @@ fn renumbering_the_mesh_changes_only_the_order_of_sums_and_names_the_source_cell
                 // the first of `end` and `steps` ends the run
                 t = t.replacen("Time(", &format!("Time(steps: {n}, "), 1);
             }
-            let s = run_scene_text(
-                &t,
-                Path::new("cases/demos/x.ron"),
-                &RunOptions {
-                    output_dir: Some(out.clone()),
-                    quiet: true,
-                    ..Default::default()
-                },
-            )
-            .unwrap_or_else(|e| panic!("{name} {order}: {e}"));
+            let s = run_quiet(&t, Path::new("cases/demos/x.ron"), &out)
+                .unwrap_or_else(|e| panic!("{name} {order}: {e}"));
             (s, out)
         };
         let (a, _) = run("AsGiven");
@@ -561,16 +531,7 @@ fn snapshots_land_at_or_just_after_each_asked_time_and_the_series_keeps_its_own_
     let text = BLOCK_SCENE.replace("interval: 2e-4", "interval: 1e-3, series_interval: 2e-4");
     assert!(text.contains("series_interval"), "the block scene changed");
     let out = temp("schedules");
-    let summary = run_scene_text(
-        &text,
-        Path::new("block-pressure.ron"),
-        &RunOptions {
-            output_dir: Some(out.clone()),
-            quiet: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let summary = run_quiet(&text, Path::new("block-pressure.ron"), &out).unwrap();
     let dt = summary.dt;
     assert!((1e-3 / dt).fract() > 0.01, "the step divides the interval");
     let pvd = std::fs::read_to_string(out.join("run.pvd")).unwrap();
@@ -617,16 +578,7 @@ fn a_run_writes_only_the_fields_asked_for_or_only_the_crack_surfaces() {
             "interval: 2.5e-4",
             &format!("interval: 5e-4, fields: {fields}"),
         );
-        run_scene_text(
-            &text,
-            Path::new("bar-tension.ron"),
-            &RunOptions {
-                output_dir: Some(out.clone()),
-                quiet: true,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        run_quiet(&text, Path::new("bar-tension.ron"), &out).unwrap();
         out
     };
     let names = |vtu: &Path| -> Vec<String> {

@@ -348,16 +348,8 @@ fn pore_pressure_on_the_joints_breaks_them_by_the_effective_stress() {
 fn a_consolidation_without_a_well_books_its_fluid_as_the_solids_not_as_injected() {
     // Terzaghi's loaded column, 20 ms: the compaction squeezes fluid out through the drained top;
     // nothing is injected
-    let case = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/verification/terzaghi.ron"),
-    )
-    .unwrap();
-    let start = case.find("scene: Scene(").unwrap() + "scene: ".len();
-    let end = case.rfind(')').unwrap();
-    let text = case[start..end]
-        .trim_end()
-        .trim_end_matches(',')
-        .replace("end: 0.152", "end: 0.02");
+    let text =
+        support::case_scene("cases/verification/terzaghi.ron").replace("end: 0.152", "end: 0.02");
     let model = run_to_end(&text);
     let b = model.seepage.as_ref().unwrap().solver.balance();
     assert!(b.from_solid > 0.0, "{b:?}");

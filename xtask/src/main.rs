@@ -2,7 +2,7 @@
 //!
 //! - `cargo xtask verify [--quick] [--hard] [--case NAME] [--json PATH] [--compare REV-or-FILE]
 //!   [--mesh-order hilbert|as-given]`: the verification cases against their closed forms and
-//!   the hard cases (`verify/`, `hard.rs`), into `target/verify/` and its report (`report.rs`).
+//!   the hard cases (`verify/`, `hard.rs`), into `target/verify/` and its report (`report/`).
 //! - `cargo xtask report`: redraws the report from the JSON files of the last run.
 //! - `cargo xtask readme`: the README's tables of figures from the last runs (`readme.rs`).
 //! - `cargo xtask bench [--no-run]`: the criterion benchmarks of the step, into

@@ -108,7 +108,8 @@ struct RawMesh {
     tris: Vec<(i64, [u64; 3])>,
 }
 
-fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
+/// The offset of the first occurrence of `needle` in `hay`.
+pub(crate) fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
     hay.windows(needle.len()).position(|w| w == needle)
 }
 

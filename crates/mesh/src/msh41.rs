@@ -13,9 +13,7 @@
 /// or when the section does not read as MSH 4.1 (the parser then says what is wrong).
 /// `binary` and `size_t` (4 or 8 bytes) come from the `$MeshFormat` line.
 pub(crate) fn plain_nodes(bytes: &[u8], binary: bool, size_t: usize) -> Option<Vec<u8>> {
-    const START: &[u8] = b"$Nodes";
-    let at = bytes.windows(START.len()).position(|w| w == START)?;
-    let body = at + START.len() + bytes[at + START.len()..].iter().position(|&b| b == b'\n')? + 1;
+    let body = section_body(bytes, b"$Nodes")?;
     let (section, end) = if binary {
         binary_blocks(&bytes[body..], size_t)?
     } else {
@@ -37,9 +35,7 @@ pub(crate) fn section_header(
     binary: bool,
     size_t: usize,
 ) -> Option<[u64; 4]> {
-    let at = bytes.windows(name.len()).position(|w| w == name)?;
-    let body = at + name.len() + bytes[at + name.len()..].iter().position(|&b| b == b'\n')? + 1;
-    let b = &bytes[body..];
+    let b = &bytes[section_body(bytes, name)?..];
     if binary {
         let mut out = [0u64; 4];
         for (k, o) in out.iter_mut().enumerate() {
@@ -59,6 +55,12 @@ pub(crate) fn section_header(
         }
         Some(out)
     }
+}
+
+/// Where the body of section `name` starts: the byte after its opening line.
+fn section_body(bytes: &[u8], name: &[u8]) -> Option<usize> {
+    let at = crate::gmsh::find(bytes, name)? + name.len();
+    Some(at + bytes[at..].iter().position(|&b| b == b'\n')? + 1)
 }
 
 /// The whitespace-separated words of `b` from `*at`, one at a time.
