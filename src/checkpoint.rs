@@ -26,8 +26,10 @@ pub const FILE: &str = "checkpoint.ron";
 
 /// The checkpoint format this build reads and writes. Format 4: the run's snapshots and series
 /// rows keep schedules of their own (`crate::schedule`); format 3 had one step interval for both.
+/// Format 6: the injection pressure's time integral and the series' mark of it (a format-5 state
+/// would resume with the integral at zero and a wrong `injection_pressure_mean`).
 /// A file of another format is refused with its number ([`CheckpointError::Format`]).
-const FORMAT: &str = "hfdem-checkpoint 5";
+const FORMAT: &str = "hfdem-checkpoint 6";
 
 /// The words every checkpoint header starts with, before its format number.
 const MAGIC: &str = "hfdem-checkpoint ";

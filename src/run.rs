@@ -369,6 +369,10 @@ pub struct Progress {
     pub fingerprint: u64,
     /// The mesh vertex of the first point injection, where the series' `well_opening` is.
     pub well: Option<u32>,
+    /// The time and the injection's pressure integral at the last row: where the next row's
+    /// `injection_pressure_mean` starts.
+    #[serde(default)]
+    pub pressure_mark: [f64; 2],
 }
 
 impl Runner {
@@ -394,6 +398,7 @@ impl Runner {
             "fluid_boundary_inflow",
             "fluid_balance_rel",
             "injection_pressure",
+            "injection_pressure_mean",
             "injected_volume",
             "fracture_volume",
             "wetted_area",
@@ -431,6 +436,7 @@ impl Runner {
                 source_element: built.source_tet.clone(),
                 fingerprint: 0,
                 well,
+                pressure_mark: [0.0; 2],
             },
         }
     }
@@ -493,6 +499,17 @@ impl Runner {
             match &m.fracture {
                 Some(f) => row.extend_from_slice(&[
                     f.injection_pressure(),
+                    {
+                        // the mean since the last row (the first row: the pressure itself)
+                        let (t, i) = (m.time(), f.injection_pressure_integral());
+                        let [t0, i0] = p.pressure_mark;
+                        p.pressure_mark = [t, i];
+                        if t > t0 && !f.injection_dof.is_empty() {
+                            (i - i0) / (t - t0)
+                        } else {
+                            f.injection_pressure()
+                        }
+                    },
                     f.injected_volume(),
                     f.flow.fracture_volume(),
                     f.flow.wetted_area(),
@@ -504,6 +521,7 @@ impl Runner {
                     f.flow.face_count() as f64,
                 ]),
                 None => row.extend_from_slice(&[
+                    f64::NAN,
                     f64::NAN,
                     0.0,
                     0.0,

@@ -15,6 +15,23 @@ fn fixture(name: &str) -> std::path::PathBuf {
         .join(name)
 }
 
+/// Runs `text` (as `scene.ron`) into a fresh temporary folder named by `tag`; returns it.
+fn run_quietly(text: &str, tag: &str) -> std::path::PathBuf {
+    let out = std::env::temp_dir().join(format!("hfdem-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    hfdem::run::run_scene_text(
+        text,
+        Path::new("scene.ron"),
+        &hfdem::run::RunOptions {
+            output_dir: Some(out.clone()),
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    out
+}
+
 fn model(text: &str) -> Model {
     match prepare(text, &fixture("scene.ron")) {
         Ok((_, m)) => m,
@@ -719,18 +736,7 @@ fn the_fracture_extent_in_the_series_is_what_the_crack_surfaces_show() {
         "{softened} vs {e:?}"
     );
     // and the run writes the same figures in its series
-    let out = std::env::temp_dir().join(format!("hfdem-extent-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    hfdem::run::run_scene_text(
-        &text,
-        Path::new("scene.ron"),
-        &hfdem::run::RunOptions {
-            output_dir: Some(out.clone()),
-            quiet: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let out = run_quietly(&text, "extent");
     let last = support::last_row(&out.join("series.csv"));
     for (col, value) in [
         ("broken_area", e.broken_area),
@@ -742,6 +748,79 @@ fn the_fracture_extent_in_the_series_is_what_the_crack_surfaces_show() {
             "{col}: {} vs {value}",
             last[col]
         );
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn the_series_mean_injection_pressure_is_the_time_mean_over_each_row_interval() {
+    let text =
+        include_str!("../cases/demos/fracture-injection.ron").replace("end: 0.02", "end: 0.004");
+    let mut m = model(&text);
+    let (built, _) = prepare(&text, Path::new("scene.ron")).unwrap();
+    // each step: (time, the pressure after it, the integral after it); the integral is the sum
+    // of each step's pressure times the step, in step order (bitwise)
+    let mut steps = Vec::new();
+    let mut sum = 0.0;
+    for _ in 0..hfdem::run::planned_steps(&built, m.dt()) {
+        m.step();
+        let f = m.fracture.as_ref().unwrap();
+        sum += m.dt() * f.injection_pressure();
+        assert_eq!(f.injection_pressure_integral(), sum);
+        steps.push((m.time(), f.injection_pressure(), sum));
+    }
+    // the run's rows: each row's mean is the integral's difference quotient since the row before
+    // and lies within the range of the step pressures it averages
+    let out = run_quietly(&text, "pmean");
+    let csv = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (t, p, mean) = (
+        col("time"),
+        col("injection_pressure"),
+        col("injection_pressure_mean"),
+    );
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() >= 3, "{} rows", rows.len());
+    // the first row (t = 0) has nothing to average: the pressure itself
+    assert_eq!(rows[0][t], 0.0);
+    assert_eq!(rows[0][mean], rows[0][p]);
+    // (the file holds 11 significant digits)
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-10 * b.abs();
+    let at = |time: f64| {
+        steps
+            .iter()
+            .position(|s| close(time, s.0))
+            .unwrap_or_else(|| panic!("no step at {time}"))
+    };
+    let mut last = (0.0, 0.0, None);
+    for row in &rows[1..] {
+        let k = at(row[t]);
+        let (t1, i1) = (steps[k].0, steps[k].2);
+        let want = (i1 - last.1) / (t1 - last.0);
+        assert!(close(row[mean], want), "t {t1}: {} vs {want}", row[mean]);
+        assert!(
+            close(row[p], steps[k].1),
+            "t {t1}: {} vs {}",
+            row[p],
+            steps[k].1
+        );
+        let from = last.2.map_or(0, |j: usize| j + 1);
+        let (lo, hi) = steps[from..=k]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+                (lo.min(s.1), hi.max(s.1))
+            });
+        assert!(
+            row[mean] >= lo * (1.0 - 1e-10) && row[mean] <= hi * (1.0 + 1e-10),
+            "t {t1}: mean {} outside [{lo}, {hi}]",
+            row[mean]
+        );
+        last = (t1, i1, Some(k));
     }
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -121,6 +121,10 @@ pub struct FractureModule {
     settle_scratch: Vec<(u32, u32)>,
     /// Leak-off rate of the last step (m³/s); the volume so far is `flow.balance.leaked`.
     pub leak_rate: f64,
+    /// ∫ p dt of the first injection's pressure since the start (Pa·s), each step's pressure
+    /// after its solve times the step; two readings give the mean pressure between them.
+    #[serde(default)]
+    pressure_time: f64,
     /// Faces added by joints that joined the network during the run.
     pub grown: u64,
     /// Break events already looked at.
@@ -347,6 +351,7 @@ impl FractureModule {
             held_matrix: Vec::new(),
             settle_scratch: Vec::new(),
             leak_rate: 0.0,
+            pressure_time: 0.0,
             grown: 0,
             events_seen: joints.events().len(),
             onsets_seen: joints.onsets().len(),
@@ -495,6 +500,9 @@ impl FractureModule {
             }
         } else {
             self.substeps += self.flow.advance_explicit(dt, 1.0) as u64;
+        }
+        if !self.injection_dof.is_empty() {
+            self.pressure_time += dt * self.injection_pressure();
         }
         let Some(m) = matrix else {
             self.leak_rate = 0.0;
@@ -666,6 +674,14 @@ impl FractureModule {
         self.injection_dof
             .first()
             .map_or(f64::NAN, |&d| self.flow.pressure[d as usize])
+    }
+
+    /// The time integral of the first injection's pressure since the start (Pa·s; 0 without an
+    /// injection). Its difference between two times over their distance is the mean pressure
+    /// between them: what a quasi-static closed form describes when the density-scaled solid
+    /// rings about it (`series.csv`'s `injection_pressure_mean`).
+    pub fn injection_pressure_integral(&self) -> f64 {
+        self.pressure_time
     }
 
     /// Volume injected so far, by rate and through held pressures (m³).

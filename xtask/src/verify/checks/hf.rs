@@ -306,8 +306,12 @@ impl Measure for Crossing {
 /// the middle of the process zone between them (the tip of the equivalent LEFM crack lies inside
 /// the cohesive zone); both ends and the zone's length relative to the size are reported. The
 /// opening is that of the joint points at the mesh vertex nearest the injection point; the net
-/// pressure the injection pressure less the normal in-situ stress on the plane. The worst errors
-/// are over the samples of the second half of the injection.
+/// pressure the injection pressure less the normal in-situ stress on the plane, as its mean over
+/// the interval since the previous sample against the closed form's mean over the same interval
+/// (the density-scaled solid rings about the quasi-static state the closed form describes, and
+/// the stiff fluid passes the ringing to the pressure: an instantaneous sample reads a phase of
+/// it; the worst instantaneous error is reported beside). The worst errors are over the samples
+/// of the second half of the injection.
 pub struct HydraulicFracture {
     geometry: Geometry,
     regime: Regime,
@@ -323,8 +327,11 @@ pub struct HydraulicFracture {
     /// The vertex nearest the injection point, once the model is built.
     well: u32,
     next: usize,
-    /// (t, [broken size, front size, opening at the well, net pressure]).
-    series: Vec<(f64, [f64; 4])>,
+    /// (t, [broken size, front size, opening at the well, net pressure, its mean since the
+    /// previous sample, the previous sample's time]).
+    series: Vec<(f64, [f64; 6])>,
+    /// The time and the injection's pressure integral at the last sample.
+    mark: [f64; 2],
 }
 
 impl HydraulicFracture {
@@ -379,6 +386,7 @@ impl HydraulicFracture {
             well: 0,
             next: 1,
             series: Vec::new(),
+            mark: [0.0; 2],
         })
     }
 
@@ -401,26 +409,44 @@ impl HydraulicFracture {
         }
     }
 
-    /// One sample: (broken size, front size, opening at the well, net pressure), from the
-    /// model's own measure of its fracture (`Model::fracture_extent`, written in series.csv).
-    fn measure(&self, model: &Model) -> Result<[f64; 4]> {
+    /// One sample: (broken size, front size, opening at the well, net pressure, its mean since
+    /// the last sample, the last sample's time), from the model's own measures
+    /// (`Model::fracture_extent` and the injection's pressure integral, written in series.csv).
+    fn measure(&mut self, model: &Model) -> Result<[f64; 6]> {
         let e = model
             .fracture_extent(Some(self.well))
             .context("a hydraulic fracture needs joints")?;
         let f = model.fracture.as_ref().context("fracture module")?;
+        let (t, integral) = (model.time(), f.injection_pressure_integral());
+        let [t0, i0] = std::mem::replace(&mut self.mark, [t, integral]);
         Ok([
             self.size_of(e.broken_area),
             self.size_of(e.softened_area),
             e.well_opening,
             f.injection_pressure() - self.sigma0,
+            (integral - i0) / (t - t0) - self.sigma0,
+            t0,
         ])
     }
 
-    /// The signed worst errors over the second half: (middle size, opening, net pressure,
-    /// broken size, front size).
-    fn worst_errors(&self) -> [f64; 5] {
-        let mut worst = [0.0f64; 5];
-        for &(t, [b, fr, w, p]) in self
+    /// The closed form's net pressure averaged over [t0, t1] (Simpson's rule, 16 panels: the
+    /// vertex pressure is a power of t, smooth away from t = 0).
+    fn mean_net_pressure(&self, t0: f64, t1: f64) -> f64 {
+        let n = 16;
+        let h = (t1 - t0) / n as f64;
+        let p = |i: usize| self.vertex(t0 + h * i as f64).net_pressure;
+        let mut sum = p(0) + p(n);
+        for i in 1..n {
+            sum += if i % 2 == 1 { 4.0 } else { 2.0 } * p(i);
+        }
+        sum / (3.0 * n as f64)
+    }
+
+    /// The signed worst errors over the second half: (middle size, opening, mean net pressure,
+    /// broken size, front size, instantaneous net pressure).
+    fn worst_errors(&self) -> [f64; 6] {
+        let mut worst = [0.0f64; 6];
+        for &(t, [b, fr, w, p, mean, t0]) in self
             .series
             .iter()
             .filter(|(t, _)| *t >= 0.5 * self.end - 1e-12)
@@ -430,9 +456,10 @@ impl HydraulicFracture {
             let errs = [
                 mid / k.size - 1.0,
                 w / k.opening - 1.0,
-                p / k.net_pressure - 1.0,
+                mean / self.mean_net_pressure(t0, t) - 1.0,
                 b / k.size - 1.0,
                 fr / k.size - 1.0,
+                p / k.net_pressure - 1.0,
             ];
             for (e, v) in worst.iter_mut().zip(errs) {
                 if v.abs() > e.abs() {
@@ -454,41 +481,42 @@ impl HydraulicFracture {
             Regime::Toughness => "K-vertex",
             Regime::Viscosity => "M-vertex",
         };
-        let curve =
-            |title: &str, y: &str, pick: fn(&[f64; 4]) -> f64, of: fn(&FractureVertex) -> f64| {
-                profile(
-                    title,
-                    "t (s)",
-                    y,
-                    self.series.iter().map(|(t, m)| [*t, pick(m)]).collect(),
-                    (lo, end),
-                    |t| of(&self.vertex(t)),
-                )
-            };
+        // each sample as (t, value); the mean pressure at the middle of its interval
+        type Pick = fn(f64, &[f64; 6]) -> [f64; 2];
+        let curve = |title: &str, y: &str, pick: Pick, of: fn(&FractureVertex) -> f64| {
+            profile(
+                title,
+                "t (s)",
+                y,
+                self.series.iter().map(|(t, m)| pick(*t, m)).collect(),
+                (lo, end),
+                |t| of(&self.vertex(t)),
+            )
+        };
         out.curves.push(curve(
             &format!("fracture size (middle of the process zone) against the {vertex}"),
             label,
-            |m| 0.5 * (m[0] + m[1]),
+            |t, m| [t, 0.5 * (m[0] + m[1])],
             |k| k.size,
         ));
         out.curves.push(curve(
             &format!("opening at the injection point against the {vertex}"),
             "w₀ (m)",
-            |m| m[2],
+            |t, m| [t, m[2]],
             |k| k.opening,
         ));
         out.curves.push(curve(
             &match self.regime {
                 Regime::Toughness => {
-                    "net pressure at the injection point against the K-vertex".into()
+                    "net pressure at the injection point (mean over each sample interval) against the K-vertex".into()
                 }
                 Regime::Viscosity => {
-                    "net pressure at the injection point against the M-vertex's scale E'ε"
+                    "net pressure at the injection point (mean over each sample interval) against the M-vertex's scale E'ε"
                         .to_string()
                 }
             },
             "p − σ₀ (Pa)",
-            |m| m[3],
+            |t, m| [0.5 * (m[5] + t), m[4]],
             |k| k.net_pressure,
         ));
     }
@@ -536,11 +564,15 @@ impl Measure for HydraulicFracture {
         out.put(format!("{size}_rel"), worst[0].abs());
         out.put("opening_rel", worst[1].abs());
         match self.regime {
-            Regime::Toughness => out.put("pressure_rel", worst[2].abs()),
+            Regime::Toughness => {
+                out.put("pressure_rel", worst[2].abs());
+                // what the sample at an instant reads: the mean and the ringing about it
+                out.put("pressure_instant_rel", worst[5].abs());
+            }
             // the M-vertex's inlet pressure is singular: the net pressure at the well over the
             // scale E'ε at the end is reported, not compared
             Regime::Viscosity => {
-                if let Some(&(t, [_, _, _, p])) = self.series.last() {
+                if let Some(&(t, [_, _, _, _, p, _])) = self.series.last() {
                     out.put("net_pressure_over_scale", p / self.vertex(t).net_pressure);
                 }
             }
@@ -548,7 +580,7 @@ impl Measure for HydraulicFracture {
         // signed: where the broken crack and the process zone's front lie against the vertex
         out.put(format!("broken_{size}_err"), worst[3]);
         out.put(format!("front_{size}_err"), worst[4]);
-        if let Some(&(t, [b, fr, _, _])) = self.series.last() {
+        if let Some(&(t, [b, fr, ..])) = self.series.last() {
             out.put("process_zone_over_size", (fr - b) / self.vertex(t).size);
         }
         out.put("mass_balance_rel", fluid_balance_rel(model));
