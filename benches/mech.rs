@@ -172,6 +172,9 @@ fn bench_jointed(c: &mut Criterion) {
                 g.bench_function(format!("joint-pass_t{threads}_joints{joints}"), |b| {
                     b.iter(|| set.add_forces(&x, &mut f, 0.0))
                 });
+                g.bench_function(format!("joint-pass_t1_joints{joints}"), |b| {
+                    b.iter(|| one.install(|| set.add_forces(&x, &mut f, 0.0)))
+                });
             }
         }
     }

@@ -28,8 +28,11 @@ pub const FILE: &str = "checkpoint.ron";
 /// rows keep schedules of their own (`crate::schedule`); format 3 had one step interval for both.
 /// Format 6: the injection pressure's time integral and the series' mark of it (a format-5 state
 /// would resume with the integral at zero and a wrong `injection_pressure_mean`).
+/// Format 7: the joints' history without its force buffer and their offsets empty when none has
+/// one; the integrator's damping rates as one shared rate or one a node, and its held nodes as a
+/// sparse list.
 /// A file of another format is refused with its number ([`CheckpointError::Format`]).
-const FORMAT: &str = "hfdem-checkpoint 6";
+const FORMAT: &str = "hfdem-checkpoint 7";
 
 /// The words every checkpoint header starts with, before its format number.
 const MAGIC: &str = "hfdem-checkpoint ";

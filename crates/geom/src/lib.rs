@@ -5,8 +5,14 @@
 //! them with the same operations in the same order: results that must agree to the bit across
 //! crates (a face's normal in the joints and in the fracture flow) do.
 //!
+//! It also owns the one way element forces reach shared nodes in parallel with the sums in a
+//! fixed order ([`scatter`]), used by the tetrahedra and the joints alike, so that both keep the
+//! serial loop's bits whatever the number of threads.
+//!
 //! It owns no geometry of meshes or elements (that is `hfdem-mesh` and the physics crates) and
-//! depends on nothing.
+//! depends on nothing but rayon.
+
+pub mod scatter;
 
 /// A point or a vector in 3D (m, or whatever the caller's unit).
 pub type V3 = [f64; 3];

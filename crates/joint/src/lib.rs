@@ -6,9 +6,10 @@
 //! point ([`PointState`]), the residual contact of a broken point (penalty in compression, Coulomb
 //! friction with a residual angle, a tangential penalty with slip; released for good once its
 //! faces have slid by half the joint's size or turned by 10° against each other:
-//! [`RELEASE_SLIP`]), and the 6-node joint element
-//! force pass over all joints ([`JointSet`], with the work account and break events) with its
-//! Gauss and break rules.
+//! [`RELEASE_SLIP`]), the 6-node joint element's kinematics ([`kinematics`]) and the force pass
+//! over all joints ([`JointSet`]: through the owner-computes scatter of `hfdem-geom`, with the
+//! work account and break events) with its Gauss and break rules. [`JointLaw::traction`] works on
+//! one point alone, for a caller that keeps its own points.
 //!
 //! It does not own the FDEM split of the mesh (topology, in `hfdem-mesh`), the nodal state
 //! (`hfdem-mech`), general contact between fragments (`hfdem-contact`) or the fluid pressure on crack
@@ -33,9 +34,11 @@
 //! assert!((t.normal - 5e6).abs() < 1.0);
 //! ```
 
+mod kinematics;
 mod set;
 
-pub use set::{BreakEvent, JointFrame, JointSet, Mode, PointKinematics, kinematics};
+pub use kinematics::{JointFrame, PointKinematics, kinematics};
+pub use set::{BreakEvent, JointSet, Mode};
 
 /// Errors in joint parameters.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -137,6 +140,14 @@ pub const RELEASE_SLIP: f64 = 0.5;
 /// cos 10°: a broken joint whose two faces have turned against each other by more than 10° (their
 /// normals' cosine below this) is released at all its points. See [`RELEASE_SLIP`].
 pub const RELEASE_TURN_COS: f64 = 0.984_807_753_012_208;
+
+/// The normal stiffness k = p/h (Pa/m) and peak opening o_p = 2 f_t/k (m) of a joint of size h
+/// under a law: shared by its three points.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Stiffness {
+    k: f64,
+    op: f64,
+}
 
 /// Traction at a point: normal (Pa, tension positive) and shear vector (Pa, in the joint plane).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -275,9 +286,73 @@ impl JointLaw {
 
     /// Traction for opening `o` and slip vector `slip` at a point of a joint of size `h`, updating
     /// its damage (irreversibly) and, once broken, its friction anchor.
+    #[inline]
     pub fn traction(&self, o: f64, slip: [f64; 3], h: f64, st: &mut PointState) -> Traction {
+        self.traction_of(o, slip, self.stiffness(h), st)
+    }
+
+    /// What [`Self::traction`] derives from a joint's size alone, computed once for its three
+    /// points: the normal stiffness k = p/h and the peak opening o_p = 2 f_t/k.
+    #[inline]
+    pub(crate) fn stiffness(&self, h: f64) -> Stiffness {
         let inv_h = 1.0 / h;
         let k = self.penalty * inv_h; // 2 f_t / o_p: the normal stiffness near o = 0
+        Stiffness {
+            k,
+            op: 2.0 * self.tensile_strength / k,
+        }
+    }
+
+    /// The tractions of a joint's three points at their default state (undamaged), all three
+    /// worked at once so that their divisions and roots overlap; `None` when a point is past a
+    /// peak (its damage would grow: [`Self::traction_of`] must take it). The same operations as
+    /// [`Self::traction_of`] on an undamaged point: the same bits.
+    #[inline]
+    pub(crate) fn intact_tractions(
+        &self,
+        o: [f64; 3],
+        slip: [[f64; 3]; 3],
+        stiff: Stiffness,
+    ) -> Option<[Traction; 3]> {
+        let Stiffness { k, op } = stiff;
+        let ft = self.tensile_strength;
+        let fs: [f64; 3] =
+            std::array::from_fn(|i| self.shear_strength(if o[i] < 0.0 { k * o[i] } else { ft }));
+        let sp: [f64; 3] = std::array::from_fn(|i| 2.0 * fs[i] / k);
+        let s: [f64; 3] = std::array::from_fn(|i| norm(slip[i]));
+        if (0..3).any(|i| o[i] > op || s[i] > sp[i]) {
+            return None;
+        }
+        // z = 1 at D = 0: (… · z) · f = … · f exactly
+        Some(std::array::from_fn(|i| {
+            let normal = if o[i] < 0.0 {
+                k * o[i]
+            } else {
+                let x = o[i] / op;
+                (2.0 * x - x * x) * ft
+            };
+            let y = s[i] / sp[i];
+            let tau_mag = (2.0 * y - y * y) * fs[i];
+            let shear = if s[i] > 0.0 {
+                let r = tau_mag / s[i];
+                slip[i].map(|c| r * c)
+            } else {
+                [0.0; 3]
+            };
+            Traction { normal, shear }
+        }))
+    }
+
+    /// [`Self::traction`] with the joint's [`Stiffness`] given.
+    #[inline]
+    pub(crate) fn traction_of(
+        &self,
+        o: f64,
+        slip: [f64; 3],
+        stiff: Stiffness,
+        st: &mut PointState,
+    ) -> Traction {
+        let Stiffness { k, op } = stiff;
         if st.is_broken() {
             let sigma = (k * o).min(0.0);
             let mut tau = [0.0; 3];
@@ -299,7 +374,6 @@ impl JointLaw {
             };
         }
         let ft = self.tensile_strength;
-        let op = 2.0 * ft / k;
         // Normal stress before damage to obtain the shear strength.
         let sigma0 = if o < 0.0 { k * o } else { ft };
         let fs = self.shear_strength(sigma0);
@@ -382,6 +456,53 @@ mod tests {
         }
         .build()
         .unwrap()
+    }
+
+    #[test]
+    fn three_intact_points_worked_together_give_the_bits_of_one_at_a_time() {
+        // openings and slips about the peaks (in compression, in tension, past a peak), the
+        // fast path for undamaged points against the general one on a fresh state each
+        let law = law();
+        let h = 0.02;
+        let stiff = law.stiffness(h);
+        let (op, sp) = (
+            law.peak_opening(h),
+            2.0 * h * law.cohesion() / law.penalty(),
+        );
+        let mut seed = 0x0123_4567_89ab_cdefu64;
+        let mut unit = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut taken, mut declined) = (0, 0);
+        for _ in 0..20_000 {
+            let o: [f64; 3] = std::array::from_fn(|_| 1.2 * op * unit());
+            let slip: [[f64; 3]; 3] =
+                std::array::from_fn(|_| std::array::from_fn(|_| 0.7 * sp * unit()));
+            let one: [Traction; 3] =
+                std::array::from_fn(|i| law.traction(o[i], slip[i], h, &mut PointState::default()));
+            let bits = |t: &Traction| (t.normal.to_bits(), t.shear.map(f64::to_bits));
+            match law.intact_tractions(o, slip, stiff) {
+                Some(all) => {
+                    taken += 1;
+                    for i in 0..3 {
+                        assert_eq!(bits(&all[i]), bits(&one[i]), "{o:?} {slip:?}");
+                    }
+                }
+                None => {
+                    declined += 1;
+                    // declined only where a point's damage would grow
+                    assert!((0..3).any(|i| {
+                        let mut st = PointState::default();
+                        law.traction(o[i], slip[i], h, &mut st);
+                        st.damage > 0.0
+                    }));
+                }
+            }
+        }
+        assert!(taken > 1000 && declined > 1000, "{taken} {declined}");
     }
 
     #[test]

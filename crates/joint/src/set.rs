@@ -1,11 +1,12 @@
 //! All the joints of a model: their laws and point states, the force pass, the work account and
 //! the break events.
 
-use rayon::prelude::*;
+use hfdem_geom::scatter::{ElementNodes, Scatter};
 
 #[cfg(test)]
 use crate::JointLawSpec;
-use crate::{Joint, JointError, JointLaw, PointState, RELEASE_SLIP, RELEASE_TURN_COS, Traction};
+use crate::kinematics::{JointFrame, faces_turned, frame, kinematics};
+use crate::{Joint, JointError, JointLaw, PointState, RELEASE_SLIP, Traction};
 
 /// Failure mode of a break, from the share of the damage that came from opening: above ⅔ mode I,
 /// below ⅓ mode II, mixed between.
@@ -61,80 +62,6 @@ pub struct BreakEvent {
     pub energy: f64,
 }
 
-/// Kinematics of one point of a joint.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PointKinematics {
-    /// Normal opening (m), positive apart.
-    pub opening: f64,
-    /// Slip vector in the joint plane (m).
-    pub slip: [f64; 3],
-}
-
-use hfdem_geom::area_vector;
-
-/// Whether the two faces of `joint` have turned against each other by more than 10° (the cosine
-/// of their normals below [`RELEASE_TURN_COS`]; a degenerate face counts as turned).
-fn faces_turned(joint: &Joint, x: &[[f64; 3]]) -> bool {
-    let normal = |f: [u32; 3]| area_vector(x[f[0] as usize], x[f[1] as usize], x[f[2] as usize]);
-    let (a, b) = (normal(joint.a), normal(joint.b));
-    let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let norms = ((a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-        * (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]))
-        .sqrt();
-    // a NaN (a degenerate face) counts as turned
-    dot.partial_cmp(&(RELEASE_TURN_COS * norms)) != Some(std::cmp::Ordering::Greater)
-}
-
-/// The frame of a joint at given positions: the mid-surface of its three node pairs and each
-/// pair's relative displacement split into opening and slip.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct JointFrame {
-    /// Unit normal of the mid-surface, from face A into face B (zero for a degenerate one).
-    pub normal: [f64; 3],
-    /// Area of the mid-surface (m²).
-    pub area: f64,
-    /// Centroid of the mid-surface (m).
-    pub centroid: [f64; 3],
-    /// Opening and slip of the three node pairs.
-    pub points: [PointKinematics; 3],
-}
-
-/// The frame of `joint` at positions `x` ([`JointFrame`]).
-pub fn kinematics(joint: &Joint, x: &[[f64; 3]]) -> JointFrame {
-    let p = |i: u32| x[i as usize];
-    let mid: [[f64; 3]; 3] = std::array::from_fn(|i| {
-        let (a, b) = (p(joint.a[i]), p(joint.b[i]));
-        [
-            0.5 * (a[0] + b[0]),
-            0.5 * (a[1] + b[1]),
-            0.5 * (a[2] + b[2]),
-        ]
-    });
-    let c = area_vector(mid[0], mid[1], mid[2]);
-    let twice = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-    let n = if twice > 0.0 {
-        [c[0] / twice, c[1] / twice, c[2] / twice]
-    } else {
-        [0.0; 3]
-    };
-    let centroid = std::array::from_fn(|k| (mid[0][k] + mid[1][k] + mid[2][k]) / 3.0);
-    let points = std::array::from_fn(|i| {
-        let (a, b) = (p(joint.a[i]), p(joint.b[i]));
-        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let o = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
-        PointKinematics {
-            opening: o,
-            slip: [d[0] - o * n[0], d[1] - o * n[1], d[2] - o * n[2]],
-        }
-    });
-    JointFrame {
-        normal: n,
-        area: 0.5 * twice,
-        centroid,
-        points,
-    }
-}
-
 /// The joints of a model with their laws, states and history.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct JointSet {
@@ -163,22 +90,35 @@ pub struct JointSet {
     /// listed): the process zone ahead of each crack tip, for a fracture network that takes the
     /// fluid up to the tip.
     onsets: Vec<u32>,
-    /// Per joint: the force buffer of the parallel pass and the work account of its points.
+    /// Per joint: the work account of its points.
     history: Vec<JointHistory>,
-    /// Per joint: the relative displacement at which it carries its initial (in-situ) traction.
+    /// Per joint: the relative displacement at which it carries its initial (in-situ) traction
+    /// (empty: none has one, and the pass reads nothing).
     offset: Vec<Offset>,
+    /// Per joint, written by the force pass and read by the break scan after it: bit 0, all
+    /// three points broken; bit 1, a point has begun to soften.
+    #[serde(skip)]
+    flags: Vec<u8>,
+    /// Where the joints' forces go (derived from the joints; built at the first pass).
+    #[serde(skip)]
+    scatter: Scatter<6>,
 }
+
+impl ElementNodes<6> for Joint {
+    #[inline]
+    fn nodes(&self) -> [u32; 6] {
+        [
+            self.a[0], self.a[1], self.a[2], self.b[0], self.b[1], self.b[2],
+        ]
+    }
+}
+
+const ALL_BROKEN: u8 = 1;
+const ANY_SOFTENED: u8 = 2;
 
 /// What the force pass keeps per joint between steps.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct JointHistory {
-    /// A-side force of each point in the last pass (B gets the opposite), N.
-    force: [[f64; 3]; 3],
-    /// All three points broken after the last pass (read by the scatter with the force, on the
-    /// same cache line, so the scatter need not read the states again).
-    all_broken: bool,
-    /// A point has begun to soften (D > 0), likewise.
-    any_softened: bool,
     /// Cumulative work on each point (J): each increment per unit area times the point's share
     /// of the area at that step. (Not per unit area times the area at the end: the mid-surface
     /// of a fragment's node pairs, and so its area, grows as it flies off its partner.)
@@ -191,8 +131,8 @@ struct JointHistory {
     delta: [[f64; 3]; 3],
     traction: [[f32; 3]; 3],
     /// Bit i: point i is broken and was released after its faces slid too far or turned against
-    /// each other ([`RELEASE_SLIP`]); it carries no force again. (One byte beside the
-    /// two flags in the struct's padding: the history stays 208 bytes.)
+    /// each other ([`RELEASE_SLIP`]); it carries no force again. (One byte in the struct's
+    /// padding: the history stays 136 bytes.)
     released: u8,
 }
 
@@ -206,23 +146,42 @@ struct Offset {
 
 /// Below this many joints the force pass runs sequentially.
 const PAR_MIN: usize = 4096;
+/// Most joints in a block of the force scatter: its owned nodes (≈ 2 a joint, 24 B each) stay
+/// within a core's L2 cache.
+const BLOCK_MAX: usize = 8_192;
+/// Joints per call of the force kernel.
+const CHUNK: usize = 4;
 
 impl JointSet {
     /// The bytes one force pass must move between memory and the cores (reads plus writes, as a
-    /// STREAM triad counts them): per joint its nodes, law index, offset and point states (read;
-    /// written only when damage grows), its history (read and written), and the scatter's read of
-    /// the forces and the broken flags; per node of the joints, the position read again and the
-    /// force read and written (each node is shared by about three joints, which find it in cache).
+    /// STREAM triad counts them): per joint its nodes, law index, softened flag, offset (when any
+    /// joint has one), its history (read and written), the flags the break scan reads back with
+    /// the broken flag and the softened flag again; the point states of softened joints only
+    /// (read; written when damage grows; an unsoftened joint's points are at their default);
+    /// per node, the position read again and what the scatter moves (each node is shared by
+    /// about three joints, which find it in cache).
     pub fn step_bytes(&self, nodes: usize) -> usize {
         use std::mem::size_of;
         let per_joint = size_of::<Joint>()
             + size_of::<u16>()
-            + size_of::<Offset>()
-            + size_of::<[PointState; 3]>()
+            + if self.offset.is_empty() {
+                0
+            } else {
+                size_of::<Offset>()
+            }
             + 2 * size_of::<JointHistory>()
-            + size_of::<[[f64; 3]; 3]>()
+            + 2 * size_of::<u8>()
             + 3 * size_of::<bool>();
-        self.joints.len() * per_joint + nodes * 3 * size_of::<[f64; 3]>()
+        let softened = self.softened.iter().filter(|&&s| s).count();
+        let scatter = if self.scatter.fits(self.joints.len(), nodes) {
+            self.scatter.step_bytes(true)
+        } else {
+            Scatter::<6>::build(&self.joints, nodes, 1, BLOCK_MAX, CHUNK).step_bytes(true)
+        };
+        self.joints.len() * per_joint
+            + softened * size_of::<[PointState; 3]>()
+            + nodes * size_of::<[f64; 3]>()
+            + scatter
     }
 
     /// Joints with one law each (`law_of` indexes `laws`).
@@ -259,7 +218,9 @@ impl JointSet {
             softened: vec![false; n],
             onsets: Vec::new(),
             history: vec![JointHistory::default(); n],
-            offset: vec![Offset::default(); n],
+            offset: Vec::new(),
+            flags: Vec::new(),
+            scatter: Scatter::default(),
         })
     }
 
@@ -396,10 +357,14 @@ impl JointSet {
             let y = (1.0 - (1.0 - r.min(1.0)).sqrt()) * sp;
             s0 = std::array::from_fn(|c| y * tau[c] / tmag);
         }
-        self.offset[j] = Offset {
+        let offset = Offset {
             opening: o0,
             slip: s0,
         };
+        if offset != Offset::default() || !self.offset.is_empty() {
+            self.offset.resize(self.joints.len(), Offset::default());
+            self.offset[j] = offset;
+        }
         within
     }
 
@@ -411,7 +376,7 @@ impl JointSet {
     /// its initial value: the penalty's overlap is a numerical compliance, not a gap.
     pub fn separation(&self, j: usize, x: &[[f64; 3]]) -> [f64; 3] {
         let pts = kinematics(&self.joints[j], x).points;
-        let pressed = self.offset[j].opening.min(0.0);
+        let pressed = self.offset.get(j).map_or(0.0, |o| o.opening.min(0.0));
         pts.map(|p| (p.opening + pressed).max(0.0))
     }
 
@@ -460,91 +425,72 @@ impl JointSet {
     /// Adds the joint forces at positions `x` into `force`, updates damage, the work account and the
     /// broken flags, and records a [`BreakEvent`] for each joint that breaks at time `time`.
     /// Returns the number of joints that broke in this pass.
+    ///
+    /// The joints run in parallel and each node adds its joints' forces in joint order after what
+    /// `force` held (the owner-computes scatter of `hfdem-geom`): the bits do not depend on the
+    /// number of threads and are those of a serial loop over the joints.
     pub fn add_forces(&mut self, x: &[[f64; 3]], force: &mut [[f64; 3]], time: f64) -> usize {
+        let n = self.joints.len();
+        if !self.scatter.fits(n, force.len()) {
+            // first pass, or a state read back (the destinations are not stored)
+            self.scatter = Scatter::build(
+                &self.joints,
+                force.len(),
+                rayon::current_num_threads(),
+                BLOCK_MAX,
+                CHUNK,
+            );
+        }
+        self.flags.resize(n, 0);
         let laws = &self.laws;
         let law_of = &self.law_of;
         let joints = &self.joints;
         let offsets = &self.offset;
-        let pass = |(j, (st, h)): (usize, (&mut [PointState; 3], &mut JointHistory))| {
-            let joint = &joints[j];
-            let law = &laws[law_of[j] as usize];
-            let JointFrame {
-                normal: n,
-                area,
-                points: mut pts,
-                ..
-            } = kinematics(joint, x);
-            let off = offsets[j];
-            if off != Offset::default() {
-                let along = off.slip[0] * n[0] + off.slip[1] * n[1] + off.slip[2] * n[2];
-                for p in &mut pts {
-                    p.opening += off.opening;
-                    for k in 0..3 {
-                        p.slip[k] += off.slip[k] - along * n[k];
-                    }
-                }
-            }
-            let wgt = area / 3.0;
-            // broken points still paired: released where their faces have turned or slid too far
-            // for the pairing to describe their contact (RELEASE_SLIP)
-            let mut paired = 0u8;
-            for (i, s) in st.iter().enumerate() {
-                if s.is_broken() && h.released & (1 << i) == 0 {
-                    paired |= 1 << i;
-                }
-            }
-            if paired != 0 && faces_turned(joint, x) {
-                h.released |= paired;
-            }
-            for i in 0..3 {
-                let bit = 1u8 << i;
-                if paired & bit != 0 && h.released & bit == 0 {
-                    let s = pts[i].slip;
-                    if (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt() > RELEASE_SLIP * joint.h {
-                        h.released |= bit;
-                    }
-                }
-                let t = if h.released & bit != 0 {
-                    Traction::default()
-                } else {
-                    law.traction(pts[i].opening, pts[i].slip, joint.h, &mut st[i])
-                };
-                let tv = [
-                    t.normal * n[0] + t.shear[0],
-                    t.normal * n[1] + t.shear[1],
-                    t.normal * n[2] + t.shear[2],
-                ];
-                let d = [
-                    pts[i].opening * n[0] + pts[i].slip[0],
-                    pts[i].opening * n[1] + pts[i].slip[1],
-                    pts[i].opening * n[2] + pts[i].slip[2],
-                ];
-                let mut dw = 0.0;
-                for k in 0..3 {
-                    dw += 0.5 * (tv[k] + f64::from(h.traction[i][k])) * (d[k] - h.delta[i][k]);
-                    h.force[i][k] = wgt * tv[k];
-                }
-                h.work[i] += wgt * dw;
-                h.delta[i] = d;
-                h.traction[i] = tv.map(|t| t as f32);
-            }
-            h.all_broken = st.iter().all(|s| s.is_broken());
-            h.any_softened = st.iter().any(|s| s.damage > 0.0);
-        };
-        if joints.len() >= PAR_MIN {
-            self.states
-                .par_iter_mut()
-                .zip(self.history.par_iter_mut())
-                .enumerate()
-                .for_each(pass);
-        } else {
-            self.states
+        let softened = &self.softened;
+        type Part<'a> = (
+            &'a mut [[PointState; 3]],
+            &'a mut [JointHistory],
+            &'a mut [u8],
+        );
+        let kernel = |j0: usize, (states, history, flags): Part, out: &mut [[[f64; 3]; 6]]| {
+            for (k, (h, (flag, o))) in history
                 .iter_mut()
-                .zip(self.history.iter_mut())
+                .zip(flags.iter_mut().zip(out.iter_mut()))
                 .enumerate()
-                .for_each(pass);
-        }
-        self.scatter(x, force, time)
+            {
+                let j = j0 + k;
+                // an unsoftened joint's points are at their default state: not read
+                let mut fresh = [PointState::default(); 3];
+                let st = if softened[j] {
+                    &mut states[k]
+                } else {
+                    &mut fresh
+                };
+                let f = point_forces(
+                    &joints[j],
+                    &laws[law_of[j] as usize],
+                    offsets.get(j),
+                    x,
+                    st,
+                    !softened[j],
+                    h,
+                );
+                let any_softened = st.iter().any(|s| s.damage > 0.0);
+                *flag = u8::from(st.iter().all(|s| s.is_broken())) * ALL_BROKEN
+                    + u8::from(any_softened) * ANY_SOFTENED;
+                if !softened[j] && any_softened {
+                    states[k] = fresh;
+                }
+                for i in 0..3 {
+                    o[i] = f[i];
+                    o[i + 3] = [-f[i][0], -f[i][1], -f[i][2]];
+                }
+            }
+        };
+        let parts: Part = (&mut self.states, &mut self.history, &mut self.flags);
+        self.scatter
+            .run(joints, parts, kernel, force, false, n >= PAR_MIN);
+        self.record(x, time)
     }
 
     /// Whether the per-joint arrays agree and the joints name only `nodes` nodes and existing
@@ -559,13 +505,17 @@ impl JointSet {
             self.break_time.len(),
             self.softened.len(),
             self.history.len(),
-            self.offset.len(),
         ];
-        // (`sealed` stays empty until a joint is sealed)
-        if lens.iter().any(|&l| l != n) || !(self.sealed.is_empty() || self.sealed.len() == n) {
+        // (`sealed` and `offset` stay empty until a joint is sealed or given a traction)
+        let empty_or_n = |l: usize| l == 0 || l == n;
+        if lens.iter().any(|&l| l != n)
+            || !empty_or_n(self.sealed.len())
+            || !empty_or_n(self.offset.len())
+        {
             return Err(format!(
-                "the per-joint arrays have {lens:?} and {} entries for {n} joints",
-                self.sealed.len()
+                "the per-joint arrays have {lens:?}, {} and {} entries for {n} joints",
+                self.sealed.len(),
+                self.offset.len()
             ));
         }
         if let Some(j) = self
@@ -586,29 +536,19 @@ impl JointSet {
         Ok(())
     }
 
-    /// Adds the joints' forces (computed by the pass) to the nodes, then records new onsets and
-    /// breaks (at `time`); returns the joints broken now.
-    fn scatter(&mut self, x: &[[f64; 3]], force: &mut [[f64; 3]], time: f64) -> usize {
-        // Scatter in joint order (deterministic), then look for new onsets and breaks. (A parallel gather per
-        // node in joint order gives the same bits but was 29 % slower on the fully jointed box:
-        // its reads of the joint buffers in node order miss the cache.)
+    /// Records the onsets and breaks the force pass flagged (at `time`); returns the joints
+    /// broken now. In joint order: the onsets and events do not depend on the threads.
+    fn record(&mut self, x: &[[f64; 3]], time: f64) -> usize {
         let mut new = 0;
-        for (j, joint) in self.joints.iter().enumerate() {
-            let h = &self.history[j];
-            for i in 0..3 {
-                for k in 0..3 {
-                    force[joint.a[i] as usize][k] += h.force[i][k];
-                    force[joint.b[i] as usize][k] -= h.force[i][k];
-                }
-            }
-            if h.any_softened && !self.softened[j] {
+        for (j, &flag) in self.flags.iter().enumerate() {
+            if flag & ANY_SOFTENED != 0 && !self.softened[j] {
                 self.softened[j] = true;
                 self.onsets.push(j as u32);
             }
-            if h.all_broken && !self.broken[j] {
+            if flag & ALL_BROKEN != 0 && !self.broken[j] {
                 self.broken[j] = true;
                 self.break_time[j] = time;
-                let JointFrame { area, centroid, .. } = kinematics(joint, x);
+                let JointFrame { area, centroid, .. } = kinematics(&self.joints[j], x);
                 let share = self.states[j].iter().map(|s| s.mode_i_share).sum::<f64>() / 3.0;
                 let w = self.history[j].work;
                 self.events.push(BreakEvent {
@@ -624,6 +564,89 @@ impl JointSet {
         }
         new
     }
+}
+
+/// One joint's pass at positions `x`: the traction of each of its three points from its law
+/// (updating the point states `st` and the history `h`: the work account, the release of broken
+/// points), returned as the force on its A-side node (B gets the opposite), N. `fresh`: the
+/// joint has not begun to soften (its states are the default).
+#[inline]
+fn point_forces(
+    joint: &Joint,
+    law: &JointLaw,
+    offset: Option<&Offset>,
+    x: &[[f64; 3]],
+    st: &mut [PointState; 3],
+    fresh: bool,
+    h: &mut JointHistory,
+) -> [[f64; 3]; 3] {
+    let (n, area, mut pts) = frame(joint, x);
+    if let Some(&off) = offset
+        && off != Offset::default()
+    {
+        let along = off.slip[0] * n[0] + off.slip[1] * n[1] + off.slip[2] * n[2];
+        for p in &mut pts {
+            p.opening += off.opening;
+            for k in 0..3 {
+                p.slip[k] += off.slip[k] - along * n[k];
+            }
+        }
+    }
+    let wgt = area / 3.0;
+    let stiff = law.stiffness(joint.h);
+    // broken points still paired: released where their faces have turned or slid too far for
+    // the pairing to describe their contact (RELEASE_SLIP)
+    let mut paired = 0u8;
+    for (i, s) in st.iter().enumerate() {
+        if s.is_broken() && h.released & (1 << i) == 0 {
+            paired |= 1 << i;
+        }
+    }
+    if paired != 0 && faces_turned(joint, x) {
+        h.released |= paired;
+    }
+    // an unsoftened joint's points are all at their default state: worked together
+    let intact = if fresh {
+        law.intact_tractions(pts.map(|p| p.opening), pts.map(|p| p.slip), stiff)
+    } else {
+        None
+    };
+    let mut force = [[0.0; 3]; 3];
+    for i in 0..3 {
+        let bit = 1u8 << i;
+        if paired & bit != 0 && h.released & bit == 0 {
+            let s = pts[i].slip;
+            if (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt() > RELEASE_SLIP * joint.h {
+                h.released |= bit;
+            }
+        }
+        let t = if let Some(t) = intact {
+            t[i]
+        } else if h.released & bit != 0 {
+            Traction::default()
+        } else {
+            law.traction_of(pts[i].opening, pts[i].slip, stiff, &mut st[i])
+        };
+        let tv = [
+            t.normal * n[0] + t.shear[0],
+            t.normal * n[1] + t.shear[1],
+            t.normal * n[2] + t.shear[2],
+        ];
+        let d = [
+            pts[i].opening * n[0] + pts[i].slip[0],
+            pts[i].opening * n[1] + pts[i].slip[1],
+            pts[i].opening * n[2] + pts[i].slip[2],
+        ];
+        let mut dw = 0.0;
+        for k in 0..3 {
+            dw += 0.5 * (tv[k] + f64::from(h.traction[i][k])) * (d[k] - h.delta[i][k]);
+            force[i][k] = wgt * tv[k];
+        }
+        h.work[i] += wgt * dw;
+        h.delta[i] = d;
+        h.traction[i] = tv.map(|t| t as f32);
+    }
+    force
 }
 
 #[cfg(test)]
@@ -756,7 +779,7 @@ mod tests {
     #[test]
     fn the_release_flag_fits_in_the_history_padding() {
         // the force pass reads and writes the history every step: its size is memory traffic
-        assert_eq!(std::mem::size_of::<JointHistory>(), 208);
+        assert_eq!(std::mem::size_of::<JointHistory>(), 136);
     }
 
     #[test]

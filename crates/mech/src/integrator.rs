@@ -1,6 +1,52 @@
 //! Damping and the central-difference integrator (seed eq. 1: M ẍ + C ẋ = F).
 
+use rayon::prelude::*;
+
 use crate::{Constraint, ElasticTets, FaceLoad, NodalState, Platen};
+
+/// Nodes per block of the integrator's parallel loop. Fixed, not derived from the threads: each
+/// block sums its own damping and external power, and the blocks' sums are added in block order,
+/// so the energy account does not depend on the number of threads.
+const NODE_BLOCK: usize = 4_096;
+
+type V3 = [f64; 3];
+/// Below this many nodes the loop runs serially (the same blocks and sums).
+const NODE_PAR_MIN: usize = 32_768;
+
+/// The damping rates α_i of the nodes (1/s): one shared by all, the common case (read once, not
+/// once a node), or one a node.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum NodalRates {
+    Uniform(f64),
+    PerNode(Vec<f64>),
+}
+
+impl NodalRates {
+    /// The rates `rates`, kept as one when they are all the same bits.
+    pub fn of(rates: Vec<f64>) -> NodalRates {
+        match rates.first() {
+            Some(&a) if rates.iter().all(|r| r.to_bits() == a.to_bits()) => NodalRates::Uniform(a),
+            _ => NodalRates::PerNode(rates),
+        }
+    }
+
+    /// The rate of node `i`.
+    #[inline]
+    pub fn at(&self, i: usize) -> f64 {
+        match self {
+            NodalRates::Uniform(a) => *a,
+            NodalRates::PerNode(r) => r[i],
+        }
+    }
+
+    /// Whether it holds rates for `nodes` nodes.
+    fn fits(&self, nodes: usize) -> bool {
+        match self {
+            NodalRates::Uniform(_) => true,
+            NodalRates::PerNode(r) => r.len() == nodes,
+        }
+    }
+}
 
 /// Damping C = diag(c_i) with c_i = α_i m_i (mass proportional; seed eq. 2, C = μI per node).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -81,7 +127,7 @@ pub struct Integrator {
     /// Number of steps taken.
     pub steps: u64,
     /// Nodal damping rates α_i (1/s).
-    pub damping: Vec<f64>,
+    pub damping: NodalRates,
     pub constraints: Vec<Constraint>,
     pub face_loads: Vec<FaceLoad>,
     /// Gravity acceleration (m/s²), applied as m_i g.
@@ -90,9 +136,14 @@ pub struct Integrator {
     /// Reaction force of each constraint in the last step (N), summed over its nodes.
     pub reactions: Vec<[f64; 3]>,
     external: Vec<[f64; 3]>,
-    /// Per node, per axis: index of the constraint that prescribes it (constraints first, then
-    /// platens).
-    prescribed: Vec<[u32; 3]>,
+    /// The nodes with a prescribed axis, in ascending order, and per axis the index of the
+    /// constraint that prescribes it (constraints first, then platens; [`FREE`] for a free axis).
+    /// Sparse: the loop over all nodes reads no per-node table, only this list.
+    held: Vec<(u32, [u32; 3])>,
+    /// Per block of [`NODE_BLOCK`] nodes: the damping and external power of its free nodes
+    /// (reused every step).
+    #[serde(skip)]
+    block_power: Vec<[f64; 2]>,
     /// Force-controlled rigid platens and their velocity along their axis (m/s).
     pub platens: Vec<Platen>,
     platen_velocity: Vec<f64>,
@@ -103,19 +154,20 @@ pub struct Integrator {
 const FREE: u32 = u32::MAX;
 
 impl Integrator {
-    /// The bytes one [`Self::advance`] must move for `nodes` nodes (reads plus writes): mass,
-    /// damping rate, force and the prescribed-axis table read, velocity and position read and
-    /// written, and the external forces read when there are face loads or gravity.
+    /// The bytes one [`Self::advance`] must move for `nodes` nodes (reads plus writes): mass and
+    /// force read (and the damping rate, unless all nodes share one), velocity and position read
+    /// and written, and the external forces read when there are face loads or gravity; the list
+    /// of held nodes read.
     pub fn step_bytes(&self, nodes: usize) -> usize {
         use std::mem::size_of;
         let v3 = size_of::<[f64; 3]>();
         let loaded = !(self.face_loads.is_empty() && self.gravity.is_none());
-        nodes
-            * (2 * size_of::<f64>()
-                + v3
-                + size_of::<[u32; 3]>()
-                + 4 * v3
-                + if loaded { v3 } else { 0 })
+        let rate = match self.damping {
+            NodalRates::Uniform(_) => 0,
+            NodalRates::PerNode(_) => size_of::<f64>(),
+        };
+        nodes * (size_of::<f64>() + rate + v3 + 4 * v3 + if loaded { v3 } else { 0 })
+            + self.held.len() * size_of::<(u32, [u32; 3])>()
     }
 
     /// Whether the integrator's arrays fit `nodes` nodes and its conditions name only those:
@@ -125,10 +177,18 @@ impl Integrator {
             return Err(format!("the time step is {}", self.dt));
         }
         let (nc, np) = (self.constraints.len(), self.platens.len());
+        if !self.damping.fits(nodes) {
+            return Err(format!("the damping rates do not fit {nodes} nodes"));
+        }
+        if self.held.windows(2).any(|w| w[0].0 >= w[1].0)
+            || self.held.last().is_some_and(|h| h.0 as usize >= nodes)
+        {
+            return Err(format!(
+                "the held nodes are not ascending node numbers below {nodes}"
+            ));
+        }
         let lens = [
-            ("damping", self.damping.len(), nodes),
             ("external", self.external.len(), nodes),
-            ("prescribed", self.prescribed.len(), nodes),
             ("reactions", self.reactions.len(), nc),
             ("platen_velocity", self.platen_velocity.len(), np),
             ("platen_displacement", self.platen_displacement.len(), np),
@@ -138,10 +198,10 @@ impl Integrator {
         }
         let held = (nc + np) as u32;
         if self
-            .prescribed
+            .held
             .iter()
-            .flatten()
-            .any(|&c| c != FREE && c >= held)
+            .flat_map(|h| h.1)
+            .any(|c| c != FREE && c >= held)
         {
             return Err("a node is prescribed by a condition that does not exist".into());
         }
@@ -191,14 +251,15 @@ impl Integrator {
             dt,
             time: 0.0,
             steps: 0,
-            damping,
+            damping: NodalRates::of(damping),
             reactions: vec![[0.0; 3]; constraints.len()],
             constraints,
             face_loads,
             gravity,
             energy: EnergyLedger::default(),
             external: vec![[0.0; 3]; nodes],
-            prescribed,
+            held: held_list(&prescribed),
+            block_power: Vec::new(),
             platens: Vec::new(),
             platen_velocity: Vec::new(),
             platen_displacement: Vec::new(),
@@ -209,11 +270,16 @@ impl Integrator {
     /// platen on its axis).
     pub fn with_platens(mut self, platens: Vec<Platen>) -> Integrator {
         let base = self.constraints.len() as u32;
+        let mut prescribed = vec![[FREE; 3]; self.external.len()];
+        for &(i, c) in &self.held {
+            prescribed[i as usize] = c;
+        }
         for (p, pl) in platens.iter().enumerate() {
             for &i in &pl.nodes {
-                self.prescribed[i as usize][pl.axis] = base + p as u32;
+                prescribed[i as usize][pl.axis] = base + p as u32;
             }
         }
+        self.held = held_list(&prescribed);
         self.platen_velocity = vec![0.0; platens.len()];
         self.platen_displacement = vec![0.0; platens.len()];
         self.platens = platens;
@@ -258,7 +324,7 @@ impl Integrator {
                 let i = i as usize;
                 mass += state.mass[i];
                 force += state.force[i][pl.axis];
-                damp += self.damping[i] * state.mass[i];
+                damp += self.damping.at(i) * state.mass[i];
             }
             let applied = pl.force * pl.amplitude.at(self.time);
             let alpha = if mass > 0.0 { damp / mass } else { 0.0 };
@@ -271,20 +337,85 @@ impl Integrator {
         }
         let n_constraints = self.constraints.len() as u32;
         self.reactions.iter_mut().for_each(|r| *r = [0.0; 3]);
-        let mut ext_power = 0.0;
-        let mut damp_power = 0.0;
         // without face loads and gravity `external` is zero: not read (24 bytes a node a step)
         let loaded = !(self.face_loads.is_empty() && self.gravity.is_none());
-        for i in 0..state.len() {
-            let m = state.mass[i];
-            let alpha = self.damping[i];
-            let f = state.force[i];
-            let v_old = state.velocity[i];
+        // the free nodes, in blocks (in parallel on large models); the held ones after, in node
+        // order, so that the reactions sum in node order
+        let n = state.len();
+        let (damping, external, held) = (&self.damping, &self.external, &self.held);
+        let NodalState {
+            position,
+            velocity,
+            force,
+            mass,
+            reference,
+        } = state;
+        let free_block = |(b, (x, v)): (usize, (&mut [V3], &mut [V3]))| {
+            let first = b * NODE_BLOCK;
+            let end = first + x.len();
+            // the held nodes of this block, skipped here
+            let mut next = held.partition_point(|h| (h.0 as usize) < first);
+            let (mut ext_power, mut damp_power) = (0.0, 0.0);
+            for i in first..end {
+                if next < held.len() && held[next].0 as usize == i {
+                    next += 1;
+                    continue;
+                }
+                let m = mass[i];
+                let alpha = damping.at(i);
+                let f = force[i];
+                let v_old = v[i - first];
+                let mut v_new = [0.0; 3];
+                for k in 0..3 {
+                    v_new[k] = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m)
+                        / (1.0 + 0.5 * alpha * dt);
+                    if loaded {
+                        ext_power += external[i][k] * 0.5 * (v_old[k] + v_new[k]);
+                    }
+                    let vm = 0.5 * (v_old[k] + v_new[k]);
+                    damp_power += alpha * m * vm * vm;
+                }
+                v[i - first] = v_new;
+                let x = &mut x[i - first];
+                for k in 0..3 {
+                    x[k] += dt * v_new[k];
+                }
+            }
+            [ext_power, damp_power]
+        };
+        if n >= NODE_PAR_MIN {
+            position
+                .par_chunks_mut(NODE_BLOCK)
+                .zip(velocity.par_chunks_mut(NODE_BLOCK))
+                .enumerate()
+                .map(free_block)
+                .collect_into_vec(&mut self.block_power);
+        } else {
+            self.block_power.clear();
+            self.block_power.extend(
+                position
+                    .chunks_mut(NODE_BLOCK)
+                    .zip(velocity.chunks_mut(NODE_BLOCK))
+                    .enumerate()
+                    .map(free_block),
+            );
+        }
+        let (mut ext_power, mut damp_power) = (0.0, 0.0);
+        for p in &self.block_power {
+            ext_power += p[0];
+            damp_power += p[1];
+        }
+        for &(i, prescribed) in &self.held {
+            let i = i as usize;
+            let m = mass[i];
+            let alpha = self.damping.at(i);
+            let f = force[i];
+            let v_old = velocity[i];
             let mut v_new = [0.0; 3];
             // the prescribed velocity, evaluated once per node and constraint
             let mut held: Option<(u32, [f64; 3])> = None;
             for k in 0..3 {
-                let c = self.prescribed[i][k];
+                let c = prescribed[k];
                 if c == FREE {
                     v_new[k] = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m)
                         / (1.0 + 0.5 * alpha * dt);
@@ -302,8 +433,7 @@ impl Integrator {
                     let v = match held {
                         Some((hc, v)) if hc == c => v,
                         _ => {
-                            let v =
-                                self.constraints[c as usize].velocity_at(state.reference[i], t_mid);
+                            let v = self.constraints[c as usize].velocity_at(reference[i], t_mid);
                             held = Some((c, v));
                             v
                         }
@@ -320,8 +450,8 @@ impl Integrator {
                 let vm = 0.5 * (v_old[k] + v_new[k]);
                 damp_power += alpha * m * vm * vm;
             }
-            state.velocity[i] = v_new;
-            let x = &mut state.position[i];
+            velocity[i] = v_new;
+            let x = &mut position[i];
             for k in 0..3 {
                 x[k] += dt * v_new[k];
             }
@@ -331,4 +461,14 @@ impl Integrator {
         self.time += dt;
         self.steps += 1;
     }
+}
+
+/// The held nodes of a per-node table of prescribed axes, in ascending order.
+fn held_list(prescribed: &[[u32; 3]]) -> Vec<(u32, [u32; 3])> {
+    prescribed
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.iter().any(|&c| c != FREE))
+        .map(|(i, &p)| (i as u32, p))
+        .collect()
 }

@@ -35,7 +35,6 @@ mod cst;
 mod element;
 mod integrator;
 mod material;
-mod scatter;
 mod state;
 
 pub use bc::{Amplitude, Constraint, FaceLoad, FaceLoadKind, Platen};

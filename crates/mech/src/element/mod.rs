@@ -4,8 +4,8 @@
 use rayon::prelude::*;
 
 use crate::cst::{self, LANES, Lanes, Real};
-use crate::scatter::Scatter;
 use crate::{Material, MechError};
+use hfdem_geom::scatter::Scatter;
 
 /// Strain measure of the tetrahedra.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -21,6 +21,9 @@ pub enum StrainMeasure {
 
 /// Below this many elements the kernels run sequentially: thread hand-off costs more than it saves.
 const PAR_MIN: usize = 4096;
+/// Most tetrahedra in a block of the scatter: its owned-node buffer (≈ n/5.4 nodes × 24 B ≈
+/// 150 kB) fits in a core's L2 cache.
+const BLOCK_MAX: usize = 32_768;
 
 type M3 = [[f64; 3]; 3];
 
@@ -104,7 +107,7 @@ pub struct ElasticTets {
     /// Where each element's forces go when nodes are shared (derived from `nodes`, rebuilt after a
     /// checkpoint is read back).
     #[serde(skip)]
-    scatter: Scatter,
+    scatter: Scatter<4>,
     /// Whether every element has the same Lamé constants, the same prestress (derived likewise):
     /// the force pass then reads element 0's, not each element's — 64 of its 160 bytes a
     /// tetrahedron.
@@ -225,7 +228,7 @@ impl ElasticTets {
         } else {
             // the four forces of a tetrahedron go to cached block sums, not to memory: counted
             // once, in the scatter's per-node sums
-            own - self.len() * 4 * size_of::<[f64; 3]>() + self.scatter.step_bytes()
+            own - self.len() * 4 * size_of::<[f64; 3]>() + self.scatter.step_bytes(false)
         }
     }
 
@@ -309,7 +312,7 @@ impl ElasticTets {
             scatter: if own_nodes {
                 Scatter::default()
             } else {
-                Scatter::build(tets, nn, crate::threads())
+                Scatter::build(tets, nn, crate::threads(), BLOCK_MAX, LANES)
             },
             shared,
         })
@@ -482,15 +485,22 @@ impl ElasticTets {
             }
             return;
         }
-        if !self.scatter.fits(4 * self.len(), self.node_total) {
+        if !self.scatter.fits(self.len(), self.node_total) {
             // read back from a checkpoint (the destinations are not stored)
-            self.scatter = Scatter::build(&self.nodes, self.node_total, crate::threads());
+            self.scatter = Scatter::build(
+                &self.nodes,
+                self.node_total,
+                crate::threads(),
+                BLOCK_MAX,
+                LANES,
+            );
         }
         let mut scatter = std::mem::take(&mut self.scatter);
         let this = &*self;
         scatter.run(
             &this.nodes,
-            |e0, out| this.group_forces(x, e0, out),
+            (),
+            |e0, (), out| this.group_forces(x, e0, out),
             force,
             overwrite,
             par,
