@@ -1,7 +1,9 @@
 //! Results do not depend on the thread count: a fully jointed block pulled until joints break, the
-//! fracture-injection demo (joints, fracture flow, pressure on the crack faces) and two blocks in
+//! fracture-injection demo (joints, fracture flow, pressure on the crack faces), the same fully
+//! jointed (the parallel joint pass and integrator with fracture flow) and two blocks in
 //! frictional contact (the parallel narrow phase), stepped in a pool of one thread and in one of
-//! two, end bitwise equal (positions, velocities, damage, fracture pressure).
+//! two, end bitwise equal (positions, velocities, damage, joint work, energy account, fracture
+//! pressure).
 
 use std::path::Path;
 
@@ -30,7 +32,10 @@ fn same(a: &Model, b: &Model) {
         let db: Vec<f64> = jb.states().iter().flatten().map(|s| s.damage).collect();
         assert_eq!(da, db);
         assert_eq!(ja.events().len(), jb.events().len());
+        assert_eq!(ja.work().to_bits(), jb.work().to_bits());
     }
+    assert_eq!(a.integrator.energy, b.integrator.energy);
+    assert_eq!(a.integrator.reactions, b.integrator.reactions);
     if let (Some(fa), Some(fb)) = (&a.fracture, &b.fracture) {
         assert_eq!(fa.flow.pressure, fb.flow.pressure);
     }
@@ -63,6 +68,26 @@ fn the_fracture_injection_demo_is_bitwise_the_same_on_one_and_two_threads() {
     let text = std::fs::read_to_string(file).expect("demo");
     let one = run(&text, 200, 1);
     let two = run(&text, 200, 2);
+    same(&one, &two);
+}
+
+#[test]
+fn the_fracture_injection_demo_fully_jointed_is_bitwise_the_same_on_one_and_two_threads() {
+    // every internal face a joint: ~20 000 joints and ~41 000 nodes, above the joint pass's 4 096
+    // joints and the integrator's 32 768 nodes, so both run in parallel with the fracture flow
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/demos/fracture-injection.ron");
+    let text = std::fs::read_to_string(file)
+        .expect("demo")
+        .replace("interfaces: true,", "fracturable: [\"*\"],");
+    let one = run(&text, 200, 1);
+    let two = run(&text, 200, 2);
+    assert!(one.joints.as_ref().unwrap().len() > 4096);
+    assert!(one.state.len() > 32_768, "{} nodes", one.state.len());
+    let f = one.fracture.as_ref().unwrap();
+    assert!(
+        f.flow.pressure.iter().any(|&p| p > 1e5),
+        "the fluid pressurised the crack"
+    );
     same(&one, &two);
 }
 
