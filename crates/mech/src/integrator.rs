@@ -413,7 +413,7 @@ impl Integrator {
             let v_old = velocity[i];
             let mut v_new = [0.0; 3];
             // the prescribed velocity, evaluated once per node and constraint
-            let mut held: Option<(u32, [f64; 3])> = None;
+            let mut given: Option<(u32, [f64; 3])> = None;
             for k in 0..3 {
                 let c = prescribed[k];
                 if c == FREE {
@@ -430,11 +430,11 @@ impl Integrator {
                         damp_power += alpha * m * vm * vm;
                         continue;
                     }
-                    let v = match held {
-                        Some((hc, v)) if hc == c => v,
+                    let v = match given {
+                        Some((gc, v)) if gc == c => v,
                         _ => {
                             let v = self.constraints[c as usize].velocity_at(reference[i], t_mid);
-                            held = Some((c, v));
+                            given = Some((c, v));
                             v
                         }
                     };
