@@ -8,10 +8,10 @@ use crate::{Constraint, ElasticTets, FaceLoad, NodalState, Platen};
 /// block sums its own damping and external power, and the blocks' sums are added in block order,
 /// so the energy account does not depend on the number of threads.
 const NODE_BLOCK: usize = 4_096;
-
-type V3 = [f64; 3];
 /// Below this many nodes the loop runs serially (the same blocks and sums).
 const NODE_PAR_MIN: usize = 32_768;
+
+type V3 = [f64; 3];
 
 /// The damping rates α_i of the nodes (1/s): one shared by all, the common case (read once, not
 /// once a node), or one a node.
