@@ -314,33 +314,66 @@ impl JointLaw {
         slip: [[f64; 3]; 3],
         stiff: Stiffness,
     ) -> Option<[Traction; 3]> {
-        let Stiffness { k, op } = stiff;
-        let ft = self.tensile_strength;
-        let fs: [f64; 3] =
-            std::array::from_fn(|i| self.shear_strength(if o[i] < 0.0 { k * o[i] } else { ft }));
-        let sp: [f64; 3] = std::array::from_fn(|i| 2.0 * fs[i] / k);
+        let peaks: [(f64, f64); 3] = std::array::from_fn(|i| self.shear_peak(o[i], stiff.k));
         let s: [f64; 3] = std::array::from_fn(|i| norm(slip[i]));
-        if (0..3).any(|i| o[i] > op || s[i] > sp[i]) {
+        if (0..3).any(|i| o[i] > stiff.op || s[i] > peaks[i].1) {
             return None;
         }
-        // z = 1 at D = 0: (… · z) · f = … · f exactly
         Some(std::array::from_fn(|i| {
-            let normal = if o[i] < 0.0 {
-                k * o[i]
-            } else {
-                let x = o[i] / op;
-                (2.0 * x - x * x) * ft
-            };
-            let y = s[i] / sp[i];
-            let tau_mag = (2.0 * y - y * y) * fs[i];
-            let shear = if s[i] > 0.0 {
-                let r = tau_mag / s[i];
-                slip[i].map(|c| r * c)
-            } else {
-                [0.0; 3]
-            };
-            Traction { normal, shear }
+            self.softened_traction(o[i], slip[i], s[i], stiff, peaks[i], 1.0)
         }))
+    }
+
+    /// The shear strength f_s at opening `o` (from the normal stress before damage) and the slip
+    /// at its peak, s_p = 2 f_s/k.
+    #[inline(always)]
+    fn shear_peak(&self, o: f64, k: f64) -> (f64, f64) {
+        let sigma0 = if o < 0.0 {
+            k * o
+        } else {
+            self.tensile_strength
+        };
+        let fs = self.shear_strength(sigma0);
+        (fs, 2.0 * fs / k)
+    }
+
+    /// The traction of an unbroken point at opening `o`, slip `slip` (of length `s`), with its
+    /// shear strength and peak slip `(fs, sp)` and softening factor `z`.
+    #[inline(always)]
+    fn softened_traction(
+        &self,
+        o: f64,
+        slip: [f64; 3],
+        s: f64,
+        Stiffness { k, op }: Stiffness,
+        (fs, sp): (f64, f64),
+        z: f64,
+    ) -> Traction {
+        let ft = self.tensile_strength;
+        let sigma = if o < 0.0 {
+            k * o
+        } else if o <= op {
+            let x = o / op;
+            (2.0 * x - x * x) * z * ft
+        } else {
+            z * ft
+        };
+        let tau_mag = if s <= sp {
+            let y = s / sp;
+            (2.0 * y - y * y) * z * fs
+        } else {
+            z * fs
+        };
+        let shear = if s > 0.0 {
+            let r = tau_mag / s;
+            [r * slip[0], r * slip[1], r * slip[2]]
+        } else {
+            [0.0; 3]
+        };
+        Traction {
+            normal: sigma,
+            shear,
+        }
     }
 
     /// [`Self::traction`] with the joint's [`Stiffness`] given.
@@ -373,11 +406,8 @@ impl JointLaw {
                 shear: tau,
             };
         }
-        let ft = self.tensile_strength;
-        // Normal stress before damage to obtain the shear strength.
-        let sigma0 = if o < 0.0 { k * o } else { ft };
-        let fs = self.shear_strength(sigma0);
-        let sp = 2.0 * fs / k;
+        // the shear strength from the normal stress before damage
+        let (fs, sp) = self.shear_peak(o, k);
         let s = norm(slip);
         if o > op || s > sp {
             // past a peak: d = √(d_o² + d_s²), never decreasing
@@ -402,30 +432,7 @@ impl JointLaw {
         } else {
             softening(st.damage)
         };
-        let sigma = if o < 0.0 {
-            k * o
-        } else if o <= op {
-            let x = o / op;
-            (2.0 * x - x * x) * z * ft
-        } else {
-            z * ft
-        };
-        let tau_mag = if s <= sp {
-            let y = s / sp;
-            (2.0 * y - y * y) * z * fs
-        } else {
-            z * fs
-        };
-        let shear = if s > 0.0 {
-            let r = tau_mag / s;
-            [r * slip[0], r * slip[1], r * slip[2]]
-        } else {
-            [0.0; 3]
-        };
-        Traction {
-            normal: sigma,
-            shear,
-        }
+        self.softened_traction(o, slip, s, stiff, (fs, sp), z)
     }
 }
 
