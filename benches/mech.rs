@@ -103,6 +103,7 @@ fn build_from(mesh: TetMesh, jointed: bool) -> Model {
         .expect("law"),
         region_laws: Vec::new(),
         pre_existing: Vec::new(),
+        mirrors: Vec::new(),
     });
     Model::new(
         mesh,

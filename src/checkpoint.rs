@@ -30,9 +30,9 @@ pub const FILE: &str = "checkpoint.ron";
 /// would resume with the integral at zero and a wrong `injection_pressure_mean`).
 /// Format 7: the joints' history without its force buffer and their offsets empty when none has
 /// one; the integrator's damping rates as one shared rate or one a node, and its held nodes as a
-/// sparse list.
+/// sparse list. Format 8: the split mesh's ghost nodes and the integrator's mirror planes.
 /// A file of another format is refused with its number ([`CheckpointError::Format`]).
-const FORMAT: &str = "hfdem-checkpoint 7";
+const FORMAT: &str = "hfdem-checkpoint 8";
 
 /// The words every checkpoint header starts with, before its format number.
 const MAGIC: &str = "hfdem-checkpoint ";

@@ -92,6 +92,30 @@ fn fracture_injection_resumed_from_a_checkpoint_ends_bitwise_equal() {
 }
 
 #[test]
+fn a_mirrored_fracture_injection_resumed_from_a_checkpoint_ends_bitwise_equal() {
+    // the same demo on one side of its plane of symmetry: ghost nodes on their nodes' images
+    let text = demo("fracture-injection.ron")
+        .replace(
+            "min: (-1, -1, -1), max: (1, 1, 1), cells: (12, 12, 12), layer: Layer(axis: \"z\", at: 0.0, below: \"lower\", above: \"upper\")",
+            "min: (-1, -1, 0), max: (1, 1, 1), cells: (12, 12, 6)",
+        )
+        .replace("interfaces: true,", "mirror: [\"zmin\"],")
+        .replace("Fixed(on: \"zmin\", axes: \"z\"), ", "");
+    assert!(text.contains("mirror") && !text.contains("layer"));
+    resume_matches(
+        "mirror",
+        &text,
+        0.011,
+        &[
+            "series.csv",
+            "events.csv",
+            "fields_00020.vtu",
+            "cracks_00020.vtu",
+        ],
+    );
+}
+
+#[test]
 fn falling_fragments_with_friction_resumed_from_a_checkpoint_end_bitwise_equal() {
     // general contact: the Verlet list and the tangential history of every contact point
     let scene = support::case_scene("cases/verification/fragments.ron")
@@ -243,13 +267,13 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_the_reason() {
     let e = refused(&flipped);
     assert!(e.contains("checksum"), "{e}");
     let e = refused(b"Scene(\n    title: \"not a checkpoint\",\n)");
-    assert!(e.contains("expected \"hfdem-checkpoint 7\""), "{e}");
+    assert!(e.contains("expected \"hfdem-checkpoint 8\""), "{e}");
     // a checkpoint of an older format is refused with both format numbers
     let mut old = b"hfdem-checkpoint 2".to_vec();
     old.extend_from_slice(&good[good.iter().position(|&b| b == b' ').unwrap() + 2..]);
     let e = refused(&old);
     assert!(
-        e.contains("checkpoint format 2") && e.contains("reads format 7"),
+        e.contains("checkpoint format 2") && e.contains("reads format 8"),
         "{e}"
     );
     std::fs::remove_file(&ck).expect("remove");

@@ -221,6 +221,15 @@ fn check(scene: &Option<PathBuf>, limits: &hfdem::scene::Limits) -> anyhow::Resu
             .collect();
         println!("joint laws:  {}", per.join(", "));
     }
+    for m in &model.integrator.mirrors {
+        println!(
+            "mirror:      {} (plane {} = {}): {} ghost nodes; the rock beyond is this one's image",
+            m.name,
+            ["x", "y", "z"][m.axis.min(2)],
+            m.at,
+            m.pairs.len()
+        );
+    }
     println!("regions:     {}", model.mesh.regions.join(", "));
     println!("modules:     {}", model.modules().join(", "));
     println!(

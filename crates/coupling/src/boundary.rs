@@ -10,8 +10,8 @@ use hfdem_mesh::{TetMesh, Topology};
 
 use crate::{CouplingError, FractureFlowConfig};
 
-/// The contact surface: the free faces of the mesh and both faces of every broken joint, on the
-/// split nodes, each with its tetrahedron.
+/// The contact surface: the free faces of the mesh and both faces of every broken joint (one of a
+/// mirror joint), on the split nodes, each with its tetrahedron.
 pub(crate) fn contact_surface(
     boundary: &[([u32; 3], u32)],
     joints: Option<&JointSet>,
@@ -21,7 +21,10 @@ pub(crate) fn contact_surface(
     if let (Some(j), Some(f)) = (joints, fdem) {
         for (k, jf) in f.joints.iter().enumerate() {
             if j.is_broken(k) {
-                out.push((jf.a, jf.tet_a));
+                // a mirror joint's face A is the ghosts': not a surface of this rock
+                if !f.is_ghost(jf.a[0]) {
+                    out.push((jf.a, jf.tet_a));
+                }
                 out.push((jf.b, jf.tet_b));
             }
         }
@@ -40,16 +43,18 @@ pub(crate) fn carry_boundaries(
     loads: Vec<FaceLoad>,
 ) -> Result<(Vec<Constraint>, Vec<FaceLoad>), CouplingError> {
     let nv = mesh.vertices.len();
+    // a mirror's ghosts are held by their mirror alone, not by a condition on their vertex
+    let real = &fdem.node_vertex[..fdem.node_vertex.len() - fdem.ghosts.len()];
     let mut offsets = vec![0usize; nv + 1];
-    for &v in &fdem.node_vertex {
+    for &v in real {
         offsets[v as usize + 1] += 1;
     }
     for v in 0..nv {
         offsets[v + 1] += offsets[v];
     }
     let mut fill = offsets.clone();
-    let mut of_vertex = vec![0u32; fdem.node_vertex.len()];
-    for (node, &v) in fdem.node_vertex.iter().enumerate() {
+    let mut of_vertex = vec![0u32; real.len()];
+    for (node, &v) in real.iter().enumerate() {
         of_vertex[fill[v as usize]] = node as u32;
         fill[v as usize] += 1;
     }
@@ -72,13 +77,8 @@ pub(crate) fn carry_boundaries(
     for l in loads {
         let mut faces = Vec::with_capacity(l.faces.len());
         for f in &l.faces {
-            let mut key = *f;
-            key.sort_unstable();
             let face = topo
-                .faces
-                .binary_search_by(|g| g.vertices.cmp(&key))
-                .ok()
-                .map(|i| topo.faces[i])
+                .face_of(*f)
                 .filter(|g| g.is_boundary())
                 .ok_or_else(|| CouplingError::NotOnBoundary {
                     load: l.name.clone(),

@@ -6,8 +6,10 @@
 
 use hfdem_contact::ContactSet;
 use hfdem_joint::{Joint, JointSet, kinematics};
-use hfdem_mech::{Constraint, ElasticTets, FaceLoad, Integrator, Material, NodalState, Platen};
-use hfdem_mesh::fdem::{FdemMesh, split};
+use hfdem_mech::{
+    Constraint, ElasticTets, FaceLoad, Integrator, Material, Mirror, NodalState, Platen,
+};
+use hfdem_mesh::fdem::{FdemMesh, MirrorPlane, split};
 use hfdem_mesh::{TetMesh, Topology};
 
 use crate::boundary::{
@@ -34,6 +36,8 @@ struct Solid {
     wall_nodes: Vec<Vec<[u32; 3]>>,
     /// Joints whose in-situ traction is at or beyond their strength.
     overstressed: usize,
+    /// Planes of symmetry and their ghost nodes.
+    mirrors: Vec<Mirror>,
 }
 
 impl Model {
@@ -54,7 +58,13 @@ impl Model {
             Some(jc) => {
                 modules.push("joints");
                 let topo = topo.get_or_insert_with(|| Topology::build(&mesh));
-                jointed_solid(&mesh, topo, jc, &mut m, cfg.fracture.as_ref())?
+                jointed_solid(
+                    &mesh,
+                    topo,
+                    jc,
+                    &mut m,
+                    (cfg.fracture.as_ref(), cfg.seepage.is_some()),
+                )?
             }
         };
         let Solid {
@@ -67,6 +77,11 @@ impl Model {
         add_region_constraints(&mesh, &tet_nodes, m.region_constraints, &mut constraints);
         let tets = ElasticTets::new(&solid.nodes, &tet_nodes, &scaled, m.strain, m.prestress)?;
         let mut state = NodalState::new(solid.nodes, &tets);
+        // a ghost weighs what its node does: the joint between them then vibrates as the joint
+        // of the whole symmetric body (the stable step's bound, the fluid's stiffness)
+        for &[g, r] in solid.mirrors.iter().flat_map(|m| &m.pairs) {
+            state.mass[g as usize] = state.mass[r as usize];
+        }
         set_initial_velocity(&mesh, &tet_nodes, &m.initial_velocity, &mut state);
         let (contact, boundary_faces) = match cfg.contact {
             ContactMode::Full(params) => {
@@ -82,8 +97,12 @@ impl Model {
             }
             _ => (None, Vec::new()),
         };
-        let omega_fundamental = fundamental_frequency(&mesh, &scaled);
-        let damping = m.damping.nodal_rates(&tets, &state.mass, omega_fundamental);
+        let mirror_axes: Vec<usize> = solid.mirrors.iter().map(|m| m.axis).collect();
+        let omega_fundamental = fundamental_frequency(&mesh, &scaled, &mirror_axes);
+        let mut damping = m.damping.nodal_rates(&tets, &state.mass, omega_fundamental);
+        for &[g, r] in solid.mirrors.iter().flat_map(|m| &m.pairs) {
+            damping[g as usize] = damping[r as usize];
+        }
         let alpha_max = damping.iter().cloned().fold(0.0, f64::max);
         let undrained = match &cfg.seepage {
             Some(sc) => SeepageModule::undrained_moduli(sc)?,
@@ -106,7 +125,8 @@ impl Model {
             // weight is the true mass's: m_scaled · g/s
             m.gravity.map(|g| g.map(|c| c / m.mass_scaling)),
         )
-        .with_platens(solid.platens);
+        .with_platens(solid.platens)
+        .with_mirrors(solid.mirrors);
         let mut warnings = solid_warnings(joints.as_ref(), solid.overstressed);
         let (mut seepage, mut fracture) = fluids(
             cfg.seepage,
@@ -165,6 +185,7 @@ impl Solid {
             platens: std::mem::take(&mut m.platens),
             wall_nodes: Vec::new(),
             overstressed: 0,
+            mirrors: Vec::new(),
         }
     }
 }
@@ -379,10 +400,17 @@ fn scaled_materials(m: &MechanicsConfig) -> Vec<Material> {
 }
 
 /// Fundamental-mode estimate for fraction-of-critical damping: ω₁ ≈ π c_s / L with L the largest
-/// extent of the body (a half wavelength of the slowest shear wave across it).
-fn fundamental_frequency(mesh: &TetMesh, materials: &[Material]) -> f64 {
+/// extent of the body (a half wavelength of the slowest shear wave across it). Across a mirror
+/// plane (`mirror_axes`) the body is the mesh and its image: twice the mesh's extent, so that a
+/// body modelled on one side is damped as the whole one.
+fn fundamental_frequency(mesh: &TetMesh, materials: &[Material], mirror_axes: &[usize]) -> f64 {
     let (lo, hi) = mesh.bounding_box();
-    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let extent = (0..3)
+        .map(|k| {
+            let e = hi[k] - lo[k];
+            if mirror_axes.contains(&k) { 2.0 * e } else { e }
+        })
+        .fold(0.0, f64::max);
     let cs = materials
         .iter()
         .map(|x| x.s_wave_speed())
@@ -391,22 +419,39 @@ fn fundamental_frequency(mesh: &TetMesh, materials: &[Material]) -> f64 {
 }
 
 /// The solid of a model with joints: the FDEM split, the joint set with its laws, pre-existing
-/// fractures and in-situ tractions, and every boundary carried to the split nodes (taken out of
-/// `m`).
+/// fractures and in-situ tractions, the mirror planes, and every boundary carried to the split
+/// nodes (taken out of `m`); `matrix`: the model has seepage.
 fn jointed_solid(
     mesh: &TetMesh,
     topo: &Topology,
     jc: &JointsConfig,
     m: &mut MechanicsConfig,
-    fracture: Option<&crate::FractureFlowConfig>,
+    (fracture, matrix): (Option<&crate::FractureFlowConfig>, bool),
 ) -> Result<Solid, CouplingError> {
-    let fdem = split(mesh, topo, &jc.fracturable, jc.interfaces);
+    let planes = mirror_planes(mesh, topo, jc, m, (fracture, matrix))?;
+    let fdem = split(mesh, topo, &jc.fracturable, jc.interfaces, &planes);
     let mut set = joint_set(mesh, &fdem, jc)?;
     mark_pre_existing(mesh, &fdem, jc, &mut set)?;
     let overstressed = match &m.prestress {
-        Some(pre) => apply_in_situ(&fdem, pre, &mut set),
+        Some(pre) => apply_in_situ(&fdem, pre, &mut set, &jc.mirrors)?,
         None => 0,
     };
+    let mirrors = planes
+        .iter()
+        .zip(&jc.mirrors)
+        .enumerate()
+        .map(|(p, (plane, (name, _)))| Mirror {
+            name: name.clone(),
+            axis: plane.axis,
+            at: plane.at,
+            pairs: fdem
+                .ghosts
+                .iter()
+                .filter(|g| g.plane as usize == p)
+                .map(|g| [g.node, g.real])
+                .collect(),
+        })
+        .collect();
     let (constraints, face_loads) = carry_boundaries(
         mesh,
         topo,
@@ -430,7 +475,40 @@ fn jointed_solid(
         platens,
         wall_nodes,
         overstressed,
+        mirrors,
     })
+}
+
+/// The mirror planes of the joints' configuration, once the scene is symmetric about each: no
+/// gravity across a plane, and no leak-off into a matrix (`matrix`: the model has seepage), whose
+/// share in the mirrored rock is not modelled.
+fn mirror_planes(
+    mesh: &TetMesh,
+    topo: &Topology,
+    jc: &JointsConfig,
+    m: &MechanicsConfig,
+    (fracture, matrix): (Option<&crate::FractureFlowConfig>, bool),
+) -> Result<Vec<MirrorPlane>, CouplingError> {
+    let mut planes = Vec::with_capacity(jc.mirrors.len());
+    for (name, faces) in &jc.mirrors {
+        let bad = |reason: String| CouplingError::Mirror {
+            name: name.clone(),
+            reason,
+        };
+        let plane = MirrorPlane::of_faces(mesh, topo, faces).map_err(bad)?;
+        if m.gravity.is_some_and(|g| g[plane.axis] != 0.0) {
+            return Err(bad(
+                "gravity has a component across it, so the rock beyond is not this one's mirror image".into(),
+            ));
+        }
+        if matrix && fracture.is_some_and(|f| f.leak_off != crate::LeakOff::None) {
+            return Err(bad(
+                "the fracture leaks off into the matrix, and the leak-off into the mirrored rock is not modelled: mesh the whole body".into(),
+            ));
+        }
+        planes.push(plane);
+    }
+    Ok(planes)
 }
 
 /// The joints of the split (size h = the shortest edge of each face) with their laws: each
@@ -538,7 +616,13 @@ fn mark_pre_existing(
 
 /// In-situ stress: every joint starts carrying σ₀·n, so the body starts in equilibrium. Returns
 /// the number of joints whose traction is at or beyond their strength.
-fn apply_in_situ(fdem: &FdemMesh, prestress: &[[f64; 6]], set: &mut JointSet) -> usize {
+/// A mirror joint's stress must have no shear on its plane (the body would not be symmetric).
+fn apply_in_situ(
+    fdem: &FdemMesh,
+    prestress: &[[f64; 6]],
+    set: &mut JointSet,
+    mirrors: &[(String, Vec<[u32; 3]>)],
+) -> Result<usize, CouplingError> {
     let mut overstressed = 0;
     for (j, jf) in fdem.joints.iter().enumerate() {
         let s = prestress[jf.tet_a as usize];
@@ -548,11 +632,34 @@ fn apply_in_situ(fdem: &FdemMesh, prestress: &[[f64; 6]], set: &mut JointSet) ->
             s[5] * n[0] + s[1] * n[1] + s[3] * n[2],
             s[4] * n[0] + s[3] * n[1] + s[2] * n[2],
         ];
+        if fdem.is_ghost(jf.a[0]) {
+            let normal = t[0] * n[0] + t[1] * n[1] + t[2] * n[2];
+            let shear = (0..3)
+                .map(|k| (t[k] - normal * n[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if shear > 1e-9 * (normal.abs() + shear) {
+                let plane = fdem
+                    .ghosts
+                    .iter()
+                    .find(|g| g.node == jf.a[0])
+                    .map_or(0, |g| g.plane);
+                return Err(CouplingError::Mirror {
+                    name: mirrors
+                        .get(plane as usize)
+                        .map_or_else(String::new, |m| m.0.clone()),
+                    reason: format!(
+                        "the in-situ stress of tetrahedron {} has a shear traction of {shear:.3e} Pa on it, so the rock beyond is not this one's mirror image",
+                        jf.tet_a
+                    ),
+                });
+            }
+        }
         if !set.set_initial_traction(j, n, t) {
             overstressed += 1;
         }
     }
-    overstressed
+    Ok(overstressed)
 }
 
 /// For a rigid solid, the model's step is the fluid's: the fracture flow's (its `dt`, or its

@@ -76,6 +76,10 @@ pub struct JointsConfig {
     /// takes the first entry that covers both of its tetrahedra's regions.
     pub region_laws: Vec<(Vec<bool>, JointLaw)>,
     pub pre_existing: Vec<PreExisting>,
+    /// Planes of symmetry on the boundary with joints on them (a fracture on the plane, the rock
+    /// beyond it this one's mirror image): per plane its name and its boundary faces (mesh
+    /// vertices).
+    pub mirrors: Vec<(String, Vec<[u32; 3]>)>,
 }
 
 /// What the mechanical module needs, per tetrahedron and per boundary.

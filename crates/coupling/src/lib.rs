@@ -143,6 +143,8 @@ pub enum CouplingError {
         vertex: u32,
         hint: &'static str,
     },
+    #[error("mirror plane {name:?}: {reason}")]
+    Mirror { name: String, reason: String },
     #[error("injection vertex {0} is not in the fracture network")]
     InjectionVertexNotInNetwork(u32),
 }

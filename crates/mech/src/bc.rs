@@ -112,6 +112,34 @@ pub struct Platen {
     pub amplitude: Amplitude,
 }
 
+/// A plane of symmetry with the rock beyond it the mirror image of this one: each ghost node
+/// follows its node's mirror image (normal to `axis` at `at`, m), so that the joints between the
+/// two see the opening a symmetric fracture has, twice the node's distance from the plane. The
+/// integrator holds the ghosts there; the work it takes to (the forces on the ghosts against their
+/// motion) is external work, as at a support that moves.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Mirror {
+    pub name: String,
+    pub axis: usize,
+    pub at: f64,
+    /// `[ghost, node]`, each ghost numbered above its node.
+    pub pairs: Vec<[u32; 2]>,
+}
+
+impl Mirror {
+    /// The mirror image of `p` (a position: `shift` true) or of a velocity (`shift` false).
+    #[inline]
+    pub fn image(&self, p: [f64; 3], shift: bool) -> [f64; 3] {
+        let mut q = p;
+        q[self.axis] = if shift {
+            2.0 * self.at - p[self.axis]
+        } else {
+            -p[self.axis]
+        };
+        q
+    }
+}
+
 /// What a face load applies.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum FaceLoadKind {

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use crate::{Constraint, ElasticTets, FaceLoad, NodalState, Platen};
+use crate::{Constraint, ElasticTets, FaceLoad, Mirror, NodalState, Platen};
 
 /// Nodes per block of the integrator's parallel loop. Fixed, not derived from the threads: each
 /// block sums its own damping and external power, and the blocks' sums are added in block order,
@@ -137,7 +137,8 @@ pub struct Integrator {
     pub reactions: Vec<[f64; 3]>,
     external: Vec<[f64; 3]>,
     /// The nodes with a prescribed axis, in ascending order, and per axis the index of the
-    /// constraint that prescribes it (constraints first, then platens; [`FREE`] for a free axis).
+    /// condition that prescribes it (constraints first, then platens, then mirrors; [`FREE`] for a
+    /// free axis).
     /// Sparse: the loop over all nodes reads no per-node table, only this list.
     held: Vec<(u32, [u32; 3])>,
     /// Per block of [`NODE_BLOCK`] nodes: the damping and external power of its free nodes
@@ -149,6 +150,9 @@ pub struct Integrator {
     platen_velocity: Vec<f64>,
     /// Position of each platen along its axis relative to the start (m).
     pub platen_displacement: Vec<f64>,
+    /// Planes of symmetry: their ghost nodes follow their nodes' images.
+    #[serde(default)]
+    pub mirrors: Vec<Mirror>,
 }
 
 const FREE: u32 = u32::MAX;
@@ -196,7 +200,7 @@ impl Integrator {
         if let Some((name, n, want)) = lens.iter().find(|(_, n, want)| n != want) {
             return Err(format!("{name} has {n} entries, not {want}"));
         }
-        let held = (nc + np) as u32;
+        let held = (nc + np + self.mirrors.len()) as u32;
         if self
             .held
             .iter()
@@ -216,6 +220,19 @@ impl Integrator {
             return Err(format!(
                 "platen {:?} names a node or an axis that does not exist",
                 p.name
+            ));
+        }
+        if let Some(m) = self.mirrors.iter().find(|m| {
+            m.axis > 2
+                || m.pairs.iter().any(|&[g, r]| {
+                    g as usize >= nodes
+                        || r >= g
+                        || self.held.binary_search_by_key(&g, |h| h.0).is_err()
+                })
+        }) {
+            return Err(format!(
+                "mirror {:?} names an axis or a ghost that does not exist, or a ghost not above its node",
+                m.name
             ));
         }
         if let Some(f) = self
@@ -263,6 +280,7 @@ impl Integrator {
             platens: Vec::new(),
             platen_velocity: Vec::new(),
             platen_displacement: Vec::new(),
+            mirrors: Vec::new(),
         }
     }
 
@@ -283,6 +301,25 @@ impl Integrator {
         self.platen_velocity = vec![0.0; platens.len()];
         self.platen_displacement = vec![0.0; platens.len()];
         self.platens = platens;
+        self
+    }
+
+    /// Adds planes of symmetry (after the constraints and platens; a ghost is held by its mirror
+    /// alone on all three axes). Each ghost must be numbered above its node: the held nodes are
+    /// advanced in node order, so the node's new velocity is known when its ghost takes its image.
+    pub fn with_mirrors(mut self, mirrors: Vec<Mirror>) -> Integrator {
+        let base = (self.constraints.len() + self.platens.len()) as u32;
+        let mut prescribed = vec![[FREE; 3]; self.external.len()];
+        for &(i, c) in &self.held {
+            prescribed[i as usize] = c;
+        }
+        for (m, mr) in mirrors.iter().enumerate() {
+            for &[g, _] in &mr.pairs {
+                prescribed[g as usize] = [base + m as u32; 3];
+            }
+        }
+        self.held = held_list(&prescribed);
+        self.mirrors = mirrors;
         self
     }
 
@@ -405,8 +442,29 @@ impl Integrator {
             ext_power += p[0];
             damp_power += p[1];
         }
+        let first_mirror = n_constraints + self.platens.len() as u32;
         for &(i, prescribed) in &self.held {
             let i = i as usize;
+            if prescribed[0] != FREE && prescribed[0] >= first_mirror {
+                // a ghost: its node's image (the node, numbered below, is advanced already)
+                let mr = &self.mirrors[(prescribed[0] - first_mirror) as usize];
+                let Ok(p) = mr.pairs.binary_search_by_key(&(i as u32), |g| g[0]) else {
+                    continue;
+                };
+                let r = mr.pairs[p][1] as usize;
+                let (m, alpha, f, v_old) = (mass[i], self.damping.at(i), force[i], velocity[i]);
+                let v_new = mr.image(velocity[r], false);
+                for k in 0..3 {
+                    // the force that holds it there, from m a + α m v = F + R, does the work
+                    let vm = 0.5 * (v_old[k] + v_new[k]);
+                    let held = m * (v_new[k] - v_old[k]) / dt + alpha * m * vm - f[k];
+                    ext_power += held * vm;
+                    damp_power += alpha * m * vm * vm;
+                }
+                velocity[i] = v_new;
+                position[i] = mr.image(position[r], true);
+                continue;
+            }
             let m = mass[i];
             let alpha = self.damping.at(i);
             let f = force[i];

@@ -4,8 +4,9 @@
 //! velocities, forces, lumped masses), the constant-strain tetrahedron ([`ElasticTets`]: precomputed
 //! element constants, a rotation-correct St Venant–Kirchhoff law or a small-strain option, in-situ
 //! prestress), damping (seed eqs. 2–3, a fraction of critical, or none; [`Damping`]), boundary
-//! conditions ([`Constraint`], [`FaceLoad`], gravity) and the central-difference integrator with its
-//! stable time step computed from the element eigenvalues ([`stable_time_step`]).
+//! conditions ([`Constraint`], [`FaceLoad`], gravity, and [`Mirror`]: a plane of symmetry with a
+//! fracture on it) and the central-difference integrator with its stable time step computed from
+//! the element eigenvalues ([`stable_time_step`]).
 //!
 //! It does not own joints, contact or fluids: those crates add their forces into
 //! [`NodalState::force`] before [`Integrator::advance`], and only `hfdem-coupling` sequences them.
@@ -37,7 +38,7 @@ mod integrator;
 mod material;
 mod state;
 
-pub use bc::{Amplitude, Constraint, FaceLoad, FaceLoadKind, Platen};
+pub use bc::{Amplitude, Constraint, FaceLoad, FaceLoadKind, Mirror, Platen};
 pub use element::{ElasticTets, StrainMeasure, stable_time_step};
 pub use integrator::{Damping, EnergyLedger, Integrator};
 pub use material::Material;

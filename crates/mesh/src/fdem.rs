@@ -26,13 +26,97 @@ pub struct FdemMesh {
     pub tets: Vec<[u32; 4]>,
     /// The joints.
     pub joints: Vec<JointFace>,
+    /// The ghost nodes of the mirror planes, numbered after every other node: each is the mirror
+    /// image of a node on a mirror plane, the partner of its joint against the mirrored rock.
+    #[serde(default)]
+    pub ghosts: Vec<Ghost>,
+}
+
+/// A ghost node: the mirror image of node `real` in mirror plane `plane` (index into the planes
+/// given to [`split`]). It belongs to no tetrahedron; a mirror joint's face A is made of ghosts,
+/// its tetrahedron A is its tetrahedron B (the mirrored rock's is the same one, reflected).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Ghost {
+    pub node: u32,
+    pub real: u32,
+    pub plane: u32,
+}
+
+/// A plane of symmetry on the boundary of the mesh, normal to axis `axis` at coordinate `at` (m):
+/// the rock beyond it is the mesh's mirror image, and the boundary faces on it (`faces`: the
+/// tetrahedron and its local face) carry joints against that image — the fracture on a plane of
+/// symmetry, modelled on one side.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MirrorPlane {
+    pub axis: usize,
+    pub at: f64,
+    pub faces: Vec<(u32, u8)>,
+}
+
+impl MirrorPlane {
+    /// The mirror plane of the boundary faces `faces` (mesh vertices): every face on the boundary
+    /// of the mesh and every vertex on one plane x, y or z = const (within 1e-9 of the mesh's
+    /// extent). The reason otherwise.
+    pub fn of_faces(
+        mesh: &TetMesh,
+        topo: &Topology,
+        faces: &[[u32; 3]],
+    ) -> Result<MirrorPlane, String> {
+        let Some(first) = faces.first() else {
+            return Err("it has no faces".into());
+        };
+        let (lo, hi) = mesh.bounding_box();
+        let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
+        let tol = 1e-9 * extent;
+        let p0 = mesh.vertices[first[0] as usize];
+        let on = |axis: usize| {
+            faces
+                .iter()
+                .flatten()
+                .all(|&v| (mesh.vertices[v as usize][axis] - p0[axis]).abs() <= tol)
+        };
+        let Some(axis) = (0..3).find(|&a| on(a)) else {
+            return Err("its vertices do not lie on one plane x, y or z = const".into());
+        };
+        let mut out = Vec::with_capacity(faces.len());
+        for f in faces {
+            match topo.face_of(*f) {
+                Some(g) if g.is_boundary() => out.push(g.tet),
+                _ => {
+                    return Err(format!(
+                        "its face of vertices {f:?} is not on the boundary of the mesh"
+                    ));
+                }
+            }
+        }
+        Ok(MirrorPlane {
+            axis,
+            at: p0[axis],
+            faces: out,
+        })
+    }
+
+    /// The mirror image of `p`.
+    pub fn reflect(&self, p: [f64; 3]) -> [f64; 3] {
+        let mut q = p;
+        q[self.axis] = 2.0 * self.at - p[self.axis];
+        q
+    }
 }
 
 /// Splits `mesh`: tetrahedra of regions with `fracturable[region]` get their own four nodes; the
 /// others share one node per vertex (per region when `interfaces`). Every internal face with a
 /// fracturable tetrahedron on at least one side gets a joint, and with `interfaces` every face
-/// between two regions too (a bedding plane, or a weak contact between two materials).
-pub fn split(mesh: &TetMesh, topo: &Topology, fracturable: &[bool], interfaces: bool) -> FdemMesh {
+/// between two regions too (a bedding plane, or a weak contact between two materials). Every face
+/// of a mirror plane gets a joint against its mirror image: face A on ghost nodes, one per node
+/// of the plane's faces, at the mirror image of that node.
+pub fn split(
+    mesh: &TetMesh,
+    topo: &Topology,
+    fracturable: &[bool],
+    interfaces: bool,
+    mirrors: &[MirrorPlane],
+) -> FdemMesh {
     let frac = |t: usize| {
         fracturable
             .get(mesh.tet_region[t] as usize)
@@ -98,15 +182,62 @@ pub fn split(mesh: &TetMesh, topo: &Topology, fracturable: &[bool], interfaces: 
             tet_b: tb,
         });
     }
+    let ghosts = mirror_joints(mirrors, &tets, &mut nodes, &mut node_vertex, &mut joints);
     FdemMesh {
         nodes,
         node_vertex,
         tets,
         joints,
+        ghosts,
     }
 }
 
+/// The ghost nodes and joints of the mirror planes: a ghost per node of a plane's faces (at the
+/// node's image, on the node's vertex), and per face a joint whose face A is the ghosts' — ordered
+/// against the tetrahedron's outward face, so that its normal points from A into the rock.
+fn mirror_joints(
+    mirrors: &[MirrorPlane],
+    tets: &[[u32; 4]],
+    nodes: &mut Vec<[f64; 3]>,
+    node_vertex: &mut Vec<u32>,
+    joints: &mut Vec<JointFace>,
+) -> Vec<Ghost> {
+    let mut ghosts = Vec::new();
+    for (p, plane) in mirrors.iter().enumerate() {
+        let mut ghost_of = std::collections::HashMap::new();
+        for &(t, local) in &plane.faces {
+            let lf = LOCAL_FACES[local as usize];
+            let b = [lf[0], lf[2], lf[1]].map(|k| tets[t as usize][k]);
+            let a = b.map(|real| {
+                *ghost_of.entry(real).or_insert_with(|| {
+                    let node = nodes.len() as u32;
+                    nodes.push(plane.reflect(nodes[real as usize]));
+                    node_vertex.push(node_vertex[real as usize]);
+                    ghosts.push(Ghost {
+                        node,
+                        real,
+                        plane: p as u32,
+                    });
+                    node
+                })
+            });
+            joints.push(JointFace {
+                a,
+                b,
+                tet_a: t,
+                tet_b: t,
+            });
+        }
+    }
+    ghosts
+}
+
 impl FdemMesh {
+    /// Whether node `n` is a ghost (the mirror image of a node on a mirror plane).
+    pub fn is_ghost(&self, n: u32) -> bool {
+        n as usize >= self.nodes.len() - self.ghosts.len()
+    }
+
     /// The geometric vertices of joint `j`'s face (sorted).
     pub fn joint_vertices(&self, j: usize) -> [u32; 3] {
         let mut v = self.joints[j].a.map(|n| self.node_vertex[n as usize]);
@@ -249,7 +380,7 @@ mod tests {
         })
         .unwrap();
         let topo = Topology::build(&mesh);
-        let s = split(&mesh, &topo, &[true], false);
+        let s = split(&mesh, &topo, &[true], false, &[]);
         assert_eq!(s.nodes.len(), 4 * mesh.tets.len());
         assert_eq!(s.joints.len(), topo.internal_faces().count());
         for j in &s.joints {
@@ -290,6 +421,69 @@ mod tests {
     }
 
     #[test]
+    fn a_mirror_plane_gets_ghosts_at_its_nodes_images_and_joints_facing_the_rock() {
+        let mesh = box_mesh(&BoxSpec {
+            min: [0.0, 0.0, 2.0],
+            max: [1.0, 1.0, 3.0],
+            cells: [2, 2, 2],
+            ..BoxSpec::default()
+        })
+        .unwrap();
+        let topo = Topology::build(&mesh);
+        let on = |z: f64| -> Vec<[u32; 3]> {
+            topo.boundary_faces()
+                .filter(|f| {
+                    f.vertices
+                        .iter()
+                        .all(|&v| mesh.vertices[v as usize][2] == z)
+                })
+                .map(|f| f.vertices)
+                .collect()
+        };
+        let plane = MirrorPlane::of_faces(&mesh, &topo, &on(2.0)).unwrap();
+        assert_eq!((plane.axis, plane.at, plane.faces.len()), (2, 2.0, 8));
+        let s = split(&mesh, &topo, &[false], false, std::slice::from_ref(&plane));
+        // a continuum region: one node per vertex, and a ghost per node of the plane (3 × 3)
+        assert_eq!(s.ghosts.len(), 9);
+        assert_eq!(s.nodes.len(), mesh.vertices.len() + 9);
+        assert_eq!(s.joints.len(), 8);
+        for g in &s.ghosts {
+            assert!(s.is_ghost(g.node) && !s.is_ghost(g.real) && g.real < g.node);
+            assert_eq!(
+                s.node_vertex[g.node as usize],
+                s.node_vertex[g.real as usize]
+            );
+            let (p, q) = (s.nodes[g.node as usize], s.nodes[g.real as usize]);
+            assert_eq!([p[0], p[1], p[2] - 2.0], [q[0], q[1], 2.0 - q[2]]);
+        }
+        for j in &s.joints {
+            assert_eq!(j.tet_a, j.tet_b);
+            assert!(j.a.iter().all(|&n| s.is_ghost(n)) && j.b.iter().all(|&n| !s.is_ghost(n)));
+            // face A's normal points into the rock (+z)
+            let p = |i: u32| s.nodes[i as usize];
+            let n = hfdem_geom::area_vector(p(j.a[0]), p(j.a[1]), p(j.a[2]));
+            assert!(n[2] > 0.0);
+        }
+        // refused: a face inside the mesh, faces off one plane, no faces
+        let inner: Vec<[u32; 3]> = topo
+            .internal_faces()
+            .filter(|f| {
+                f.vertices
+                    .iter()
+                    .all(|&v| mesh.vertices[v as usize][2] == 2.5)
+            })
+            .map(|f| f.vertices)
+            .collect();
+        let e = MirrorPlane::of_faces(&mesh, &topo, &inner).unwrap_err();
+        assert!(e.contains("not on the boundary"), "{e}");
+        let mut two = on(2.0);
+        two.extend(on(3.0));
+        let e = MirrorPlane::of_faces(&mesh, &topo, &two).unwrap_err();
+        assert!(e.contains("one plane"), "{e}");
+        assert!(MirrorPlane::of_faces(&mesh, &topo, &[]).is_err());
+    }
+
+    #[test]
     fn continuum_region_keeps_shared_nodes_and_interface_gets_joints() {
         let mut mesh = box_mesh(&BoxSpec {
             cells: [2, 2, 2],
@@ -302,7 +496,7 @@ mod tests {
             mesh.tet_region[t] = u32::from(zc > 0.5);
         }
         let topo = Topology::build(&mesh);
-        let s = split(&mesh, &topo, &[false, true], false);
+        let s = split(&mesh, &topo, &[false, true], false, &[]);
         let upper = mesh.tet_region.iter().filter(|&&r| r == 1).count();
         let lower_vertices = 3 * 3 * 2; // z = 0 and z = 0.5 planes of the 3×3 grid
         assert_eq!(s.nodes.len(), 4 * upper + lower_vertices);
@@ -316,11 +510,11 @@ mod tests {
             .count();
         assert_eq!(s.joints.len(), expect);
         // no fracturable region: no joints, nodes = vertices
-        let c = split(&mesh, &topo, &[false, false], false);
+        let c = split(&mesh, &topo, &[false, false], false, &[]);
         assert!(c.joints.is_empty());
         assert_eq!(c.nodes.len(), mesh.vertices.len());
         // interfaces only: the 2×2 squares of z = 0.5, two triangles each
-        let i = split(&mesh, &topo, &[false, false], true);
+        let i = split(&mesh, &topo, &[false, false], true, &[]);
         assert_eq!(i.joints.len(), 8);
         assert_eq!(i.nodes.len(), 2 * 18);
         assert!(i.joints.iter().all(|j| {

@@ -9,8 +9,10 @@
 //! memory locality along a Hilbert curve ([`TetMesh::renumber_along_hilbert`]).
 //!
 //! It also owns the FDEM split ([`fdem::split`]): fracturable regions get their own nodes per
-//! tetrahedron and a paired 6-node joint on every internal face, and joints can be selected on a
-//! disc, a polygon or a named surface (pre-existing fractures); it is pure topology.
+//! tetrahedron and a paired 6-node joint on every internal face, a boundary plane of symmetry
+//! ([`fdem::MirrorPlane`]) gets ghost nodes and a joint per face against the rock's mirror image,
+//! and joints can be selected on a disc, a polygon or a named surface (pre-existing fractures); it
+//! is pure topology.
 //!
 //! It does not own any physics: nodal state, materials and fields live in the physics crates, which
 //! take a `TetMesh` (or plain slices of it) as input.

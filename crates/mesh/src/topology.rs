@@ -97,6 +97,14 @@ impl Topology {
         }
     }
 
+    /// The face of the three vertices `vertices` (in any order), if the mesh has it.
+    pub fn face_of(&self, vertices: [u32; 3]) -> Option<&Face> {
+        let mut key = vertices;
+        key.sort_unstable();
+        let i = self.faces.binary_search_by(|g| g.vertices.cmp(&key)).ok()?;
+        Some(&self.faces[i])
+    }
+
     /// The faces on the boundary of the mesh.
     pub fn boundary_faces(&self) -> impl Iterator<Item = &Face> {
         self.faces.iter().filter(|f| f.is_boundary())

@@ -191,13 +191,7 @@ fn injection(
             wall = surface_faces(mesh, topo, on)
                 .unwrap_or_default()
                 .into_iter()
-                .filter(|f| {
-                    let mut key = *f;
-                    key.sort_unstable();
-                    topo.faces
-                        .binary_search_by(|g| g.vertices.cmp(&key))
-                        .is_ok_and(|i| topo.faces[i].is_boundary())
-                })
+                .filter(|f| topo.face_of(*f).is_some_and(|g| g.is_boundary()))
                 .collect();
             Site::Vertices(
                 surface_vertices(mesh, topo, on)

@@ -6,9 +6,11 @@ use std::path::Path;
 
 use hfdem_coupling::{JointsConfig, PreExisting};
 use hfdem_joint::{JointLaw, JointLawSpec as LawParams};
-use hfdem_mesh::TetMesh;
+use hfdem_mesh::fdem::MirrorPlane;
+use hfdem_mesh::{TetMesh, Topology};
 
 use super::invalid;
+use super::mesh::{known_surfaces, surface_faces};
 use crate::{JointLawSpec, JointsSpec, PreExistingSpec, SceneError};
 
 /// The joint law of a scene's `JointLaw(…)` (angles in degrees there, radians here).
@@ -29,6 +31,7 @@ fn joint_law(l: &JointLawSpec) -> Result<JointLaw, hfdem_joint::JointError> {
 pub(super) fn config(
     js: &JointsSpec,
     mesh: &TetMesh,
+    topo: &Topology,
     text: &str,
     path: &Path,
 ) -> Result<JointsConfig, SceneError> {
@@ -41,13 +44,37 @@ pub(super) fn config(
         .enumerate()
         .map(|(k, p)| pre_existing(p, &format!("joints.pre_existing[{k}]"), mesh, text, path))
         .collect::<Result<Vec<_>, _>>()?;
-    if !js.interfaces && !fracturable.iter().any(|&f| f) {
+    if !js.interfaces && !fracturable.iter().any(|&f| f) && js.mirror.is_empty() {
         return Err(invalid(
             path,
             text,
             "joints",
-            "joints need a fracturable region or `interfaces: true`".into(),
+            "joints need a fracturable region, `interfaces: true` or a `mirror` plane".into(),
         ));
+    }
+    let mut mirrors = Vec::with_capacity(js.mirror.len());
+    for (k, name) in js.mirror.iter().enumerate() {
+        let at = format!("joints.mirror[{k}]");
+        let faces = surface_faces(mesh, topo, name).ok_or_else(|| {
+            invalid(
+                path,
+                text,
+                &at,
+                format!(
+                    "surface {name:?} is not in the mesh; surfaces: {}",
+                    known_surfaces(mesh).join(", ")
+                ),
+            )
+        })?;
+        if let Err(reason) = MirrorPlane::of_faces(mesh, topo, &faces) {
+            return Err(invalid(
+                path,
+                text,
+                &at,
+                format!("{name:?} cannot be a mirror plane: {reason}"),
+            ));
+        }
+        mirrors.push((name.clone(), faces));
     }
     Ok(JointsConfig {
         fracturable,
@@ -55,6 +82,7 @@ pub(super) fn config(
         law,
         region_laws,
         pre_existing,
+        mirrors,
     })
 }
 

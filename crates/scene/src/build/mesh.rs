@@ -149,10 +149,7 @@ pub(super) fn surface_faces(mesh: &TetMesh, topo: &Topology, name: &str) -> Opti
             .iter()
             .filter(|f| f.surface == s)
             .filter_map(|f| {
-                let mut key = f.vertices;
-                key.sort_unstable();
-                let i = topo.faces.binary_search_by(|g| g.vertices.cmp(&key)).ok()?;
-                let g = &topo.faces[i];
+                let g = topo.face_of(f.vertices)?;
                 Some(Topology::oriented_face(mesh, g.tet.0, g.tet.1))
             })
             .collect();

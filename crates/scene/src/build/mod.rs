@@ -131,6 +131,23 @@ pub fn build_within(
             ));
         }
     }
+    if let Some(js) = &scene.joints
+        && let Some((k, b)) = scene
+            .boundary
+            .iter()
+            .enumerate()
+            .find(|(_, b)| js.mirror.iter().any(|m| m == b.on()))
+    {
+        return Err(invalid(
+            path,
+            text,
+            &format!("boundary[{k}]"),
+            format!(
+                "{:?} is a mirror plane of the joints: its nodes follow the fracture on it, so no other condition may hold them; remove this one (the mirror already keeps the body symmetric there)",
+                b.on()
+            ),
+        ));
+    }
     let mut mesh = load_mesh(scene, text, path, limits)?;
     let source_tet = source_order(scene, &mut mesh);
     let topo = Topology::build(&mesh);
@@ -159,7 +176,7 @@ pub fn build_within(
         mechanics,
         joints: match &scene.joints {
             None => None,
-            Some(js) => Some(joints::config(js, &mesh, text, path)?),
+            Some(js) => Some(joints::config(js, &mesh, &topo, text, path)?),
         },
         seepage: match &scene.seepage {
             None => None,

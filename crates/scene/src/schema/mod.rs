@@ -213,6 +213,14 @@ pub struct JointsSpec {
     /// Pre-existing fractures: joints born broken.
     #[serde(default)]
     pub pre_existing: Vec<PreExistingSpec>,
+    /// Boundary planes of symmetry with a fracture on them (surface names or box faces, e.g.
+    /// `["zmin"]`): the rock beyond the plane is taken as this one's mirror image, and every face
+    /// of the plane carries a joint against that image, so a fracture on a plane of symmetry is
+    /// modelled on one side — half the tetrahedra. The plane must be x, y or z = const, and the
+    /// scene symmetric about it (no in-situ shear on it, no gravity across it, no leak-off into a
+    /// matrix). Default none.
+    #[serde(default)]
+    pub mirror: Vec<String>,
 }
 
 /// A joint law for the joints whose two tetrahedra both lie in `regions`.
