@@ -16,7 +16,8 @@
 //!
 //! Each is built only when the configuration asks for it ([`Model::modules`] lists what was
 //! built). The crate is laid out by stage: `config.rs` (what a model is built from), `build.rs`
-//! ([`Model::new`]), `step.rs` ([`Model::step`], its named stages and the [`StepProfile`]),
+//! ([`Model::new`]; `jointed.rs`: the split, the joints, pre-existing fractures, in-situ tractions
+//! and mirror planes), `step.rs` ([`Model::step`], its named stages and the [`StepProfile`]),
 //! `contribution.rs` (the [`ForceContribution`] trait every force term implements, and the stable
 //! step as the sum of their bounds), `boundary.rs` (boundaries carried to the split nodes),
 //! `seepage.rs` (the matrix and its Biot coupling), `fracture.rs` (the fracture network) and
@@ -52,6 +53,7 @@ mod contribution;
 mod diagnostics;
 mod extent;
 mod fracture;
+mod jointed;
 mod model;
 mod seepage;
 mod step;
