@@ -4,7 +4,8 @@
 //! triangles with point and cell data, base64 binary), ParaView collections ([`Pvd`]) that play a run
 //! as a time series, and CSV time series ([`CsvSeries`]). Every file is written whole: to a temporary
 //! file beside it, then renamed ([`write_atomic`]), so a reader never sees half a file and a crash
-//! never leaves one.
+//! never leaves one. [`read`] reads them back (the run report and the Python package read a run
+//! folder through it); [`record`] is the run's own record, `run.json`.
 //!
 //! It knows nothing of the physics: callers hand it slices of points, cells and named arrays.
 //!
@@ -24,6 +25,10 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+pub mod read;
+pub mod record;
+pub use read::{Csv, ReadError, VtuGrid, read_pvd, read_vtu};
 
 /// Errors of the writers: which file and why.
 #[derive(Debug, thiserror::Error)]
