@@ -21,14 +21,18 @@ pub use hfdem_joint as joint;
 pub use hfdem_mech as mech;
 pub use hfdem_mesh as mesh;
 pub use hfdem_porous as porous;
+pub use hfdem_report as report;
 pub use hfdem_scene as scene;
 
 pub mod checkpoint;
 pub mod folder;
 pub mod fuzzing;
 mod grids;
+pub mod progress;
+pub mod record;
 pub mod run;
 pub mod schedule;
+mod summary;
 
 /// The built-in default scene (`cases/demos/default.ron`), run by `hfdem run` with no argument.
 pub const DEFAULT_SCENE: &str = include_str!("../cases/demos/default.ron");

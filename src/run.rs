@@ -7,7 +7,10 @@ use hfdem_coupling::{FractureExtent, Instability, Model};
 use hfdem_io::{Cells, CsvSeries, DataArray, Grid, IoError, Pvd, write_vtu};
 
 pub use crate::grids::{cracks_grid, events_csv, fields_grid};
+pub use crate::progress::Status;
 use crate::schedule::Schedule;
+pub use crate::summary::RunSummary;
+use hfdem_io::record::RunRecord;
 use hfdem_scene::{Built, Limits, SceneError};
 
 /// Errors of a run: the scene, the model, the output, or an instability.
@@ -19,6 +22,8 @@ pub enum RunError {
     Io(#[from] IoError),
     #[error("{0}; outputs written so far are kept in {1}")]
     Unstable(Instability, PathBuf),
+    #[error("the run was stopped at step {0}; outputs written up to there are kept in {1}")]
+    Stopped(u64, PathBuf),
     #[error(transparent)]
     Checkpoint(#[from] crate::checkpoint::CheckpointError),
     #[error(
@@ -55,7 +60,7 @@ pub enum RunError {
 pub struct RunOptions {
     /// Override of the scene's output folder.
     pub output_dir: Option<PathBuf>,
-    /// Show no progress bar.
+    /// Show no live status line.
     pub quiet: bool,
     /// Write a checkpoint (`checkpoint.ron` in the output folder) every this much simulated
     /// time (s); `hfdem resume` continues from the last one.
@@ -64,120 +69,6 @@ pub struct RunOptions {
     pub limits: Limits,
     /// Clear a folder holding another scene's outputs instead of refusing it.
     pub force: bool,
-}
-
-/// What a finished run reports.
-#[derive(Clone, Debug)]
-pub struct RunSummary {
-    pub steps: u64,
-    pub time: f64,
-    pub dt: f64,
-    pub stable_dt: f64,
-    pub wall_s: f64,
-    pub outputs: usize,
-    pub output_dir: PathBuf,
-    pub tets: usize,
-    pub nodes: usize,
-    pub joints: usize,
-    pub broken_joints: usize,
-    pub break_events: usize,
-    pub joint_work: f64,
-    /// Fluid mass balance of the seepage, when the model has it.
-    pub fluid: Option<hfdem_porous::MassBalance>,
-    /// The fracture fluid: (injected m³, fracture volume m³, wetted area m², leak-off m³, network
-    /// faces), when the model has fracture flow.
-    pub fracture: Option<(f64, f64, f64, f64, usize)>,
-    /// The fluid balance of the whole model (fracture and matrix), when it has a fluid.
-    pub fluid_total: Option<hfdem_coupling::FluidBalance>,
-    pub kinetic_energy: f64,
-    pub strain_energy: f64,
-    pub external_work: f64,
-    pub damping_dissipation: f64,
-    /// Where the step time went, by module.
-    pub profile: hfdem_coupling::StepProfile,
-    /// The model's notes at the end (`Model::notes`).
-    pub notes: Vec<hfdem_coupling::Note>,
-}
-
-impl std::fmt::Display for RunSummary {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(
-            f,
-            "finished: {} steps to t = {:.6e} s in {:.2} s wall",
-            self.steps, self.time, self.wall_s
-        )?;
-        writeln!(
-            f,
-            "model:    {} tetrahedra, {} nodes; Δt = {:.4e} s (stable limit {:.4e} s)",
-            self.tets, self.nodes, self.dt, self.stable_dt
-        )?;
-        writeln!(
-            f,
-            "energy:   kinetic {:.4e} J, strain {:.4e} J, damped {:.4e} J, joints {:.4e} J, external work {:.4e} J",
-            self.kinetic_energy,
-            self.strain_energy,
-            self.damping_dissipation,
-            self.joint_work,
-            self.external_work
-        )?;
-        if let Some(b) = &self.fluid {
-            // the Biot source of a deforming solid is not an injection: a consolidation
-            // without a well injects nothing
-            let solid = if b.from_solid == 0.0 {
-                String::new()
-            } else {
-                format!(
-                    ", released by the solid's deformation {:.4e} m³",
-                    b.from_solid
-                )
-            };
-            writeln!(
-                f,
-                "fluid:    stored {:.4e} m³, injected {:.4e} m³{solid}, through held boundaries {:.4e} m³ (balance error {:.1e})",
-                b.stored,
-                b.injected - b.from_solid,
-                b.boundary,
-                b.relative_error()
-            )?;
-        }
-        if let Some((inj, vol, area, leak, faces)) = self.fracture {
-            writeln!(
-                f,
-                "fracture: {faces} faces in the network, injected {inj:.4e} m³, fracture volume {vol:.4e} m³, wetted area {area:.4e} m², leak-off {leak:.4e} m³"
-            )?;
-        }
-        if let Some(b) = &self.fluid_total {
-            writeln!(
-                f,
-                "balance:  fluid of the whole model conserved to {:.1e} (relative)",
-                b.relative_error()
-            )?;
-        }
-        if self.joints > 0 {
-            writeln!(
-                f,
-                "joints:   {} ({} broken, {} break events; see events.csv)",
-                self.joints, self.broken_joints, self.break_events
-            )?;
-        }
-        for n in &self.notes {
-            writeln!(f, "note:     {n}")?;
-        }
-        let (total, _) = self.profile.shares();
-        if total > 0.0 {
-            writeln!(
-                f,
-                "time:     {total:.2} s in the steps: {}",
-                self.profile.shares_line(0)
-            )?;
-        }
-        write!(
-            f,
-            "output:   {} snapshots in {} (open run.pvd in ParaView)",
-            self.outputs,
-            self.output_dir.display()
-        )
-    }
 }
 
 /// Parses and builds a scene from text; `path` names it in errors and anchors relative paths.
@@ -288,6 +179,17 @@ pub fn run_scene_file(path: &Path, opts: &RunOptions) -> Result<RunSummary, RunE
 
 /// Runs scene text (e.g. the built-in default scene).
 pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    run_scene_text_with(text, path, opts, None)
+}
+
+/// Runs scene text, handing `hook` the run's [`Status`] about every half second (see
+/// [`Runner::run_with`]); with no hook, the terminal's status line unless `opts.quiet`.
+pub fn run_scene_text_with(
+    text: &str,
+    path: &Path,
+    opts: &RunOptions,
+    hook: Option<&mut dyn FnMut(&Status) -> bool>,
+) -> Result<RunSummary, RunError> {
     let (built, model) = prepare_within(text, path, &opts.limits)?;
     for w in &model.warnings {
         eprintln!("warning: {w}");
@@ -300,10 +202,14 @@ pub fn run_scene_text(text: &str, path: &Path, opts: &RunOptions) -> Result<RunS
     let mut runner = Runner::new(model, &built, dir.clone());
     runner.set_checkpoint_every(opts.checkpoint_every)?;
     runner.progress.fingerprint = print;
+    runner.progress.scene = path.display().to_string();
     // the folder is this run's (writable, locked, no other scene's files) before any step
     let _claim =
         crate::folder::claim_for_run(&dir, &path.display().to_string(), print, opts.force)?;
-    runner.run(!opts.quiet)
+    match hook {
+        Some(h) => runner.run_with(h),
+        None => runner.run(!opts.quiet),
+    }
 }
 
 /// Continues the run whose checkpoint is in `dir` (see [`crate::checkpoint`]): the outputs after
@@ -373,6 +279,9 @@ pub struct Progress {
     /// `injection_pressure_mean` starts.
     #[serde(default)]
     pub pressure_mark: [f64; 2],
+    /// The scene's name in the run's record (`run.json`): its file, or what stands for it.
+    #[serde(default)]
+    pub scene: String,
 }
 
 impl Runner {
@@ -413,6 +322,11 @@ impl Runner {
         .iter()
         .map(|s| s.to_string())
         .collect();
+        // the second and further injections' pressures (the first is `injection_pressure`)
+        let injections = model.fracture.as_ref().map_or(0, |f| f.injection_dof.len());
+        for k in 2..=injections {
+            header.push(format!("injection_pressure_{k}"));
+        }
         for c in &model.integrator.constraints {
             for ax in ["x", "y", "z"] {
                 header.push(format!("reaction_{}_{ax}", c.name));
@@ -437,6 +351,7 @@ impl Runner {
                 fingerprint: 0,
                 well,
                 pressure_mark: [0.0; 2],
+                scene: "<scene>".into(),
             },
         }
     }
@@ -535,6 +450,14 @@ impl Runner {
                 ]),
             }
             row.push(m.fluid_balance().map_or(0.0, |b| b.relative_error()));
+            if let Some(f) = &m.fracture {
+                row.extend(
+                    f.injection_dof
+                        .iter()
+                        .skip(1)
+                        .map(|&d| f.flow.pressure[d as usize]),
+                );
+            }
             for r in &m.integrator.reactions {
                 row.extend_from_slice(r);
             }
@@ -592,8 +515,36 @@ impl Runner {
         Ok(())
     }
 
-    /// Runs all steps, writing a row and a snapshot at their schedules and at the end.
-    pub fn run(mut self, progress: bool) -> Result<RunSummary, RunError> {
+    /// Runs all steps, writing a row and a snapshot at their schedules and at the end; with
+    /// `progress`, a live status line on the terminal (none when stderr is not one).
+    pub fn run(self, progress: bool) -> Result<RunSummary, RunError> {
+        let line = if progress {
+            crate::progress::TerminalLine::new()
+        } else {
+            None
+        };
+        let result = self.run_with(&mut |s| {
+            if let Some(l) = &line {
+                l.show(s);
+            }
+            true
+        });
+        if let Some(l) = &line {
+            match result {
+                Ok(_) => l.finish(),
+                Err(_) => l.abandon(),
+            }
+        }
+        result
+    }
+
+    /// Runs all steps as [`Runner::run`] does, handing `hook` the run's [`Status`] about every
+    /// half second and at the end; a hook that returns `false` stops the run there
+    /// ([`RunError::Stopped`]) with its outputs written up to that step.
+    pub fn run_with(
+        mut self,
+        hook: &mut dyn FnMut(&Status) -> bool,
+    ) -> Result<RunSummary, RunError> {
         let start = Instant::now();
         let (total, snapshots, rows, ck) = (
             self.progress.total,
@@ -602,61 +553,79 @@ impl Runner {
             self.progress.checkpoint_every,
         );
         let first = self.model.integrator.steps;
-        let bar = if progress && total > first {
-            let b = indicatif::ProgressBar::new(total);
-            b.set_position(first);
-            if let Ok(style) = indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}",
-            ) {
-                b.set_style(style);
-            }
-            Some(b)
-        } else {
-            None
-        };
+        let mut clock = crate::progress::Clock::new(first);
+        let mut record = RunRecord::read(&self.dir)
+            .filter(|_| first > 0)
+            .unwrap_or_else(|| crate::record::start(&self.progress.scene, &self.model, total));
+        record.status = "running".into();
+        record.error = None;
+        record.summary = None;
+        record.write(&self.dir)?;
         if first == 0 {
             self.push_row();
             self.write_snapshot()?;
         }
+        let mut stop: Option<(&str, Option<Instability>)> = None;
         for s in first + 1..=total {
             self.model.step();
             let snapshot = snapshots.due(s) || s == total;
-            if rows.due(s) || s == total {
+            let row = rows.due(s) || s == total;
+            if row {
                 self.push_row();
             }
             if snapshot {
                 if let Err(e) = self.model.check() {
-                    // Keep what was written and add the state that failed, for diagnosis.
-                    if !rows.due(s) && s != total {
-                        self.push_row();
-                    }
-                    let _ = self.write_snapshot();
-                    if let Some(b) = &bar {
-                        b.abandon();
-                    }
-                    return Err(RunError::Unstable(e, self.dir.clone()));
+                    stop = Some(("unstable", Some(e)));
+                    break;
                 }
                 self.write_snapshot()?;
-                if let Some(b) = &bar {
-                    b.set_position(s);
-                }
             }
             // (a snapshot step was checked just above)
             if ck > 0 && s % ck == 0 && s < total {
                 if !snapshot && let Err(e) = self.model.check() {
-                    if let Some(b) = &bar {
-                        b.abandon();
-                    }
-                    return Err(RunError::Unstable(e, self.dir.clone()));
+                    stop = Some(("unstable", Some(e)));
+                    break;
                 }
                 crate::checkpoint::save(&self.dir, &self.model, &self.progress)?;
             }
+            if s < total && clock.due() && !hook(&clock.status(&self.model, total, false)) {
+                stop = Some(("stopped", None));
+                break;
+            }
         }
-        if let Some(b) = &bar {
-            b.finish_and_clear();
+        let summary = self.summary(start);
+        match stop {
+            None => {
+                hook(&clock.status(&self.model, total, true));
+                crate::record::end(&mut record, "finished", None, &summary);
+                record.write(&self.dir)?;
+                Ok(summary)
+            }
+            Some((status, e)) => {
+                // keep what was written and add the state where it stopped, for diagnosis
+                let s = self.model.integrator.steps;
+                if !(rows.due(s) || s == total) {
+                    self.push_row();
+                }
+                let _ = self.write_snapshot();
+                crate::record::end(
+                    &mut record,
+                    status,
+                    e.as_ref().map(|e| e.to_string()),
+                    &summary,
+                );
+                let _ = record.write(&self.dir);
+                Err(match e {
+                    Some(e) => RunError::Unstable(e, self.dir.clone()),
+                    None => RunError::Stopped(s, self.dir.clone()),
+                })
+            }
         }
+    }
+
+    fn summary(&self, start: Instant) -> RunSummary {
         let m = &self.model;
-        Ok(RunSummary {
+        RunSummary {
             steps: m.integrator.steps,
             time: m.time(),
             dt: m.dt(),
@@ -687,6 +656,6 @@ impl Runner {
             damping_dissipation: m.integrator.energy.damping_dissipation,
             profile: m.profile,
             notes: m.notes(),
-        })
+        }
     }
 }

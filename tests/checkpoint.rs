@@ -24,12 +24,26 @@ fn demo(name: &str) -> String {
     std::fs::read_to_string(root().join("cases/demos").join(name)).expect("demo scene")
 }
 
-/// The files of `b` are a subset of those of `a`, each byte-for-byte equal; `must` are among
-/// them.
+/// A run's record (`run.json`) without what no two runs share: the wall time and the profile.
+fn record_of_the_run(dir: &Path) -> String {
+    let mut r = hfdem::io::record::RunRecord::read(dir).expect("run.json");
+    if let Some(s) = r.summary.as_mut() {
+        s.wall_s = 0.0;
+        s.profile.clear();
+    }
+    r.to_json().expect("json")
+}
+
+/// The files of `b` are a subset of those of `a`, each byte-for-byte equal — the record
+/// `run.json` apart, equal but for its wall time and profile; `must` are among them.
 fn same_files(a: &Path, b: &Path, must: &[&str]) {
     let mut n = 0;
+    assert_eq!(record_of_the_run(a), record_of_the_run(b), "run.json");
     for e in std::fs::read_dir(b).expect("folder") {
         let name = e.expect("entry").file_name();
+        if name == "run.json" {
+            continue;
+        }
         let (fa, fb) = (a.join(&name), b.join(&name));
         let (ta, tb) = (
             std::fs::read(&fa)

@@ -90,6 +90,25 @@ fn an_unstable_run_stops_with_its_diagnostic_and_keeps_its_outputs_and_a_final_s
     let pvd = std::fs::read_to_string(out.join("run.pvd")).expect("pvd");
     assert!(pvd.contains(&format!("fields_{snapshots:05}.vtu")));
     assert!(err.to_string().contains("outputs written so far are kept"));
+    // the run's record says how it ended, and the report reads what it left
+    let record = hfdem::io::record::RunRecord::read(&out).expect("run.json");
+    assert_eq!(record.status, "unstable");
+    assert_eq!(record.error, Some(what.to_string()));
+    assert_eq!(record.summary.map(|s| s.steps), Some(what.step));
+    let report = hfdem::report::write_report(
+        &out,
+        &hfdem::report::Options {
+            png: false,
+            ..Default::default()
+        },
+    )
+    .expect("a report of the unstable run");
+    let page = std::fs::read_to_string(&report.html).expect("page");
+    assert!(
+        page.contains("stopped unstable"),
+        "the page says how it ended"
+    );
+    assert!(report.figures.iter().any(|f| f == "energy"));
     let _ = std::fs::remove_dir_all(&out);
 }
 

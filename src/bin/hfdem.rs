@@ -1,4 +1,4 @@
-//! The `hfdem` command line: `run`, `resume`, `check`, `mesh-info`.
+//! The `hfdem` command line: `run`, `resume`, `report`, `check`, `mesh-info`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -55,9 +55,12 @@ enum Command {
         /// Output folder (overrides the scene's).
         #[arg(long)]
         output: Option<PathBuf>,
-        /// No progress bar.
+        /// No live status line.
         #[arg(long)]
         quiet: bool,
+        /// No report.html at the end.
+        #[arg(long)]
+        no_report: bool,
         /// Write a checkpoint every T seconds of simulated time (`hfdem resume` continues it).
         #[arg(long, value_name = "T")]
         checkpoint_every: Option<f64>,
@@ -72,12 +75,25 @@ enum Command {
     Resume {
         /// The output folder of the stopped run (holds checkpoint.ron).
         dir: PathBuf,
-        /// No progress bar.
+        /// No live status line.
         #[arg(long)]
         quiet: bool,
+        /// No report.html at the end.
+        #[arg(long)]
+        no_report: bool,
         /// Checkpoint interval (s of simulated time) from here on; the stopped run's by default.
         #[arg(long, value_name = "T")]
         checkpoint_every: Option<f64>,
+    },
+    /// Write report.html (and report/*.png) for a run's output folder: its pressure, volumes,
+    /// fracture area and extent, break events, energy and fluid balances, profile. Works on a run
+    /// that stopped or was killed, from the files it left.
+    Report {
+        /// The run's output folder.
+        dir: PathBuf,
+        /// Only the page, no PNG files.
+        #[arg(long)]
+        no_png: bool,
     },
     /// Validate a scene and print the model size, the modules built and the stable step.
     Check {
@@ -138,6 +154,7 @@ fn real_main() -> anyhow::Result<()> {
             scene,
             output,
             quiet,
+            no_report,
             checkpoint_every,
             limits,
             force,
@@ -150,12 +167,13 @@ fn real_main() -> anyhow::Result<()> {
                 limits: limits.limits(),
                 force,
             };
-            let summary = hfdem::run::run_scene_text(&text, &path, &opts)?;
-            println!("{summary}");
+            let result = hfdem::run::run_scene_text(&text, &path, &opts);
+            finish(result, no_report, quiet)?;
         }
         Command::Resume {
             dir,
             quiet,
+            no_report,
             checkpoint_every,
         } => {
             let opts = hfdem::run::RunOptions {
@@ -164,8 +182,16 @@ fn real_main() -> anyhow::Result<()> {
                 checkpoint_every,
                 ..Default::default()
             };
-            let summary = hfdem::run::resume(&dir, &opts)?;
-            println!("{summary}");
+            let result = hfdem::run::resume(&dir, &opts);
+            finish(result, no_report, quiet)?;
+        }
+        Command::Report { dir, no_png } => {
+            let opts = hfdem::report::Options {
+                png: !no_png,
+                ..Default::default()
+            };
+            let r = hfdem::report::write_report(&dir, &opts)?;
+            print_report(&r);
         }
         Command::Check { scene, limits } => check(&scene, &limits.limits())?,
         Command::MeshInfo { file } => {
@@ -183,6 +209,45 @@ fn real_main() -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The end of `run` and `resume`: the summary, and the report of what was written — also when
+/// the run stopped unstable, whose outputs are what a person needs to see.
+fn finish(
+    result: Result<hfdem::run::RunSummary, hfdem::run::RunError>,
+    no_report: bool,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let dir = match &result {
+        Ok(s) => Some(s.output_dir.clone()),
+        Err(hfdem::run::RunError::Unstable(_, d) | hfdem::run::RunError::Stopped(_, d)) => {
+            Some(d.clone())
+        }
+        Err(_) => None,
+    };
+    if let Ok(s) = &result {
+        println!("{s}");
+    }
+    if let (Some(dir), false) = (dir, no_report) {
+        match hfdem::report::write_report(&dir, &hfdem::report::Options::default()) {
+            Ok(r) if !quiet => print_report(&r),
+            Ok(_) => {}
+            Err(e) => eprintln!("warning: no report: {e}"),
+        }
+    }
+    result.map(|_| ()).map_err(Into::into)
+}
+
+fn print_report(r: &hfdem::report::Report) {
+    println!(
+        "report:   {} ({} figures; PNG files in {})",
+        r.html.display(),
+        r.figures.len(),
+        r.html.with_file_name("report").display()
+    );
+    for p in &r.problems {
+        println!("          not in the report: {p}");
+    }
 }
 
 /// `hfdem check`: the model a scene builds, its modules, steps and mesh quality, and its
