@@ -9,6 +9,7 @@
 //!   `target/bench/results.json` (`bench.rs`).
 
 mod bench;
+mod figures;
 mod hard;
 mod history;
 mod peers;
@@ -43,6 +44,9 @@ enum Task {
         #[arg(long)]
         no_run: bool,
     },
+    /// Regenerate the README's pictures (docs/img/*.png) from the reports of the default scene
+    /// and the network demo.
+    Figures,
 }
 
 fn root() -> PathBuf {
@@ -58,6 +62,7 @@ fn main() -> Result<()> {
         Task::Bench { no_run } => bench::bench(&root(), !no_run),
         Task::Report => redraw_report(),
         Task::Readme => readme::update(&root()),
+        Task::Figures => figures::figures(&root()),
     }
 }
 

@@ -6,6 +6,8 @@ use std::path::Path;
 use anyhow::Result;
 use plotters::prelude::*;
 
+use hfdem::report::charts::{range, tick};
+
 use super::{Curve, Record, cases_of, headline_metric};
 
 /// Log-scale bounds of positive values, widened to whole decades.
@@ -27,23 +29,6 @@ fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
     } else {
         (lo / 10.0, hi * 10.0)
     }
-}
-
-fn linear(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    let pad = if hi > lo {
-        0.05 * (hi - lo)
-    } else {
-        lo.abs().max(1.0) * 0.05
-    };
-    (lo - pad, hi + pad)
 }
 
 fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
@@ -167,23 +152,11 @@ pub(super) fn plot_convergence(case: &str, records: &[&Record], path: &Path) -> 
     plot_log_log(&p, &series, path)
 }
 
-/// A tick label: plain for moderate values, scientific for large or small ones.
-fn tick(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if !(1e-2..1e4).contains(&a) {
-        format!("{v:.2e}")
-    } else {
-        format!("{v:.3}")
-    }
-}
-
 /// A computed curve (points) against its closed form (line).
 pub(super) fn plot_curve(title: &str, c: &Curve, path: &Path) -> Result<()> {
     let all = || c.numeric.iter().chain(&c.exact);
-    let (x0, x1) = linear(all().map(|p| p[0]));
-    let (y0, y1) = linear(all().map(|p| p[1]));
+    let (x0, x1) = range(all().map(|p| p[0]));
+    let (y0, y1) = range(all().map(|p| p[1]));
     let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let mut chart = ChartBuilder::on(&root)
@@ -197,8 +170,8 @@ pub(super) fn plot_curve(title: &str, c: &Curve, path: &Path) -> Result<()> {
         .configure_mesh()
         .x_desc(c.x_label.as_str())
         .y_desc(c.y_label.as_str())
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
+        .x_label_formatter(&|v| tick(*v, x1 - x0))
+        .y_label_formatter(&|v| tick(*v, y1 - y0))
         .draw()
         .map_err(plot_err)?;
     if !c.exact.is_empty() {
