@@ -10,12 +10,7 @@ use anyhow::{Context, Result};
 /// (scene file, or the built-in default scene; output folder; figures copied as
 /// `docs/img/PREFIX-NAME.png`).
 const RUNS: [(Option<&str>, &str, &str, &[&str]); 2] = [
-    (
-        None,
-        "default",
-        "default",
-        &["cracks", "pressure", "events"],
-    ),
+    (None, "default", "default", &["cracks", "events"]),
     (
         Some("cases/demos/network.ron"),
         "network",
