@@ -566,6 +566,7 @@ impl Runner {
             self.write_snapshot()?;
         }
         let mut stop: Option<(&str, Option<Instability>)> = None;
+        let mut snapshot_at = first;
         for s in first + 1..=total {
             self.model.step();
             let snapshot = snapshots.due(s) || s == total;
@@ -579,6 +580,7 @@ impl Runner {
                     break;
                 }
                 self.write_snapshot()?;
+                snapshot_at = s;
             }
             // (a snapshot step was checked just above)
             if ck > 0 && s % ck == 0 && s < total {
@@ -602,12 +604,15 @@ impl Runner {
                 Ok(summary)
             }
             Some((status, e)) => {
-                // keep what was written and add the state where it stopped, for diagnosis
+                // keep what was written and add the state where it stopped (unless this step's
+                // snapshot is already that state), for diagnosis
                 let s = self.model.integrator.steps;
                 if !(rows.due(s) || s == total) {
                     self.push_row();
                 }
-                let _ = self.write_snapshot();
+                if snapshot_at != s {
+                    let _ = self.write_snapshot();
+                }
                 crate::record::end(
                     &mut record,
                     status,

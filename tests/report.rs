@@ -190,6 +190,15 @@ fn a_hook_sees_the_run_advance_and_can_stop_it_with_its_outputs_kept() {
     let record = RunRecord::read(&out).expect("run.json");
     assert_eq!(record.status, "stopped");
     assert_eq!(record.summary.map(|x| x.steps), Some(*step));
+    // the state where it stopped is one snapshot more, not a second copy of a snapshot's
+    let pvd = hfdem::io::read_pvd(out.join("run.pvd")).expect("pvd");
+    let times: Vec<f64> = pvd
+        .entries
+        .iter()
+        .filter(|e| e.2 == 0)
+        .map(|e| e.0)
+        .collect();
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
     let series = hfdem::io::Csv::read(out.join("series.csv")).expect("series");
     assert_eq!(
         series.numbers("step").and_then(|v| v.last().copied()),
