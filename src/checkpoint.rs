@@ -31,8 +31,11 @@ pub const FILE: &str = "checkpoint.ron";
 /// Format 7: the joints' history without its force buffer and their offsets empty when none has
 /// one; the integrator's damping rates as one shared rate or one a node, and its held nodes as a
 /// sparse list. Format 8: the split mesh's ghost nodes and the integrator's mirror planes.
+/// Format 9: the joints' work booked by their first pass (the in-situ tractions' energy, which
+/// their work account counts from: a format-8 state would resume counting from its own
+/// moment) and the scene's name for the run's record.
 /// A file of another format is refused with its number ([`CheckpointError::Format`]).
-const FORMAT: &str = "hfdem-checkpoint 8";
+const FORMAT: &str = "hfdem-checkpoint 9";
 
 /// The words every checkpoint header starts with, before its format number.
 const MAGIC: &str = "hfdem-checkpoint ";

@@ -57,8 +57,10 @@ pub struct BreakEvent {
     /// Area of the joint (m²).
     pub area: f64,
     pub mode: Mode,
-    /// Work done on the joint from the start until it broke (J): the energy it took out of the
-    /// solid (pre-peak work included; it is not recovered once the joint is broken).
+    /// Work done on the joint until it broke, counted from a state without traction (J): the
+    /// energy it dissipated (pre-peak work included; it is not recovered once the joint is
+    /// broken). A joint that carried an in-situ traction from the start gave back the energy it
+    /// held on the way, so this is the same as for a joint that started free.
     pub energy: f64,
 }
 
@@ -95,6 +97,13 @@ pub struct JointSet {
     /// Per joint: the relative displacement at which it carries its initial (in-situ) traction
     /// (empty: none has one, and the pass reads nothing).
     offset: Vec<Offset>,
+    /// The work the first force pass booked: the elastic energy of the initial (in-situ)
+    /// tractions the joints carry from the start — the trapezoid from a zero history to the
+    /// offset state, ½ t₀·δ₀ a unit area — which no load of the run did; [`Self::work`] counts
+    /// from it. (`None` before the first pass.) A break event's energy keeps it: what the joint
+    /// dissipated is its work from a state without traction.
+    #[serde(default)]
+    start_work: Option<f64>,
     /// Per joint, written by the force pass and read by the break scan after it: bit 0, all
     /// three points broken; bit 1, a point has begun to soften.
     #[serde(skip)]
@@ -219,6 +228,7 @@ impl JointSet {
             onsets: Vec::new(),
             history: vec![JointHistory::default(); n],
             offset: Vec::new(),
+            start_work: None,
             flags: Vec::new(),
             scatter: Scatter::default(),
         })
@@ -394,9 +404,15 @@ impl JointSet {
             .sum()
     }
 
-    /// Total work done on all joints so far (J): stored in intact joints plus taken by breaking and
-    /// friction. Used in the energy balance.
+    /// Total work done on all joints since the start (J): stored in intact joints plus taken by
+    /// breaking and friction. Used in the energy balance, so the energy the joints' initial
+    /// (in-situ) tractions held at the start is not in it: it was there before the run.
     pub fn work(&self) -> f64 {
+        self.booked_work() - self.start_work.unwrap_or(0.0)
+    }
+
+    /// The work the points' histories hold, the initial tractions' energy included.
+    fn booked_work(&self) -> f64 {
         self.history
             .iter()
             .map(|h| h.work[0] + h.work[1] + h.work[2])
@@ -490,6 +506,9 @@ impl JointSet {
         let parts: Part = (&mut self.states, &mut self.history, &mut self.flags);
         self.scatter
             .run(joints, parts, kernel, force, false, n >= PAR_MIN);
+        if self.start_work.is_none() {
+            self.start_work = Some(self.booked_work());
+        }
         self.record(x, time)
     }
 
@@ -805,6 +824,59 @@ mod tests {
             }
             assert!(set.states[0].iter().all(|s| s.damage == 0.0));
         }
+    }
+
+    #[test]
+    fn the_energy_of_the_in_situ_traction_is_not_work_of_the_run_but_is_in_a_breaks_energy() {
+        let (law, joint) = unit_joint();
+        let mut set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
+        // 10 MPa of in-situ compression: pressed by o₀ = σ h/p = 1e-5 m, holding ½ σ o₀ A = 25 J
+        assert!(set.set_initial_traction(0, [0.0, 0.0, 1.0], [0.0, 0.0, -10e6]));
+        let (o0, area) = (10e6 / 1e12, 0.5);
+        let held = 0.5 * 10e6 * o0 * area;
+        let base = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let mut pass = |o: f64, t: f64| {
+            let mut x: Vec<[f64; 3]> = base.to_vec();
+            x.extend(base.iter().map(|p| [p[0], p[1], o]));
+            let mut f = vec![[0.0; 3]; 6];
+            set.add_forces(&x, &mut f, t);
+            set.work()
+        };
+        // at rest: no work, however many passes (the first booked the 25 J held)
+        for k in 0..5 {
+            assert_eq!(pass(0.0, k as f64), 0.0);
+        }
+        // eased to 4 MPa by opening 0.6 o₀: the spring gave back ½ k (δ₁² − δ₀²) A = −0.42 σ o₀ A
+        let n = 1000;
+        let mut w = 0.0;
+        for s in 1..=n {
+            w = pass(0.6 * o0 * s as f64 / n as f64, 10.0 + s as f64);
+        }
+        let expect = -0.42 * 10e6 * o0 * area;
+        assert!((w - expect).abs() < 1e-6 * expect.abs(), "{w} vs {expect}");
+        // then pulled apart until it breaks: the break's energy is what the joint dissipated,
+        // area (G_I + ⅔ f_t o_p), the energy it held at the start given back on the way
+        let end = law.peak_opening(1.0) + 1.01 * law.softening_opening();
+        let n = 20000;
+        for s in 0..=n {
+            pass(
+                0.6 * o0 + (0.4 * o0 + end) * s as f64 / n as f64,
+                2000.0 + s as f64,
+            );
+        }
+        assert_eq!(set.events.len(), 1);
+        let dissipated = 0.5 * (law.g_i() + law.peak_energy(1.0));
+        let e = set.events[0].energy;
+        assert!(
+            (e - dissipated).abs() < 1e-3 * dissipated,
+            "{e} vs {dissipated}"
+        );
+        assert!(
+            (set.work() - (e - held)).abs() < 1e-9 * e,
+            "{} vs {}",
+            set.work(),
+            e - held
+        );
     }
 
     #[test]

@@ -420,7 +420,7 @@ fn energy(d: &RunData) -> Option<Result<Figure, String>> {
         charts::lines("Energy account", "time (s)", "energy (J)", &lines, false).map(|svg| Figure {
             name: "energy",
             title: "The energy account".into(),
-            caption: "External work against what the solid holds (strain, kinetic), what damping took and what the joints took (elastic, softening, friction). The work of the fracture fluid on the crack faces, of the in-situ stress and of the pore pressure is not booked in W yet, so in a fluid-driven run the last line is that work, not an error.".into(),
+            caption: "External work against what the solid holds (strain, kinetic), what damping took and what the joints took since the start (elastic, softening, friction). Not booked yet: the fracture fluid's work on the crack faces, the pore pressure's, and the rock's in-situ prestress (its S₀:E term; the strain energy is ½E:C:E), so in a fluid-driven or prestressed run the last line is those terms, not an error.".into(),
             svg,
         }),
     )
