@@ -33,7 +33,7 @@ pub const FILE: &str = "checkpoint.ron";
 /// sparse list. Format 8: the split mesh's ghost nodes and the integrator's mirror planes.
 /// Format 9: the joints' work booked by their first pass (the in-situ tractions' energy, which
 /// their work account counts from: a format-8 state would resume counting from its own
-/// moment) and the scene's name for the run's record.
+/// moment), the fracture fluid's work on the solid, and the scene's name for the run's record.
 /// A file of another format is refused with its number ([`CheckpointError::Format`]).
 const FORMAT: &str = "hfdem-checkpoint 9";
 

@@ -42,9 +42,11 @@ pub fn end(record: &mut RunRecord, status: &str, error: Option<String>, s: &RunS
         break_events: s.break_events,
         kinetic_energy: s.kinetic_energy,
         strain_energy: s.strain_energy,
+        prestress_energy: s.prestress_energy,
         damping_dissipation: s.damping_dissipation,
         joint_work: s.joint_work,
         external_work: s.external_work,
+        fluid_work: s.fluid_work,
         fluid_balance_rel: s.fluid_total.map(|b| b.relative_error()),
         profile: shares
             .into_iter()

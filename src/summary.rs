@@ -28,7 +28,11 @@ pub struct RunSummary {
     pub fluid_total: Option<hfdem_coupling::FluidBalance>,
     pub kinetic_energy: f64,
     pub strain_energy: f64,
+    /// The in-situ prestress's part of the stored energy (J; `Model::prestress_energy`).
+    pub prestress_energy: f64,
     pub external_work: f64,
+    /// The fracture fluid's work on the solid (J; `Model::fluid_work`).
+    pub fluid_work: f64,
     pub damping_dissipation: f64,
     /// Where the step time went, by module.
     pub profile: hfdem_coupling::StepProfile,
@@ -50,12 +54,14 @@ impl std::fmt::Display for RunSummary {
         )?;
         writeln!(
             f,
-            "energy:   kinetic {:.4e} J, strain {:.4e} J, damped {:.4e} J, joints {:.4e} J, external work {:.4e} J",
+            "energy:   kinetic {:.4e} J, strain {:.4e} J, prestress {:.4e} J, damped {:.4e} J, joints {:.4e} J, external work {:.4e} J, fluid's work {:.4e} J",
             self.kinetic_energy,
             self.strain_energy,
+            self.prestress_energy,
             self.damping_dissipation,
             self.joint_work,
-            self.external_work
+            self.external_work,
+            self.fluid_work
         )?;
         if let Some(b) = &self.fluid {
             // the Biot source of a deforming solid is not an injection: a consolidation

@@ -150,6 +150,17 @@ pub struct FractureModule {
     /// Buffers of the leak-off: the area per degree of freedom, the matrix vertices to hold.
     area_scratch: Vec<f64>,
     want_scratch: Vec<(u32, f64)>,
+    /// The fluid's work on the solid so far (J): its pressure forces on the crack faces and the
+    /// injection walls, each step's force times the node's mean velocity over the step, as the
+    /// integrator books its external loads.
+    #[serde(default)]
+    pub fluid_work: f64,
+    /// This step's pressure forces by node, and their power at the velocities before the step
+    /// (booked by [`FractureModule::book_fluid_work`] once the solid has stepped).
+    #[serde(skip)]
+    loads: Vec<(u32, [f64; 3])>,
+    #[serde(skip)]
+    power_before: f64,
 }
 
 /// Buffers of the fluid-stiffness bound, reused every step.
@@ -184,7 +195,12 @@ fn vertices_of(fdem: &FdemMesh, joints: &JointSet, j: usize) -> [u32; 3] {
 /// Adds to `force` the consistent nodal forces F_a = A(2p_a + p_b + p_c)/12 of a linear pressure
 /// `p` (Pa, at the joint's three corners) on both faces of joint `jt`, along its normal, pushing
 /// the faces apart. Nothing for a zero pressure.
-pub(crate) fn push_faces_apart(jt: &Joint, x: &[[f64; 3]], p: [f64; 3], force: &mut [[f64; 3]]) {
+pub(crate) fn push_faces_apart(
+    jt: &Joint,
+    x: &[[f64; 3]],
+    p: [f64; 3],
+    add: &mut impl FnMut(u32, [f64; 3]),
+) {
     if p.iter().all(|&q| q == 0.0) {
         return;
     }
@@ -192,9 +208,16 @@ pub(crate) fn push_faces_apart(jt: &Joint, x: &[[f64; 3]], p: [f64; 3], force: &
     let (n, area) = (frame.normal, frame.area);
     for i in 0..3 {
         let f = area / 12.0 * (2.0 * p[i] + p[(i + 1) % 3] + p[(i + 2) % 3]);
+        add(jt.a[i], n.map(|c| -f * c));
+        add(jt.b[i], n.map(|c| f * c));
+    }
+}
+
+/// A force added to a node's (for [`push_faces_apart`]).
+pub(crate) fn add_to(force: &mut [[f64; 3]]) -> impl FnMut(u32, [f64; 3]) + '_ {
+    |n, f| {
         for k in 0..3 {
-            force[jt.a[i] as usize][k] -= f * n[k];
-            force[jt.b[i] as usize][k] += f * n[k];
+            force[n as usize][k] += f[k];
         }
     }
 }
@@ -364,6 +387,9 @@ impl FractureModule {
             bound_scratch: BoundScratch::default(),
             area_scratch: Vec::new(),
             want_scratch: Vec::new(),
+            fluid_work: 0.0,
+            loads: Vec::new(),
+            power_before: 0.0,
         };
         m.apply_controls(0.0, 0.0);
         m.flow.restart_balance();

@@ -92,6 +92,20 @@ impl Model {
         self.tets.strain_energy(&self.state.position)
     }
 
+    /// The rock's in-situ prestress's part of its stored energy (J; S₀:E over the tetrahedra,
+    /// `ElasticTets::prestress_energy`): with [`Self::strain_energy`], what the loads' work went
+    /// into; negative where the prestressed rock expands against its compression. 0 without an
+    /// in-situ stress.
+    pub fn prestress_energy(&self) -> f64 {
+        self.tets.prestress_energy(&self.state.position)
+    }
+
+    /// The fracture fluid's work on the solid so far (J): its pressure on the crack faces and
+    /// the injection walls. 0 without fracture flow.
+    pub fn fluid_work(&self) -> f64 {
+        self.fracture.as_ref().map_or(0.0, |f| f.fluid_work)
+    }
+
     /// Work done on the joints so far (J): stored in intact ones, dissipated by breaking and
     /// friction. Zero without joints.
     pub fn joint_work(&self) -> f64 {

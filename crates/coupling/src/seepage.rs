@@ -262,6 +262,6 @@ fn add_joint_pore_pressure(
             continue;
         }
         let p = 0.5 * (tet_pressure[face.tet_a as usize] + tet_pressure[face.tet_b as usize]);
-        fracture::push_faces_apart(jt, x, [p; 3], force);
+        fracture::push_faces_apart(jt, x, [p; 3], &mut fracture::add_to(force));
     }
 }

@@ -121,8 +121,9 @@ impl Model {
     fn joint_forces(&mut self) {
         let Some(j) = &mut self.joints else { return };
         apply(j, &mut self.state, self.integrator.time, self.integrator.dt);
-        if let Some(f) = &self.fracture {
-            f.add_pressure_forces(j, &self.state.position, &mut self.state.force);
+        if let Some(f) = &mut self.fracture {
+            let s = &mut self.state;
+            f.add_pressure_forces(j, &s.position, &s.velocity, &mut s.force);
         }
     }
 
@@ -159,6 +160,9 @@ impl Model {
     fn integrate(&mut self) {
         self.integrator.add_external_forces(&mut self.state);
         self.integrator.advance(&mut self.state);
+        if let Some(f) = &mut self.fracture {
+            f.book_fluid_work(&self.state.velocity, self.integrator.dt);
+        }
     }
 
     /// The held pore pressures at the new time and, with a stepped solid, the volumetric strain

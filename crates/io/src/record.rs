@@ -61,12 +61,19 @@ pub struct SummaryRecord {
     pub kinetic_energy: f64,
     #[serde(deserialize_with = "f64_or_nan")]
     pub strain_energy: f64,
+    /// The in-situ prestress's part of the stored energy (S₀:E over the rock; 0 in a record
+    /// that predates it).
+    #[serde(default, deserialize_with = "f64_or_nan")]
+    pub prestress_energy: f64,
     #[serde(deserialize_with = "f64_or_nan")]
     pub damping_dissipation: f64,
     #[serde(deserialize_with = "f64_or_nan")]
     pub joint_work: f64,
     #[serde(deserialize_with = "f64_or_nan")]
     pub external_work: f64,
+    /// The fracture fluid's work on the solid (0 in a record that predates it).
+    #[serde(default, deserialize_with = "f64_or_nan")]
+    pub fluid_work: f64,
     /// The whole model's fluid balance error (relative), with a fluid.
     pub fluid_balance_rel: Option<f64>,
     /// Seconds spent in each module's share of the steps, in step order.

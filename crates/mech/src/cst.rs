@@ -152,6 +152,26 @@ pub(crate) fn piola<T: Real>(
     }
 }
 
+/// The prestress's energy density S₀:E (Green–Lagrange, E = ½(FᵀF − I)) or σ₀:ε (small
+/// strain, ε = ½(F + Fᵀ) − I): the term of the potential whose derivative is the prestress in
+/// [`piola`].
+pub(crate) fn prestress_density(strain: StrainMeasure, f: &M<f64>, s0: &M<f64>) -> f64 {
+    let mut w = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            let e = match strain {
+                StrainMeasure::GreenLagrange => {
+                    0.5 * (f[0][i] * f[0][j] + f[1][i] * f[1][j] + f[2][i] * f[2][j])
+                        - if i == j { 0.5 } else { 0.0 }
+                }
+                StrainMeasure::Small => 0.5 * (f[i][j] + f[j][i]) - if i == j { 1.0 } else { 0.0 },
+            };
+            w += s0[i][j] * e;
+        }
+    }
+    w
+}
+
 /// Nodal forces of one element (or of `LANES`): f_a = −V₀ P ∇N_a, i.e. H = −V₀ P D_m⁻ᵀ for nodes
 /// 1..3 and f₀ = −(f₁+f₂+f₃), from the current edge matrix `ds`. (Standard constant-strain
 /// element; e.g. Bonet & Wood, Nonlinear Continuum Mechanics for Finite Element Analysis, ch. 9.)

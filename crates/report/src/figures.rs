@@ -405,22 +405,29 @@ fn energy(d: &RunData) -> Option<Result<Figure, String>> {
         get("damping_dissipation")?,
         get("joint_work")?,
     );
+    // (a folder of an older run has no prestress column: its account had no such term)
+    let u0 = get("prestress_energy").unwrap_or_else(|| vec![0.0; t.len()]);
+    let wf = get("fluid_work").unwrap_or_else(|| vec![0.0; t.len()]);
     let residual: Vec<f64> = (0..t.len())
-        .map(|i| w[i] - (u[i] + k[i] + dd[i] + j[i]))
+        .map(|i| w[i] + wf[i] - (u[i] + u0[i] + k[i] + dd[i] + j[i]))
         .collect();
-    let lines = vec![
+    let mut lines = vec![
         Line::new("external work W", &t, &w, 1.0),
         Line::new("strain energy U", &t, &u, 1.0),
+        Line::new("prestress S₀:E", &t, &u0, 1.0),
         Line::new("kinetic energy K", &t, &k, 1.0),
         Line::new("damped D", &t, &dd, 1.0),
         Line::new("joints' work", &t, &j, 1.0),
-        Line::new("W − (U + K + D + joints)", &t, &residual, 1.0),
+        Line::new("W + W_f − (U + S₀:E + K + D + joints)", &t, &residual, 1.0),
     ];
+    if wf.iter().any(|&x| x != 0.0) {
+        lines.insert(1, Line::new("fluid's work W_f", &t, &wf, 1.0));
+    }
     Some(
         charts::lines("Energy account", "time (s)", "energy (J)", &lines, false).map(|svg| Figure {
             name: "energy",
             title: "The energy account".into(),
-            caption: "External work against what the solid holds (strain, kinetic), what damping took and what the joints took since the start (elastic, softening, friction). Not booked yet: the fracture fluid's work on the crack faces, the pore pressure's, and the rock's in-situ prestress (its S₀:E term; the strain energy is ½E:C:E), so in a fluid-driven or prestressed run the last line is those terms, not an error.".into(),
+            caption: "The work of the external loads and of the fracture fluid on the crack faces against what the solid holds (strain ½E:C:E, the in-situ prestress's S₀:E, kinetic), what damping took and what the joints took since the start (elastic, softening, friction). The last line is the account's residual: the time step's error where nothing is missing (tests/energy.rs: 1e-3 and 3e-5 of the largest term, halving with the step). Not booked yet: the pore pressure's work on a Biot-coupled rock, which a run with matrix seepage leaves in that line.".into(),
             svg,
         }),
     )

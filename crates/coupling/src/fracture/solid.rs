@@ -135,14 +135,28 @@ impl FractureModule {
     /// forces of the linear pressure over each face, along the face normal: F_a = A(2p_a + p_b +
     /// p_c)/12, pushing the faces apart), and the pressure of each injection with a wall on that
     /// wall (p A/3 per corner, into the rock, on the current geometry).
+    /// Their power at the velocities `v` before the step is kept, with the forces, for
+    /// [`Self::book_fluid_work`].
     pub(crate) fn add_pressure_forces(
-        &self,
+        &mut self,
         joints: &JointSet,
         x: &[[f64; 3]],
+        v: &[[f64; 3]],
         force: &mut [[f64; 3]],
     ) {
+        let mut loads = std::mem::take(&mut self.loads);
+        loads.clear();
+        let mut power = 0.0;
+        let mut add = |n: u32, f: [f64; 3]| {
+            let (fi, vi) = (&mut force[n as usize], v[n as usize]);
+            for k in 0..3 {
+                fi[k] += f[k];
+                power += f[k] * vi[k];
+            }
+            loads.push((n, f));
+        };
         for (j, _, p) in self.flow.face_pressures() {
-            push_faces_apart(&joints.joints()[j as usize], x, p, force);
+            push_faces_apart(&joints.joints()[j as usize], x, p, &mut add);
         }
         for (d, faces) in &self.walls {
             let p = self.flow.pressure[*d as usize];
@@ -156,11 +170,28 @@ impl FractureModule {
                 let s = -p / 6.0;
                 let fv = hfdem_geom::area_vector(a, b, c).map(|x| s * x);
                 for &n in f {
-                    for k in 0..3 {
-                        force[n as usize][k] += fv[k];
-                    }
+                    add(n, fv);
                 }
             }
         }
+        self.loads = loads;
+        self.power_before = power;
+    }
+
+    /// Books this step's pressure forces' work once the solid has stepped to the velocities
+    /// `v`: dt times the forces' power at the mean of the velocities before and after, as the
+    /// integrator books its external loads (so the energy account closes the same way).
+    pub(crate) fn book_fluid_work(&mut self, v: &[[f64; 3]], dt: f64) {
+        let after: f64 = self
+            .loads
+            .iter()
+            .map(|(n, f)| {
+                let vi = v[*n as usize];
+                f[0] * vi[0] + f[1] * vi[1] + f[2] * vi[2]
+            })
+            .sum();
+        self.fluid_work += 0.5 * dt * (self.power_before + after);
+        self.loads.clear();
+        self.power_before = 0.0;
     }
 }

@@ -543,6 +543,25 @@ impl ElasticTets {
             .sum()
     }
 
+    /// The prestress's part of the stored energy (J): Σ V₀ S₀:E (Green–Lagrange; σ₀:ε under
+    /// small strain), the first term of the potential ψ₀ = S₀:E + ½E:C:E whose derivative the
+    /// element forces are. [`Self::strain_energy`] is the second; their sum is zero at the start
+    /// and its change is the work the loads did on the prestressed rock. 0 without a prestress.
+    pub fn prestress_energy(&self, x: &[[f64; 3]]) -> f64 {
+        if self.prestress.is_none() {
+            return 0.0;
+        }
+        (0..self.len())
+            .map(|e| {
+                let Some(s0) = self.prestress_of(e) else {
+                    return 0.0;
+                };
+                let f = self.deformation_gradient(x, e);
+                self.volume[e] * cst::prestress_density(self.strain, &f, &s0)
+            })
+            .sum()
+    }
+
     /// The element with the smallest Jacobian det F (the first NaN one, if any): ≤ 0 means an
     /// inverted element.
     pub fn min_jacobian(&self, x: &[[f64; 3]]) -> (usize, f64) {

@@ -1,0 +1,136 @@
+//! The energy account of a prestressed, jointed rock: the work of the loads and of the fracture
+//! fluid goes into the strain energy, the prestress's part of the potential, the kinetic energy,
+//! damping and the joints — counted from the start, when the rock and its joints already carry
+//! the in-situ stress.
+
+use std::path::Path;
+
+/// A jointed block under true-triaxial in-situ stress held by the matching boundary pressures,
+/// then the top pressure raised from 3 to 5 MPa: `{strain}` and `{damping}` filled in.
+const BLOCK: &str = r#"Scene(
+    mesh: Box(min: (0, 0, 0), max: (1, 1, 1), cells: (4, 4, 4)),
+    materials: [Material(region: "*", density: 2600, young: 20e9, poisson: 0.25)],
+    strain: STRAIN,
+    damping: DAMPING,
+    in_situ: [InSitu(region: "*", stress: (-5e6, -4e6, -3e6, 0, 0, 0))],
+    joints: Joints(
+        fracturable: ["*"],
+        law: JointLaw(penalty: 2e11, tensile_strength: 4e6, cohesion: 8e6, friction: 35, g_i: 47, g_ii: 470, residual_friction: 30),
+    ),
+    boundary: [
+        Fixed(on: "xmin", axes: "x"), Fixed(on: "ymin", axes: "y"), Fixed(on: "zmin", axes: "z"),
+        Pressure(on: "xmax", value: 5e6), Pressure(on: "ymax", value: 4e6),
+        Pressure(on: "zmax", value: 5e6, amplitude: Table([(0, 0.6), (2e-3, 1.0)])),
+    ],
+    time: Time(end: 4e-3, safety: SAFETY),
+    output: Output(vtu: false, series: false),
+)"#;
+
+fn account(strain: &str, damping: &str, safety: f64) -> [f64; 7] {
+    let text = BLOCK
+        .replace("STRAIN", strain)
+        .replace("DAMPING", damping)
+        .replace("SAFETY", &safety.to_string());
+    let (built, mut m) = hfdem::run::prepare(&text, Path::new("energy.ron")).expect("scene");
+    let steps = hfdem::run::planned_steps(&built, m.dt());
+    for _ in 0..steps {
+        m.step();
+    }
+    m.check().expect("stable");
+    [
+        m.integrator.energy.external_work,
+        m.strain_energy(),
+        m.prestress_energy(),
+        m.kinetic_energy(),
+        m.integrator.energy.damping_dissipation,
+        m.joint_work(),
+        steps as f64,
+    ]
+}
+
+/// The residual W − (U + U₀ + K + D + J) over the largest term, at the time-step factor `safety`.
+fn residual(strain: &str, damping: &str, safety: f64) -> f64 {
+    let [w, u, u0, k, d, j, _] = account(strain, damping, safety);
+    let scale = [w, u, u0, k, d, j]
+        .iter()
+        .map(|x| x.abs())
+        .fold(0.0, f64::max);
+    // every term is there: the prestress's part and the joints' are a third and a quarter of W
+    assert!(u0 > 0.2 * w && j > 0.2 * w, "U0 {u0}, J {j} against W {w}");
+    (w - (u + u0 + k + d + j)) / scale
+}
+
+/// The balance closes to the time discretisation's error: below 1e-3 of the largest term at the
+/// step factor 0.8, and halving with the step (the central difference's velocities sit half a
+/// step from the work's positions: first order) — a term missing from the account would not
+/// fall. Measured: 8.5e-4, 4.4e-4, 2.2e-4 (Green–Lagrange, undamped) and 2.2e-4, 1.1e-4, 5.0e-5
+/// (small strain, 10 % critical damping) at factors 0.8, 0.4, 0.2. Without the prestress's part
+/// the residual would be U₀ itself: 0.23 and 0.27 of W here.
+#[test]
+fn the_loads_work_is_the_prestressed_rocks_energy_and_its_joints() {
+    for (strain, damping) in [("GreenLagrange", "None"), ("Small", "Critical(0.1)")] {
+        let r: Vec<f64> = [0.8, 0.4, 0.2]
+            .iter()
+            .map(|&s| residual(strain, damping, s))
+            .collect();
+        assert!(r[0].abs() < 1e-3, "{strain}: {r:?}");
+        for w in r.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!(
+                (1.7..2.3).contains(&ratio),
+                "{strain}: {r:?} does not halve with the step"
+            );
+        }
+    }
+}
+
+/// The fracture-injection demo (joints under in-situ stress, a pre-existing crack opened by the
+/// injected fluid): the fluid's work on the crack faces joins the loads'.
+fn injection_residual(safety: f64) -> (f64, [f64; 7]) {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/demos/fracture-injection.ron"),
+    )
+    .expect("demo")
+    .replace("safety: 0.5", &format!("safety: {safety}"));
+    let (built, mut m) = hfdem::run::prepare(&text, Path::new("inj.ron")).expect("scene");
+    let steps = hfdem::run::planned_steps(&built, m.dt());
+    for _ in 0..steps {
+        m.step();
+    }
+    let t = [
+        m.integrator.energy.external_work,
+        m.fluid_work(),
+        m.strain_energy(),
+        m.prestress_energy(),
+        m.kinetic_energy(),
+        m.integrator.energy.damping_dissipation,
+        m.joint_work(),
+    ];
+    let scale = t.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    ((t[0] + t[1] - t[2..].iter().sum::<f64>()) / scale, t)
+}
+
+/// The balance with the fluid's work closes as the dry one does: measured −3.3e-5, −1.6e-5,
+/// −8.0e-6 of the largest term (the fluid's work, 5.0 J) at step factors 0.5, 0.25, 0.125 —
+/// halving with the step. Without the fluid's work the residual is that work itself.
+#[test]
+fn the_fluids_work_on_the_crack_faces_closes_the_account_of_a_fluid_driven_crack() {
+    let r: Vec<f64> = [0.5, 0.25, 0.125]
+        .iter()
+        .map(|&s| {
+            let (r, t) = injection_residual(s);
+            // the fluid drives it: its work is the largest term, the joints' (the in-situ
+            // compression given back as the crack opens) of the order of the strain energy
+            assert!(t[1] > 0.0 && t[1] >= t[0].abs() && t[6] < 0.0, "{t:?}");
+            r
+        })
+        .collect();
+    assert!(r[0].abs() < 1e-4, "{r:?}");
+    for w in r.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(
+            (1.7..2.3).contains(&ratio),
+            "{r:?} does not halve with the step"
+        );
+    }
+}
