@@ -90,9 +90,14 @@ fn injection_residual(safety: f64) -> (f64, [f64; 7]) {
     let text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/demos/fracture-injection.ron"),
     )
-    .expect("demo")
-    .replace("safety: 0.5", &format!("safety: {safety}"));
-    let (built, mut m) = hfdem::run::prepare(&text, Path::new("inj.ron")).expect("scene");
+    .expect("demo");
+    residual_of(&text.replace("safety: 0.5", &format!("safety: {safety}")))
+}
+
+/// The residual W + W_f − (U + U₀ + K + D + J) of a scene run to its end over the largest term,
+/// and the terms.
+fn residual_of(text: &str) -> (f64, [f64; 7]) {
+    let (built, mut m) = hfdem::run::prepare(text, Path::new("inj.ron")).expect("scene");
     let steps = hfdem::run::planned_steps(&built, m.dt());
     for _ in 0..steps {
         m.step();
@@ -133,4 +138,31 @@ fn the_fluids_work_on_the_crack_faces_closes_the_account_of_a_fluid_driven_crack
             "{r:?} does not halve with the step"
         );
     }
+}
+
+/// The same crack on one side of its plane, the plane a mirror: the ghosts' share of the fluid's
+/// work is booked with it and their holding force in W_ext, so the half's account closes too
+/// (measured −1.5e-5 and −7.2e-6 of W_f at step factors 0.5 and 0.25).
+#[test]
+fn a_mirrored_cracks_account_closes_with_its_ghosts() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/demos/fracture-injection.ron"),
+    )
+    .expect("demo");
+    let half = [
+        (
+            r#"min: (-1, -1, -1), max: (1, 1, 1), cells: (12, 12, 12), layer: Layer(axis: "z", at: 0.0, below: "lower", above: "upper")"#,
+            "min: (-1, -1, 0), max: (1, 1, 1), cells: (12, 12, 6)",
+        ),
+        ("interfaces: true,", r#"mirror: ["zmin"],"#),
+        (r#"Fixed(on: "zmin", axes: "z"), "#, ""),
+    ]
+    .iter()
+    .fold(text, |t, (a, b)| {
+        assert!(t.contains(a), "the demo has no {a:?}");
+        t.replace(a, b)
+    });
+    let (r, t) = residual_of(&half);
+    assert!(t[1] > 0.0, "{t:?}");
+    assert!(r.abs() < 1e-4, "{r} ({t:?})");
 }
