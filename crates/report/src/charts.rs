@@ -66,8 +66,8 @@ pub(crate) fn scale(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-/// Distinct line colours.
-pub(crate) const PALETTE: [RGBColor; 7] = [
+/// Distinct line colours (eight: the energy account's lines, its residual last in black).
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -75,6 +75,7 @@ pub(crate) const PALETTE: [RGBColor; 7] = [
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
     RGBColor(127, 127, 127),
+    RGBColor(0, 0, 0),
 ];
 
 /// A named line of (x, y) points.
