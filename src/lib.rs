@@ -34,5 +34,22 @@ pub mod run;
 pub mod schedule;
 mod summary;
 
+/// An error and its causes on one line, each cause once: the library errors already name their
+/// source in their own message ("{path}: {source}"), so a plain chain would print it twice. What
+/// the command line and the Python package show.
+pub fn error_message(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut out = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !out.contains(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+        cause = c.source();
+    }
+    out
+}
+
 /// The built-in default scene (`cases/demos/default.ron`), run by `hfdem run` with no argument.
 pub const DEFAULT_SCENE: &str = include_str!("../cases/demos/default.ron");

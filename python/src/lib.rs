@@ -26,19 +26,9 @@ pyo3::create_exception!(
     "The progress callback stopped the run; its outputs up to there are kept."
 );
 
-/// The error chain as one line (as the command line prints it).
+/// The error chain as one line, as the command line prints it.
 fn message(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut out = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        let c_text = c.to_string();
-        if !out.contains(&c_text) {
-            out.push_str(": ");
-            out.push_str(&c_text);
-        }
-        cause = c.source();
-    }
-    out
+    hfdem::error_message(e)
 }
 
 /// The scene's text and the path that names it: `None` for the built-in default scene, a path

@@ -133,18 +133,9 @@ fn main() -> ExitCode {
     }
 }
 
-/// The error and its causes, each cause once: the library errors already name their source in
-/// their own message ("{path}: {source}"), so the chain would print it twice.
+/// The error and its causes, each cause once ([`hfdem::error_message`]).
 fn message(e: &anyhow::Error) -> String {
-    let mut out = e.to_string();
-    for cause in e.chain().skip(1) {
-        let c = cause.to_string();
-        if !out.contains(&c) {
-            out.push_str(": ");
-            out.push_str(&c);
-        }
-    }
-    out
+    hfdem::error_message(e.as_ref())
 }
 
 fn real_main() -> anyhow::Result<()> {

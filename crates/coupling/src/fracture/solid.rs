@@ -195,3 +195,33 @@ impl FractureModule {
         self.power_before = 0.0;
     }
 }
+
+/// Adds to `force` the consistent nodal forces F_a = A(2p_a + p_b + p_c)/12 of a linear pressure
+/// `p` (Pa, at the joint's three corners) on both faces of joint `jt`, along its normal, pushing
+/// the faces apart. Nothing for a zero pressure.
+pub(crate) fn push_faces_apart(
+    jt: &Joint,
+    x: &[[f64; 3]],
+    p: [f64; 3],
+    add: &mut impl FnMut(u32, [f64; 3]),
+) {
+    if p.iter().all(|&q| q == 0.0) {
+        return;
+    }
+    let frame = kinematics(jt, x);
+    let (n, area) = (frame.normal, frame.area);
+    for i in 0..3 {
+        let f = area / 12.0 * (2.0 * p[i] + p[(i + 1) % 3] + p[(i + 2) % 3]);
+        add(jt.a[i], n.map(|c| -f * c));
+        add(jt.b[i], n.map(|c| f * c));
+    }
+}
+
+/// A force added to a node's (for [`push_faces_apart`]).
+pub(crate) fn add_to(force: &mut [[f64; 3]]) -> impl FnMut(u32, [f64; 3]) + '_ {
+    |n, f| {
+        for k in 0..3 {
+            force[n as usize][k] += f[k];
+        }
+    }
+}
