@@ -34,8 +34,11 @@ pub const FILE: &str = "checkpoint.ron";
 /// Format 9: the joints' work booked by their first pass (the in-situ tractions' energy, which
 /// their work account counts from: a format-8 state would resume counting from its own
 /// moment), the fracture fluid's work on the solid, and the scene's name for the run's record.
+/// Format 10: the rest of the energy account — the pore fluid's and contact's work on the
+/// solid, the initial kinetic energy and the account's worst residual so far (a format-9 state
+/// would resume with those at zero and a residual off by what they held).
 /// A file of another format is refused with its number ([`CheckpointError::Format`]).
-const FORMAT: &str = "hfdem-checkpoint 9";
+const FORMAT: &str = "hfdem-checkpoint 10";
 
 /// The words every checkpoint header starts with, before its format number.
 const MAGIC: &str = "hfdem-checkpoint ";

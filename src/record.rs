@@ -47,6 +47,8 @@ pub fn end(record: &mut RunRecord, status: &str, error: Option<String>, s: &RunS
         joint_work: s.joint_work,
         external_work: s.external_work,
         fluid_work: s.fluid_work,
+        pore_fluid_work: s.pore_fluid_work,
+        contact_work: s.contact_work,
         fluid_balance_rel: s.fluid_total.map(|b| b.relative_error()),
         profile: shares
             .into_iter()

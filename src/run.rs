@@ -298,6 +298,8 @@ impl Runner {
             "prestress_energy",
             "external_work",
             "fluid_work",
+            "pore_fluid_work",
+            "contact_work",
             "damping_dissipation",
             "joint_work",
             "broken_joints",
@@ -372,6 +374,8 @@ impl Runner {
 
     /// Adds the series' row of the current state (written with the next snapshot).
     fn push_row(&mut self) {
+        // the energy account is watched at every row, written or not (its note at the end)
+        self.model.watch_energy();
         let m = &self.model;
         let p = &mut self.progress;
         if p.series_on {
@@ -383,6 +387,8 @@ impl Runner {
                 m.prestress_energy(),
                 m.integrator.energy.external_work,
                 m.fluid_work(),
+                m.pore_fluid_work(),
+                m.contact_work(),
                 m.integrator.energy.damping_dissipation,
                 m.joint_work(),
             ];
@@ -664,6 +670,8 @@ impl Runner {
             prestress_energy: m.prestress_energy(),
             external_work: m.integrator.energy.external_work,
             fluid_work: m.fluid_work(),
+            pore_fluid_work: m.pore_fluid_work(),
+            contact_work: m.contact_work(),
             damping_dissipation: m.integrator.energy.damping_dissipation,
             profile: m.profile,
             notes: m.notes(),

@@ -33,6 +33,10 @@ pub struct RunSummary {
     pub external_work: f64,
     /// The fracture fluid's work on the solid (J; `Model::fluid_work`).
     pub fluid_work: f64,
+    /// The pore fluid's work on the solid (J; `Model::pore_fluid_work`).
+    pub pore_fluid_work: f64,
+    /// The contact forces' work on the solid (J; `Model::contact_work`, ≤ 0).
+    pub contact_work: f64,
     pub damping_dissipation: f64,
     /// Where the step time went, by module.
     pub profile: hfdem_coupling::StepProfile,
@@ -63,6 +67,13 @@ impl std::fmt::Display for RunSummary {
             self.external_work,
             self.fluid_work
         )?;
+        if self.pore_fluid_work != 0.0 || self.contact_work != 0.0 {
+            writeln!(
+                f,
+                "          pore fluid's work {:.4e} J, contact's work {:.4e} J",
+                self.pore_fluid_work, self.contact_work
+            )?;
+        }
         if let Some(b) = &self.fluid {
             // the Biot source of a deforming solid is not an injection: a consolidation
             // without a well injects nothing

@@ -1,7 +1,8 @@
-//! The energy account of a prestressed, jointed rock: the work of the loads and of the fracture
-//! fluid goes into the strain energy, the prestress's part of the potential, the kinetic energy,
-//! damping and the joints — counted from the start, when the rock and its joints already carry
-//! the in-situ stress.
+//! The energy account (`Model::energy_account`): the work of the loads, of the fracture fluid,
+//! of the pore fluid and of contact goes into the strain energy, the prestress's part of the
+//! potential, the kinetic energy, damping and the joints — counted from the start, when the rock
+//! and its joints already carry the in-situ stress, with the kinetic energy the scene starts
+//! with as its opening balance.
 
 use std::path::Path;
 
@@ -94,27 +95,96 @@ fn injection_residual(safety: f64) -> (f64, [f64; 7]) {
     residual_of(&text.replace("safety: 0.5", &format!("safety: {safety}")))
 }
 
-/// The residual W + W_f − (U + U₀ + K + D + J) of a scene run to its end over the largest term,
-/// and the terms.
+/// The residual W + W_f − (U + U₀ + K + D + J) of a scene run to its end over the largest term
+/// (`Model::energy_account`), and the terms.
 fn residual_of(text: &str) -> (f64, [f64; 7]) {
     let (built, mut m) = hfdem::run::prepare(text, Path::new("inj.ron")).expect("scene");
     let steps = hfdem::run::planned_steps(&built, m.dt());
     for _ in 0..steps {
         m.step();
     }
+    let a = m.energy_account();
     let t = [
-        m.integrator.energy.external_work,
-        m.fluid_work(),
-        m.strain_energy(),
-        m.prestress_energy(),
-        m.kinetic_energy(),
-        m.integrator.energy.damping_dissipation,
-        m.joint_work(),
+        a.external,
+        a.fluid,
+        a.strain,
+        a.prestress,
+        a.kinetic,
+        a.damped,
+        a.joints,
     ];
-    let scale = t.iter().map(|x| x.abs()).fold(0.0, f64::max);
-    ((t[0] + t[1] - t[2..].iter().sum::<f64>()) / scale, t)
+    (a.relative_residual(), t)
 }
 
+/// A scene file's `scene:` (a case or a hard case), with `safety: {from}` set to `to`.
+fn scene_of(file: &str, from: &str, to: f64) -> String {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(file))
+        .expect("scene file");
+    let start = text.find("scene: Scene(").expect("a scene") + "scene: ".len();
+    let end = text.rfind(')').expect("closed");
+    let scene = text[start..end].trim_end().trim_end_matches(',');
+    let key = format!("safety: {from}");
+    assert!(scene.contains(&key), "{file} has no {key}");
+    scene.replace(&key, &format!("safety: {to}"))
+}
+
+/// Runs a scene to its end, watching its energy account 50 times; the worst residual over the
+/// run's largest term, and the terms at the end.
+fn watched(text: &str) -> (f64, hfdem::coupling::EnergyAccount) {
+    let (built, mut m) = hfdem::run::prepare(text, Path::new("watched.ron")).expect("scene");
+    let steps = hfdem::run::planned_steps(&built, m.dt());
+    for s in 1..=steps {
+        m.step();
+        if s % (steps / 50).max(1) == 0 || s == steps {
+            m.watch_energy();
+        }
+    }
+    m.check().expect("stable");
+    (m.energy_watch.relative(), m.energy_account())
+}
+
+/// Terzaghi's consolidation with compressible grains (the `terzaghi-biot` case, coarse): the
+/// pore fluid resists the load, and its Biot forces' work (a third of the load's, negative)
+/// closes the account. Measured −2.6e-6 and −1.3e-6 of the largest term at step factors 0.9 and
+/// 0.45 — halving with the step; without the pore fluid's work the residual would be that work,
+/// 0.34 of the load's.
+#[test]
+fn the_pore_fluids_work_closes_the_account_of_a_consolidating_column() {
+    let r: Vec<f64> = [0.9, 0.45]
+        .iter()
+        .map(|&s| {
+            let (r, a) = watched(&scene_of("cases/verification/terzaghi-biot.ron", "0.9", s));
+            assert!(a.pore_fluid < -0.2 * a.external, "{a:?}");
+            r
+        })
+        .collect();
+    assert!(r[0].abs() < 1e-4, "{r:?}");
+    let ratio = r[0] / r[1];
+    assert!((1.7..2.3).contains(&ratio), "{r:?} does not halve");
+}
+
+/// Four blocks thrown at each other at 20 m/s (the `fragments-colliding` hard case): their
+/// kinetic energy at the start is the account's opening balance, and contact's work (the
+/// friction and the dashpot take most of it) its largest outgoing term. The worst residual over
+/// 50 watches, measured: −4.8e-3, −5.5e-4 and −4.6e-4 of the largest term (the initial kinetic
+/// energy, 2 000 J) at step factors 0.8, 0.4 and 0.2 — within the model's limit and falling
+/// with the step, if not in proportion (the contacts chatter); without contact's work the
+/// residual would be of order 1.
+#[test]
+fn contacts_work_closes_the_account_of_colliding_blocks() {
+    let r: Vec<f64> = [0.8, 0.4]
+        .iter()
+        .map(|&s| {
+            let (r, a) = watched(&scene_of("cases/hard/fragments-colliding.ron", "0.8", s));
+            assert!(a.initial > 1e3 && a.contact < -0.3 * a.initial, "{a:?}");
+            r
+        })
+        .collect();
+    assert!(
+        r[0].abs() < hfdem::coupling::ENERGY_BALANCE_LIMIT && r[1].abs() < 0.5 * r[0].abs(),
+        "{r:?}"
+    );
+}
 /// The balance with the fluid's work closes as the dry one does: measured −3.3e-5, −1.6e-5,
 /// −8.0e-6 of the largest term (the fluid's work, 5.0 J) at step factors 0.5, 0.25, 0.125 —
 /// halving with the step. Without the fluid's work the residual is that work itself.

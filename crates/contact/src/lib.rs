@@ -156,6 +156,12 @@ pub struct ContactSet {
     #[serde(skip)]
     hits: Vec<Option<Hit>>,
     pub stats: ContactStats,
+    /// The contact forces' work on the solid so far (J; negative: the springs store what it
+    /// takes and friction and the dashpot dissipate it), booked by [`ContactSet::book_work`].
+    pub work: f64,
+    /// The power of the last pass's forces at the velocities before the step (W).
+    #[serde(skip)]
+    power_before: f64,
 }
 
 use hfdem_geom::V3;
@@ -235,6 +241,8 @@ impl ContactSet {
             group_start: Vec::new(),
             hits: Vec::new(),
             stats: ContactStats::default(),
+            work: 0.0,
+            power_before: 0.0,
         })
     }
 
@@ -443,12 +451,37 @@ impl ContactSet {
         });
         self.in_contact = now_in;
         self.hits = hits;
+        self.power_before = self.power(v);
         self.stats.active = active;
         self.stats.max_depth = max_depth;
         self.stats.overlap_volume = overlap;
         self.stats.active_area = contact_area;
         self.stats.potential = pot;
         active
+    }
+
+    /// The power of the last pass's forces at the velocities `v` (W): each node's force against
+    /// its velocity relative to the point of the triangle it meets.
+    fn power(&self, v: &[V3]) -> f64 {
+        self.hits
+            .iter()
+            .flatten()
+            .map(|h| {
+                let vn = v[h.node as usize];
+                let [a, b, c] = h.tri.map(|t| v[t as usize]);
+                (0..3)
+                    .map(|k| h.f[k] * (vn[k] - h.w[0] * a[k] - h.w[1] * b[k] - h.w[2] * c[k]))
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
+    /// Books the last pass's work once the solid has stepped to the velocities `v`: dt times the
+    /// forces' power at the mean of the velocities before and after, as the integrator books its
+    /// loads (so that the model's energy account closes the same way).
+    pub fn book_work(&mut self, v: &[V3], dt: f64) {
+        self.work += 0.5 * dt * (self.power_before + self.power(v));
+        self.power_before = 0.0;
     }
 
     /// The contact of candidate node `k` at positions `x`, if it is in one.

@@ -150,7 +150,9 @@ impl Model {
         if let Some(s) = seepage.as_mut() {
             s.prefactor(integrator.dt)?;
         }
+        let initial_kinetic_energy = state.kinetic_energy();
         Ok(Model {
+            initial_kinetic_energy,
             mesh,
             fdem,
             joints,
@@ -165,6 +167,7 @@ impl Model {
             omega_fundamental,
             modules: modules.into_iter().map(String::from).collect(),
             profile: StepProfile::default(),
+            energy_watch: Default::default(),
             mass_scaling: m.mass_scaling,
             warnings,
         })

@@ -49,6 +49,12 @@ impl FluidBalance {
 /// above this is a fault, not an approximation.
 pub const FLUID_BALANCE_LIMIT: f64 = 1e-6;
 
+/// The energy account's residual, over the largest term of the run, past which the run's notes
+/// say so ([`Note::EnergyUnbalanced`]): ten times what a smooth run closes to at the step factor
+/// 0.8 (tests/energy.rs: below 1e-3, first order in Δt), so that the time step's own error
+/// passes and energy made or lost by the scheme — or a force the account misses — does not.
+pub const ENERGY_BALANCE_LIMIT: f64 = 1e-2;
+
 /// A one-line description of a state that cannot be continued.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Instability {
@@ -189,6 +195,10 @@ pub enum Note {
     /// Joints that softened while their law snaps back at their size (in opening or in slip,
     /// [`Warning::SnapBack`]): their softening was not followed stably.
     SnappedBack { joints: usize, softened: usize },
+    /// The energy account's residual passed [`ENERGY_BALANCE_LIMIT`] of the run's largest term
+    /// at one of its watches: `relative` (signed: negative where the scheme made energy) at
+    /// time `time`.
+    EnergyUnbalanced { relative: f64, time: f64 },
 }
 
 impl std::fmt::Display for Note {
@@ -207,6 +217,16 @@ impl std::fmt::Display for Note {
             Note::ActiveSetUnsettled { steps, limit } => write!(
                 f,
                 "{steps} implicit fracture-flow steps ended with the filled set of the network still changing after {limit} active-set iterations: their pressures are those of the last iteration (fluid mass is still conserved); a smaller fracture_flow.dt, or a larger fracture_flow.active_set_iterations, settles them"
+            ),
+            Note::EnergyUnbalanced { relative, time } => write!(
+                f,
+                "the energy account's residual reached {:.1} % of its largest term at t = {time:.4e} s: the solid {} than the loads and the fluids put in (the work of every force is booked, so this is the time step's error where the run is violent — breaks, impacts — or energy the scheme makes); run it again with a smaller time.safety: the step's error halves with it, energy made by the scheme does not",
+                100.0 * relative.abs(),
+                if relative < 0.0 {
+                    "holds and dissipated more"
+                } else {
+                    "holds and dissipated less"
+                }
             ),
             Note::SnappedBack { joints, softened } => write!(
                 f,
@@ -228,6 +248,7 @@ impl Note {
             Note::ReleasedWithoutContact { .. } => "ReleasedWithoutContact",
             Note::ActiveSetUnsettled { .. } => "ActiveSetUnsettled",
             Note::SnappedBack { .. } => "SnappedBack",
+            Note::EnergyUnbalanced { .. } => "EnergyUnbalanced",
         }
     }
 }
@@ -305,6 +326,13 @@ impl Model {
     /// law snaps back at; an implicit fracture flow whose active set did not settle.
     pub fn notes(&self) -> Vec<Note> {
         let mut notes: Vec<Note> = self.fracture.iter().flat_map(|f| f.notes()).collect();
+        let r = self.energy_watch.relative();
+        if r.abs() > ENERGY_BALANCE_LIMIT {
+            notes.push(Note::EnergyUnbalanced {
+                relative: r,
+                time: self.energy_watch.worst_time,
+            });
+        }
         if let Some(j) = &self.joints {
             let n = j.released_count();
             if n > 0 && self.contact.is_none() {

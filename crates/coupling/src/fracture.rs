@@ -9,7 +9,7 @@ use hfdem_mesh::fdem::FdemMesh;
 use crate::{CouplingError, Note, SeepageModule};
 
 mod solid;
-pub(crate) use solid::{add_to, push_faces_apart};
+pub(crate) use solid::push_faces_apart;
 
 /// How fluid leaves the fracture into the matrix.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -156,12 +156,10 @@ pub struct FractureModule {
     /// integrator books its external loads.
     #[serde(default)]
     pub fluid_work: f64,
-    /// This step's pressure forces by node, and their power at the velocities before the step
-    /// (booked by [`FractureModule::book_fluid_work`] once the solid has stepped).
+    /// This step's pressure forces (booked by [`FractureModule::book_fluid_work`] once the solid
+    /// has stepped).
     #[serde(skip)]
-    loads: Vec<(u32, [f64; 3])>,
-    #[serde(skip)]
-    power_before: f64,
+    ledger: crate::ledger::Ledger,
 }
 
 /// Buffers of the fluid-stiffness bound, reused every step.
@@ -359,8 +357,7 @@ impl FractureModule {
             area_scratch: Vec::new(),
             want_scratch: Vec::new(),
             fluid_work: 0.0,
-            loads: Vec::new(),
-            power_before: 0.0,
+            ledger: Default::default(),
         };
         m.apply_controls(0.0, 0.0);
         m.flow.restart_balance();

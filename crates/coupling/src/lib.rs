@@ -21,7 +21,9 @@
 //! `contribution.rs` (the [`ForceContribution`] trait every force term implements, and the stable
 //! step as the sum of their bounds), `boundary.rs` (boundaries carried to the split nodes),
 //! `seepage.rs` (the matrix and its Biot coupling), `fracture.rs` (the fracture network) and
-//! `diagnostics.rs` (the instability check, the fluid account, [`Warning`] and [`Note`]).
+//! `diagnostics.rs` (the instability check, the fluid account, [`Warning`] and [`Note`]);
+//! `model.rs` also holds the energy account ([`EnergyAccount`]) and `ledger.rs` the work of the
+//! forces the integrator does not apply itself.
 //!
 //! It does not parse scenes (`hfdem-scene` builds a [`ModelConfig`]) and does not write files
 //! (`hfdem-io`); the run driver in the `hfdem` crate connects the three. The physics of each
@@ -54,6 +56,7 @@ mod diagnostics;
 mod extent;
 mod fracture;
 mod jointed;
+mod ledger;
 mod model;
 mod seepage;
 mod step;
@@ -62,14 +65,16 @@ pub use config::{
     ContactMode, JointsConfig, MechanicsConfig, ModelConfig, PreExisting, SeepageConfig,
 };
 pub use contribution::{BoundInput, ForceContribution, stable_omega_squared};
-pub use diagnostics::{FLUID_BALANCE_LIMIT, FluidBalance, Instability, Note, Warning};
+pub use diagnostics::{
+    ENERGY_BALANCE_LIMIT, FLUID_BALANCE_LIMIT, FluidBalance, Instability, Note, Warning,
+};
 pub use extent::FractureExtent;
 pub use fracture::{
     Control, FractureFlowConfig, FractureModule, Injection, LeakOff, NetworkRule, Site,
 };
 pub use hfdem_contact::ContactParams;
 pub use hfdem_fracflow::FlowParams;
-pub use model::Model;
+pub use model::{EnergyAccount, EnergyWatch, Model};
 pub use seepage::SeepageModule;
 pub use step::StepProfile;
 

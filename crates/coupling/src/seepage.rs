@@ -4,7 +4,7 @@
 //! source of the flow.
 
 use hfdem_joint::JointSet;
-use hfdem_mech::ElasticTets;
+use hfdem_mech::{ElasticTets, NodalState};
 use hfdem_mesh::TetMesh;
 use hfdem_mesh::fdem::FdemMesh;
 
@@ -36,6 +36,16 @@ pub struct SeepageModule {
     /// α p̄ of each tetrahedron this step (Pa), p̄ the mean of its four vertices' pressures.
     #[serde(skip)]
     tet_pressure: Vec<f64>,
+    /// The pore fluid's work on the solid so far (J): its Biot forces on the tetrahedra and its
+    /// pressure on the joints, booked as the integrator books its loads (dt times the power at
+    /// the mean of the velocities before and after the step).
+    pub pore_work: f64,
+    /// The power of this step's Biot forces on the tetrahedra at the velocities before it (W).
+    #[serde(skip)]
+    power_before: f64,
+    /// This step's pore pressure forces on the joints.
+    #[serde(skip)]
+    ledger: crate::ledger::Ledger,
 }
 
 impl SeepageModule {
@@ -113,6 +123,9 @@ impl SeepageModule {
             base_source,
             leak_source: vec![0.0; mesh.vertices.len()],
             tet_pressure: Vec::new(),
+            pore_work: 0.0,
+            power_before: 0.0,
+            ledger: Default::default(),
             user_held,
             stash: Vec::new(),
             strain_v: vec![0.0; mesh.tets.len()],
@@ -165,17 +178,33 @@ impl SeepageModule {
         }
         self.solver.source.copy_from_slice(&self.base_source);
         self.solid_rate = 0.0;
+        // the Biot forces' power after the step: Σ_a α p̄ V ∇N_a·v_a is α p̄ V times the rate
+        // of tr F, which is linear in the positions (the same rate the source takes)
+        let mut power_after = 0.0;
+        let pressure = &self.tet_pressure;
         for e in 0..tets.len() {
             let f = tets.deformation_gradient(x, e);
             let ev = f[0][0] + f[1][1] + f[2][2] - 3.0;
             let rate = (ev - self.strain_v[e]) / dt;
             self.strain_v[e] = ev;
+            if let Some(p) = pressure.get(e) {
+                power_after += p * tets.volume[e] * rate;
+            }
             let q = -self.config.biot[e] * rate * tets.volume[e] / 4.0;
             self.solid_rate += 4.0 * q;
             for &v in &mesh.tets[e] {
                 self.solver.source[v as usize] += q;
             }
         }
+        self.pore_work += 0.5 * dt * (self.power_before + power_after);
+        self.power_before = 0.0;
+    }
+
+    /// Books the work of this step's pore pressure on the joints once the solid has stepped to
+    /// the velocities `v` (the tetrahedra's Biot forces are booked with the step's source, by
+    /// [`Self::take_solid_rate`]).
+    pub(crate) fn book_joint_work(&mut self, v: &[[f64; 3]], dt: f64) {
+        self.pore_work += self.ledger.book(v, dt);
     }
 
     /// Biot's forces of the pore pressure on the solid: on the tetrahedra, and with
@@ -187,18 +216,25 @@ impl SeepageModule {
         mesh: &TetMesh,
         joints: Option<(&JointSet, &FdemMesh)>,
         in_network: Option<&[bool]>,
-        x: &[[f64; 3]],
-        force: &mut [[f64; 3]],
+        state: &mut NodalState,
     ) {
+        let NodalState {
+            position: x,
+            velocity: v,
+            force,
+            ..
+        } = state;
         tet_biot_pressure(
             &mesh.tets,
             &self.config.biot,
             &self.solver.pressure,
             &mut self.tet_pressure,
         );
-        add_biot_forces(tets, &self.tet_pressure, force);
+        self.power_before = add_biot_forces(tets, &self.tet_pressure, v, force);
+        self.ledger.clear();
         if let (true, Some((js, fdem))) = (self.config.pore_pressure_on_joints, joints) {
-            add_joint_pore_pressure(js, fdem, &self.tet_pressure, in_network, x, force);
+            let mut add = |n: u32, f: [f64; 3]| self.ledger.add(force, v, n, f);
+            add_joint_pore_pressure(js, fdem, &self.tet_pressure, in_network, x, &mut add);
         }
     }
 }
@@ -216,8 +252,15 @@ fn tet_biot_pressure(vertices_of: &[[u32; 4]], biot: &[f64], pressure: &[f64], o
 }
 
 /// Biot's total stress σ = σ' − αpI: each tetrahedron adds α p̄ V ∇N_a to its nodes (`tet_pressure`
-/// from [`tet_biot_pressure`]) — as if α p̄ pushed every face out, A/3 at each corner.
-fn add_biot_forces(tets: &ElasticTets, tet_pressure: &[f64], force: &mut [[f64; 3]]) {
+/// from [`tet_biot_pressure`]) — as if α p̄ pushed every face out, A/3 at each corner. Returns
+/// their power at the velocities `v` (W).
+fn add_biot_forces(
+    tets: &ElasticTets,
+    tet_pressure: &[f64],
+    v: &[[f64; 3]],
+    force: &mut [[f64; 3]],
+) -> f64 {
+    let mut power = 0.0;
     for e in 0..tets.len() {
         let w = tets.volume[e] * tet_pressure[e];
         if w == 0.0 {
@@ -228,12 +271,19 @@ fn add_biot_forces(tets: &ElasticTets, tet_pressure: &[f64], force: &mut [[f64; 
         for k in 0..3 {
             // ∇N_1..3 are the rows of D_m⁻¹; ∇N_0 = −Σ
             let g = [d[0][k], d[1][k], d[2][k]];
-            force[n[0] as usize][k] -= w * (g[0] + g[1] + g[2]);
+            let f0 = -(g[0] + g[1] + g[2]);
+            force[n[0] as usize][k] += w * f0;
             force[n[1] as usize][k] += w * g[0];
             force[n[2] as usize][k] += w * g[1];
             force[n[3] as usize][k] += w * g[2];
+            power += w
+                * (f0 * v[n[0] as usize][k]
+                    + g[0] * v[n[1] as usize][k]
+                    + g[1] * v[n[2] as usize][k]
+                    + g[2] * v[n[3] as usize][k]);
         }
     }
+    power
 }
 
 /// The pore pressure on the joints (effective stress). Biot's −αpI in the tetrahedra presses on
@@ -255,13 +305,13 @@ fn add_joint_pore_pressure(
     tet_pressure: &[f64],
     skip: Option<&[bool]>,
     x: &[[f64; 3]],
-    force: &mut [[f64; 3]],
+    add: &mut impl FnMut(u32, [f64; 3]),
 ) {
     for (j, (jt, face)) in joints.joints().iter().zip(&fdem.joints).enumerate() {
         if skip.is_some_and(|s| s[j]) {
             continue;
         }
         let p = 0.5 * (tet_pressure[face.tet_a as usize] + tet_pressure[face.tet_b as usize]);
-        fracture::push_faces_apart(jt, x, [p; 3], &mut fracture::add_to(force));
+        fracture::push_faces_apart(jt, x, [p; 3], add);
     }
 }

@@ -146,22 +146,22 @@ impl Model {
         let Some(s) = &mut self.seepage else { return };
         let joints = self.joints.as_ref().zip(self.fdem.as_ref());
         let in_network = self.fracture.as_ref().map(|f| f.in_network());
-        s.add_forces(
-            &self.tets,
-            &self.mesh,
-            joints,
-            in_network,
-            &self.state.position,
-            &mut self.state.force,
-        );
+        s.add_forces(&self.tets, &self.mesh, joints, in_network, &mut self.state);
     }
 
     /// Face loads and gravity, then the damped central-difference update.
     fn integrate(&mut self) {
         self.integrator.add_external_forces(&mut self.state);
         self.integrator.advance(&mut self.state);
+        let (v, dt) = (&self.state.velocity, self.integrator.dt);
         if let Some(f) = &mut self.fracture {
-            f.book_fluid_work(&self.state.velocity, self.integrator.dt);
+            f.book_fluid_work(v, dt);
+        }
+        if let Some(s) = &mut self.seepage {
+            s.book_joint_work(v, dt);
+        }
+        if let Some(c) = &mut self.contact {
+            c.book_work(v, dt);
         }
     }
 

@@ -74,6 +74,12 @@ pub struct SummaryRecord {
     /// The fracture fluid's work on the solid (0 in a record that predates it).
     #[serde(default, deserialize_with = "f64_or_nan")]
     pub fluid_work: f64,
+    /// The pore fluid's work on the solid (Biot; 0 in a record that predates it).
+    #[serde(default, deserialize_with = "f64_or_nan")]
+    pub pore_fluid_work: f64,
+    /// The contact forces' work on the solid (≤ 0; 0 in a record that predates it).
+    #[serde(default, deserialize_with = "f64_or_nan")]
+    pub contact_work: f64,
     /// The whole model's fluid balance error (relative), with a fluid.
     pub fluid_balance_rel: Option<f64>,
     /// Seconds spent in each module's share of the steps, in step order.

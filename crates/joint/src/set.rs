@@ -411,6 +411,13 @@ impl JointSet {
         self.booked_work() - self.start_work.unwrap_or(0.0)
     }
 
+    /// The work done on joint `j`'s three points so far (J), its initial traction's energy
+    /// included: where [`Self::work`] comes from, joint by joint.
+    pub fn work_of(&self, j: usize) -> f64 {
+        let h = &self.history[j];
+        h.work[0] + h.work[1] + h.work[2]
+    }
+
     /// The work the points' histories hold, the initial tractions' energy included.
     fn booked_work(&self) -> f64 {
         self.history

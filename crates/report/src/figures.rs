@@ -408,8 +408,10 @@ fn energy(d: &RunData) -> Option<Result<Figure, String>> {
     // (a folder of an older run has no prestress column: its account had no such term)
     let u0 = get("prestress_energy").unwrap_or_else(|| vec![0.0; t.len()]);
     let wf = get("fluid_work").unwrap_or_else(|| vec![0.0; t.len()]);
+    let wp = get("pore_fluid_work").unwrap_or_else(|| vec![0.0; t.len()]);
+    let wc = get("contact_work").unwrap_or_else(|| vec![0.0; t.len()]);
     let residual: Vec<f64> = (0..t.len())
-        .map(|i| w[i] + wf[i] - (u[i] + u0[i] + k[i] + dd[i] + j[i]))
+        .map(|i| w[i] + wf[i] + wp[i] + wc[i] - (u[i] + u0[i] + k[i] + dd[i] + j[i]))
         .collect();
     let mut lines = vec![
         Line::new("external work W", &t, &w, 1.0),
@@ -418,16 +420,28 @@ fn energy(d: &RunData) -> Option<Result<Figure, String>> {
         Line::new("kinetic energy K", &t, &k, 1.0),
         Line::new("damped D", &t, &dd, 1.0),
         Line::new("joints' work", &t, &j, 1.0),
-        Line::new("W + W_f − (U + S₀:E + K + D + joints)", &t, &residual, 1.0),
+        Line::new(
+            "W + W_f + W_p + W_c − (U + S₀:E + K + D + joints)",
+            &t,
+            &residual,
+            1.0,
+        ),
     ];
-    if wf.iter().any(|&x| x != 0.0) {
-        lines.insert(1, Line::new("fluid's work W_f", &t, &wf, 1.0));
+    // the works a scene has, after the loads'
+    for (name, x) in [
+        ("contact's work W_c", &wc),
+        ("pore fluid's work W_p", &wp),
+        ("fluid's work W_f", &wf),
+    ] {
+        if x.iter().any(|&v| v != 0.0) {
+            lines.insert(1, Line::new(name, &t, x, 1.0));
+        }
     }
     Some(
         charts::lines("Energy account", "time (s)", "energy (J)", &lines, false).map(|svg| Figure {
             name: "energy",
             title: "The energy account".into(),
-            caption: "The work of the external loads and of the fracture fluid on the crack faces against what the solid holds (strain ½E:C:E, the in-situ prestress's S₀:E, kinetic), what damping took and what the joints took since the start (elastic, softening, friction). The last line is the account's residual: the time step's error where nothing is missing (tests/energy.rs: 1e-3 and 3e-5 of the largest term, halving with the step). Not booked yet: the pore pressure's work on a Biot-coupled rock, which a run with matrix seepage leaves in that line.".into(),
+            caption: "The work done on the solid — by the external loads, the fracture fluid on the crack faces, the pore fluid (Biot) and contact (negative: its springs hold and its friction takes what it does) — against what the solid holds (strain ½E:C:E, the in-situ prestress's S₀:E, kinetic), what damping took and what the joints took since the start (elastic, softening, friction). The last line is the account's residual: the time step's error where nothing is missing (tests/energy.rs: 1e-3 and 3e-5 of the largest term, halving with the step).".into(),
             svg,
         }),
     )

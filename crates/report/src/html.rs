@@ -164,9 +164,11 @@ fn summary_table(h: &mut String, d: &RunData) {
             rows.push((
                 "energy (J)".into(),
                 format!(
-                    "external work {}, fluid's work {}, strain {}, prestress {}, kinetic {}, damped {}, joints {}",
+                    "external work {}, fluid's work {}, pore fluid's work {}, contact's work {}, strain {}, prestress {}, kinetic {}, damped {}, joints {}",
                     num(s.external_work),
                     num(s.fluid_work),
+                    num(s.pore_fluid_work),
+                    num(s.contact_work),
                     num(s.strain_energy),
                     num(s.prestress_energy),
                     num(s.kinetic_energy),

@@ -144,17 +144,9 @@ impl FractureModule {
         v: &[[f64; 3]],
         force: &mut [[f64; 3]],
     ) {
-        let mut loads = std::mem::take(&mut self.loads);
-        loads.clear();
-        let mut power = 0.0;
-        let mut add = |n: u32, f: [f64; 3]| {
-            let (fi, vi) = (&mut force[n as usize], v[n as usize]);
-            for k in 0..3 {
-                fi[k] += f[k];
-                power += f[k] * vi[k];
-            }
-            loads.push((n, f));
-        };
+        let mut ledger = std::mem::take(&mut self.ledger);
+        ledger.clear();
+        let mut add = |n: u32, f: [f64; 3]| ledger.add(force, v, n, f);
         for (j, _, p) in self.flow.face_pressures() {
             push_faces_apart(&joints.joints()[j as usize], x, p, &mut add);
         }
@@ -174,25 +166,14 @@ impl FractureModule {
                 }
             }
         }
-        self.loads = loads;
-        self.power_before = power;
+        self.ledger = ledger;
     }
 
     /// Books this step's pressure forces' work once the solid has stepped to the velocities
     /// `v`: dt times the forces' power at the mean of the velocities before and after, as the
     /// integrator books its external loads (so the energy account closes the same way).
     pub(crate) fn book_fluid_work(&mut self, v: &[[f64; 3]], dt: f64) {
-        let after: f64 = self
-            .loads
-            .iter()
-            .map(|(n, f)| {
-                let vi = v[*n as usize];
-                f[0] * vi[0] + f[1] * vi[1] + f[2] * vi[2]
-            })
-            .sum();
-        self.fluid_work += 0.5 * dt * (self.power_before + after);
-        self.loads.clear();
-        self.power_before = 0.0;
+        self.fluid_work += self.ledger.book(v, dt);
     }
 }
 
@@ -214,14 +195,5 @@ pub(crate) fn push_faces_apart(
         let f = area / 12.0 * (2.0 * p[i] + p[(i + 1) % 3] + p[(i + 2) % 3]);
         add(jt.a[i], n.map(|c| -f * c));
         add(jt.b[i], n.map(|c| f * c));
-    }
-}
-
-/// A force added to a node's (for [`push_faces_apart`]).
-pub(crate) fn add_to(force: &mut [[f64; 3]]) -> impl FnMut(u32, [f64; 3]) + '_ {
-    |n, f| {
-        for k in 0..3 {
-            force[n as usize][k] += f[k];
-        }
     }
 }
