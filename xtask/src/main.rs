@@ -3,6 +3,9 @@
 //! - `cargo xtask verify [--quick] [--hard] [--case NAME] [--json PATH] [--compare REV-or-FILE]
 //!   [--mesh-order hilbert|as-given]`: the verification cases against their closed forms and
 //!   the hard cases (`verify/`, `hard.rs`), into `target/verify/` and its report (`report/`).
+//! - `cargo xtask stability`: the stability map of the time step, the joint penalty and the
+//!   density scaling (`stability.rs`), into `target/verify/stability.json` and the report; every
+//!   full `verify --hard` runs it too.
 //! - `cargo xtask report`: redraws the report from the JSON files of the last run.
 //! - `cargo xtask readme`: the README's tables of figures from the last runs (`readme.rs`).
 //! - `cargo xtask bench [--no-run]`: the criterion benchmarks of the step, into
@@ -15,6 +18,7 @@ mod history;
 mod peers;
 mod readme;
 mod report;
+mod stability;
 mod verify;
 
 use std::path::{Path, PathBuf};
@@ -44,6 +48,9 @@ enum Task {
         #[arg(long)]
         no_run: bool,
     },
+    /// Run the stability map (time-step factor × joint penalty × density scaling) into
+    /// target/verify/stability.json and redraw the report.
+    Stability,
     /// Regenerate the README's pictures (docs/img/*.png) from the reports of the default scene
     /// and the network demo.
     Figures,
@@ -63,6 +70,14 @@ fn main() -> Result<()> {
         Task::Report => redraw_report(),
         Task::Readme => readme::update(&root()),
         Task::Figures => figures::figures(&root()),
+        Task::Stability => {
+            let out = root().join("target").join("verify");
+            std::fs::create_dir_all(&out)?;
+            let map = stability::run(&out);
+            // the report shows the map whether or not it passed
+            redraw_report()?;
+            map.map(|_| ())
+        }
     }
 }
 
@@ -95,7 +110,11 @@ fn redraw_report() -> Result<()> {
         Some(t) => serde_json::from_str(&t).context("hard.json is not a list of hard cases")?,
         None => Vec::new(),
     };
-    let plots = report::write(&infos, &records, &hard, &out)?;
+    let map: Vec<stability::MapPoint> = match read("stability.json")? {
+        Some(t) => serde_json::from_str(&t).context("stability.json is not a stability map")?,
+        None => Vec::new(),
+    };
+    let plots = report::write(&infos, &records, &hard, &map, &out)?;
     println!(
         "report: {} ({} plots)",
         out.join("report.html").display(),

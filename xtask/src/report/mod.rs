@@ -226,6 +226,7 @@ pub fn write(
     cases: &[CaseInfo],
     records: &[Record],
     hard: &[HardRecord],
+    map: &[crate::stability::MapPoint],
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
     let plots = dir.join("plots");
@@ -263,6 +264,9 @@ pub fn write(
     }
     if !hard.is_empty() {
         hard_table(&mut doc, hard);
+    }
+    if !map.is_empty() {
+        stability_table(&mut doc, map);
     }
     doc.html.push_str("</body></html>\n");
     hfdem::io::write_atomic(dir.join("report.md"), doc.md.as_bytes())?;
@@ -484,6 +488,61 @@ fn hard_table(doc: &mut Doc, hard: &[HardRecord]) {
     html.push_str("</table>\n");
 }
 
+/// The stability map: one row per joint penalty and density scaling, one column per time-step
+/// factor; each cell the outcome and the energy account's worst residual.
+fn stability_table(doc: &mut Doc, map: &[crate::stability::MapPoint]) {
+    let Doc { md, html } = doc;
+    let mut factors: Vec<f64> = map.iter().map(|p| p.factor).collect();
+    factors.sort_by(f64::total_cmp);
+    factors.dedup();
+    let mut rows: Vec<(f64, f64)> = map.iter().map(|p| (p.penalty, p.mass_scaling)).collect();
+    rows.dedup();
+    let intro = "A fully jointed 0.6 m block under (5, 5, 3) MPa, its flaw's pressure raised to 8 MPa over the first third of a run as long as 3 000 stable steps (`cargo xtask stability`; xtask/src/stability.rs), watched 30 times: the model's own checks and the energy account (|residual| ≤ 1e-2 of its largest term). Columns: Δt over the stable step the code computes. Up to 1 a scene may ask for it; above 1 the step is set past the scene's refusal, to show where the scheme really fails. A run within the bound that fails would prove the bound wrong.";
+    md.push_str(&format!(
+        "\n## Stability map\n\n{intro}\n\n| penalty / E | density × |{}\n|---|---|{}\n",
+        factors
+            .iter()
+            .map(|f| format!(" {f} |"))
+            .collect::<String>(),
+        "---|".repeat(factors.len())
+    ));
+    html.push_str(&format!(
+        "<h2>Stability map</h2>\n<p>{}</p>\n<table><tr><th>penalty / E</th><th>density ×</th>{}</tr>\n",
+        html_escape(intro),
+        factors.iter().map(|f| format!("<th>{f}</th>")).collect::<String>()
+    ));
+    for (pen, sc) in rows {
+        md.push_str(&format!("| {pen} | {sc:e} |"));
+        html.push_str(&format!("<tr><td>{pen}</td><td>{sc:e}</td>"));
+        for f in &factors {
+            let cell = map
+                .iter()
+                .find(|p| p.penalty == pen && p.mass_scaling == sc && p.factor == *f)
+                .map_or(String::new(), |p| match p.step {
+                    Some(s) => format!("unstable (step {s})"),
+                    None => format!("{} ({:+.0e})", p.outcome, p.energy_balance_worst),
+                });
+            let bad = *f <= 1.0 && !cell.starts_with("stable");
+            md.push_str(&format!(
+                " {} |",
+                if bad {
+                    format!("**{cell}**")
+                } else {
+                    cell.clone()
+                }
+            ));
+            html.push_str(&format!(
+                "<td{}>{}</td>",
+                if bad { " class=\"fail\"" } else { "" },
+                html_escape(&cell)
+            ));
+        }
+        md.push('\n');
+        html.push_str("</tr>\n");
+    }
+    html.push_str("</table>\n");
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -578,7 +637,7 @@ pub(crate) mod tests {
             wall_s: 0.1,
             pass: true,
         }];
-        let plots = write(&cases, &records, &hard, &dir).unwrap();
+        let plots = write(&cases, &records, &hard, &[], &dir).unwrap();
         let names: Vec<String> = plots
             .iter()
             .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())

@@ -105,14 +105,23 @@ pub fn verify(root: &Path, opts: &Options) -> Result<()> {
         } else {
             None
         };
-        crate::hard::run(root, only_hard, &out)?
+        crate::hard::run(root, only_hard, opts.quick, &out)?
     } else {
         std::fs::read_to_string(out.join("hard.json"))
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok())
             .unwrap_or_default()
     };
-    let plots = report::write(&infos, &records, &hard_records, &out)?;
+    // the stability map with every full run of the hard cases, or the last run's
+    let map: Vec<crate::stability::MapPoint> = if opts.hard && !opts.quick && !hard_only {
+        crate::stability::run(&out)?
+    } else {
+        std::fs::read_to_string(out.join("stability.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_default()
+    };
+    let plots = report::write(&infos, &records, &hard_records, &map, &out)?;
     crate::history::append_history(&out, &crate::history::commit_id(root), &records)?;
     if let (Some(spec), Some(before)) = (&opts.compare, &baseline) {
         println!("compared with {spec}:");
