@@ -374,23 +374,24 @@ impl Runner {
 
     /// Adds the series' row of the current state (written with the next snapshot).
     fn push_row(&mut self) {
-        // the energy account is watched at every row, written or not (its note at the end)
-        self.model.watch_energy();
+        // the energy account is watched at every row, written or not (its note at the end); the
+        // row takes its terms from it rather than passing over the tetrahedra again
+        let a = self.model.watch_energy();
         let m = &self.model;
         let p = &mut self.progress;
         if p.series_on {
             let mut row = vec![
                 m.time(),
                 m.integrator.steps as f64,
-                m.kinetic_energy(),
-                m.strain_energy(),
-                m.prestress_energy(),
-                m.integrator.energy.external_work,
-                m.fluid_work(),
-                m.pore_fluid_work(),
-                m.contact_work(),
-                m.integrator.energy.damping_dissipation,
-                m.joint_work(),
+                a.kinetic,
+                a.strain,
+                a.prestress,
+                a.external,
+                a.fluid,
+                a.pore_fluid,
+                a.contact,
+                a.damped,
+                a.joints,
             ];
             let (broken, events) = m
                 .joints

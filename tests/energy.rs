@@ -38,13 +38,14 @@ fn account(strain: &str, damping: &str, safety: f64) -> [f64; 7] {
         m.step();
     }
     m.check().expect("stable");
+    let a = m.energy_account();
     [
-        m.integrator.energy.external_work,
-        m.strain_energy(),
-        m.prestress_energy(),
-        m.kinetic_energy(),
-        m.integrator.energy.damping_dissipation,
-        m.joint_work(),
+        a.external,
+        a.strain,
+        a.prestress,
+        a.kinetic,
+        a.damped,
+        a.joints,
         steps as f64,
     ]
 }
