@@ -36,6 +36,7 @@ fn network(t: &[[u32; 3]], x: &[[f64; 3]]) -> FractureFlow {
             FaceGeometry {
                 corners: tri.map(|v| x[v as usize]),
                 aperture: [1e-4; 3],
+                pressed: [0.0; 3],
             },
         );
     }

@@ -237,3 +237,61 @@ fn a_mirrored_cracks_account_closes_with_its_ghosts() {
     assert!(t[1] > 0.0, "{t:?}");
     assert!(r.abs() < 1e-4, "{r} ({t:?})");
 }
+
+/// A fully jointed block under (5, 5, 3) MPa with a horizontal flaw filled with water at 8 MPa
+/// and sealed (no injection): the fluid opens the flaw, the damped body comes to rest, and a
+/// sealed fluid can do only the work its compression stores. Its pressure pushes on the flaw's
+/// pressed faces at the rim as on the open ones, so the fluid's volume must answer their motion
+/// too: while the aperture ignored pressed faces (separation clamped at zero) the fluid's work
+/// grew without bound, from 8 J at 2 ms to 41 J at 12.7 ms with the kinetic energy near 1 J. The
+/// step factor 0.25 leaves the fluid most of its stiffness (at 0.5 the fluid softened to fit the
+/// step hid it here; the stability map's pressure-held runs failed the same way there).
+/// The stability map's scene (`xtask/src/stability.rs`) with these settings.
+fn sealed_flaw() -> String {
+    [
+        ("PENALTY", "2e11"),
+        ("SCALING", "1"),
+        ("FACTOR", "0.25"),
+        ("END", "1.27e-2"),
+        ("initial_pressure: 0,", "initial_pressure: 8e6,"),
+        (
+            "injection: [Injection(at: Point(0, 0, 0), pressure: 8e6, amplitude: SmoothRamp(duration: RAMP))],",
+            "injection: [],",
+        ),
+    ]
+    .iter()
+    .fold(
+        include_str!("../xtask/src/stability-scene.ron").to_string(),
+        |t, (a, b)| {
+            assert!(t.contains(a), "the map's scene has no {a:?}");
+            t.replace(a, b)
+        },
+    )
+}
+
+#[test]
+fn a_sealed_pressurised_crack_comes_to_rest_having_done_bounded_work() {
+    let (built, mut m) =
+        hfdem::run::prepare(&sealed_flaw(), Path::new("sealed.ron")).expect("scene");
+    let steps = hfdem::run::planned_steps(&built, m.dt());
+    let mut third = None;
+    for s in 1..=steps {
+        m.step();
+        if s == steps / 3 {
+            third = Some(m.energy_account());
+        }
+    }
+    m.check().expect("stable");
+    let (a, end) = (third.expect("a third of the run"), m.energy_account());
+    // measured: 7.27e-2 J at a third, 7.29e-2 J at the end, kinetic 1.6e-5 J (the joint
+    // breaking at the rim's last adjustments); 1 % and 1e-3 leave room for the step's error
+    assert!(a.fluid > 0.0, "{a:?}");
+    assert!(
+        (end.fluid - a.fluid).abs() < 1e-2 * a.fluid,
+        "the sealed fluid went on working: {} J at a third, {} J at the end",
+        a.fluid,
+        end.fluid
+    );
+    assert!(end.kinetic < 1e-3 * end.fluid, "not at rest: {end:?}");
+    assert!(end.relative_residual().abs() < 1e-2, "{end:?}");
+}

@@ -29,31 +29,7 @@ const YOUNG: f64 = 20e9;
 /// The map's scene: a fully jointed 0.6 m block under (5, 5, 3) MPa with a horizontal flaw whose
 /// pressure is raised to 8 MPa over the first third of the run (the flaw opens and a fracture
 /// grows from it), then held. `PENALTY`, `SCALING`, `FACTOR`, `END` and `RAMP` are filled in.
-const SCENE: &str = r#"Scene(
-    mesh: Box(min: (-0.3, -0.3, -0.3), max: (0.3, 0.3, 0.3), cells: (6, 6, 4)),
-    materials: [Material(region: "*", density: 2600, young: 20e9, poisson: 0.25)],
-    damping: Critical(0.1),
-    in_situ: [InSitu(region: "*", stress: (-5e6, -5e6, -3e6, 0, 0, 0))],
-    joints: Joints(
-        fracturable: ["*"],
-        law: JointLaw(penalty: PENALTY, tensile_strength: 4e6, cohesion: 8e6, friction: 35, g_i: 47, g_ii: 470, residual_friction: 30),
-        pre_existing: [Disc(center: (0, 0, 0), normal: (0, 0, 1), radius: 0.15, aperture: 1e-5)],
-    ),
-    boundary: [
-        Fixed(on: "xmin", axes: "x"), Fixed(on: "ymin", axes: "y"), Fixed(on: "zmin", axes: "z"),
-        Pressure(on: "xmax", value: 5e6), Pressure(on: "ymax", value: 5e6), Pressure(on: "zmax", value: 3e6),
-    ],
-    fracture_flow: FractureFlow(
-        fluid: Fluid(viscosity: 1e-3, density: 1000, bulk_modulus: 2.2e9),
-        initial_pressure: 0,
-        injection: [Injection(at: Point(0, 0, 0), pressure: 8e6, amplitude: SmoothRamp(duration: RAMP))],
-        leak_off: None,
-        solver: Implicit,
-        solid: Coupled,
-    ),
-    time: Time(end: END, safety: FACTOR, mass_scaling: SCALING),
-    output: Output(vtu: false, series: false),
-)"#;
+const SCENE: &str = include_str!("stability-scene.ron");
 
 /// One run of the map.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -173,17 +173,19 @@ struct BoundScratch {
 }
 
 /// The geometry of joint `j`'s face at positions `x`: mid-surface corners, and per corner a₀ plus
-/// the faces' separation beyond their in-situ contact ([`JointSet::separation`]), so that a
-/// fracture whose compression eases stays closed until its faces part.
+/// the faces' opening past contact, and how far pressed faces have closed it (the signed
+/// [`JointSet::separation`]'s two parts: see [`FaceGeometry`]).
 pub(crate) fn face_geometry(joints: &JointSet, j: usize, x: &[[f64; 3]]) -> FaceGeometry {
     let jt = &joints.joints()[j];
     let a0 = joints.aperture0(j);
+    let s = joints.separation(j, x);
     FaceGeometry {
         corners: std::array::from_fn(|i| {
             let (a, b) = (x[jt.a[i] as usize], x[jt.b[i] as usize]);
             std::array::from_fn(|k| 0.5 * (a[k] + b[k]))
         }),
-        aperture: joints.separation(j, x).map(|s| a0 + s),
+        aperture: s.map(|s| a0 + s.max(0.0)),
+        pressed: s.map(|s| s.min(0.0)),
     }
 }
 

@@ -62,7 +62,7 @@ impl FractureFlow {
 
     pub(crate) fn shape_face(&self, face: &mut Face, g: &FaceGeometry) {
         let p = &self.params;
-        face.aperture = g.aperture.map(|a| p.clamp(a));
+        face.aperture = std::array::from_fn(|k| p.clamp(g.aperture[k] + g.pressed[k]));
         face.hydraulic = p.clamp((g.aperture[0] + g.aperture[1] + g.aperture[2]) / 3.0);
         let c = face.hydraulic.powi(3) / (12.0 * p.viscosity);
         let (area, trans) = triangle(g.corners, c);

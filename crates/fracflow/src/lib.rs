@@ -32,7 +32,7 @@
 //! let x = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
 //! let mut flow = FractureFlow::new(FlowParams::water()).unwrap();
 //! for (tag, t) in [[0u32, 1, 2], [0, 2, 3]].iter().enumerate() {
-//!     let g = FaceGeometry { corners: t.map(|v| x[v as usize]), aperture: [1e-4; 3] };
+//!     let g = FaceGeometry { corners: t.map(|v| x[v as usize]), aperture: [1e-4; 3], pressed: [0.0; 3] };
 //!     flow.add_face(tag as u32, *t, g);
 //! }
 //! flow.fill(0.0);
@@ -129,13 +129,20 @@ impl FlowParams {
     }
 }
 
-/// The current geometry of one network face: the corners of the joint's mid-surface (m) and the
-/// mechanical aperture a₀ + s at each corner (m, before clamping; s the faces' separation beyond
-/// their in-situ contact, `hfdem_joint::JointSet::separation`).
+/// The current geometry of one network face: the corners of the joint's mid-surface (m), the
+/// mechanical aperture at each corner (m, before clamping: a₀ plus the faces' opening past their
+/// contact, ≥ a₀) and how far pressed faces have closed it (m, ≤ 0; the signed separation's
+/// negative part, `hfdem_joint::JointSet::separation`).
+///
+/// The storage takes the aperture closed by `pressed`, the conductance does not: the fluid's
+/// volume must answer every motion of the faces its pressure does work on (else the coupling
+/// makes energy), while a conductance ∝ a³ taken from the penalty's overlap would make the flow
+/// in a closed fracture depend on a numerical parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FaceGeometry {
     pub corners: [[f64; 3]; 3],
     pub aperture: [f64; 3],
+    pub pressed: [f64; 3],
 }
 
 /// One triangle of the network.
@@ -147,7 +154,7 @@ struct Face {
     vertices: [u32; 3],
     dof: [u32; 3],
     area: f64,
-    /// Clamped aperture at each corner (m), for storage.
+    /// Clamped aperture at each corner (m), for storage: the pressed faces' closure counted.
     aperture: [f64; 3],
     /// Hydraulic aperture of the face (m): clamp of the mean corner aperture.
     hydraulic: f64,

@@ -34,6 +34,7 @@ fn network(tris: &[[u32; 3]], x: &[[f64; 3]], a: f64, params: FlowParams) -> Fra
         let g = FaceGeometry {
             corners: t.map(|v| x[v as usize]),
             aperture: [a; 3],
+            pressed: [0.0; 3],
         };
         f.add_face(k as u32, *t, g);
     }
@@ -200,6 +201,7 @@ fn closing_a_sealed_crack_raises_its_pressure_by_the_fluid_stiffness() {
         f.update_geometry(|k| FaceGeometry {
             corners: t[k as usize].map(|v| x[v as usize]),
             aperture: [a1; 3],
+            pressed: [0.0; 3],
         });
         if implicit {
             f.step_implicit(1e-3).unwrap();
@@ -268,6 +270,7 @@ fn a_cavity_lumps_its_vertices_and_stores_its_volume() {
             FaceGeometry {
                 corners: tri.map(|v| x[v as usize]),
                 aperture: [1e-4; 3],
+                pressed: [0.0; 3],
             },
         );
     }
@@ -326,5 +329,50 @@ fn bad_parameters_are_refused_with_the_reason() {
             .unwrap_err()
             .to_string()
             .contains("viscosity")
+    );
+}
+
+#[test]
+fn pressed_faces_close_the_storage_but_not_the_conductance() {
+    // two strips at a = 2e-4 m, one of them pressed by 5e-5 m at every corner
+    let (l, w, a, dp) = (2.0, 0.5, 2e-4, 3e5);
+    let (t, x) = strip(10, 3, l, w);
+    let params = FlowParams::water();
+    let run = |pressed: f64| {
+        let mut f = FractureFlow::new(params).unwrap();
+        for (k, tri) in t.iter().enumerate() {
+            let g = FaceGeometry {
+                corners: tri.map(|v| x[v as usize]),
+                aperture: [a; 3],
+                pressed: [-pressed; 3],
+            };
+            f.add_face(k as u32, *tri, g);
+        }
+        f.fill(0.0);
+        f.hold(&column(&x, 0.0), dp);
+        f.hold(&column(&x, l), 0.0);
+        for _ in 0..200 {
+            f.step_implicit(10.0).unwrap();
+        }
+        (f.fracture_volume(), f.held_inflow(&column(&x, 0.0)))
+    };
+    let (v_open, q_open) = run(0.0);
+    let (v_pressed, q_pressed) = run(5e-5);
+    // storage: the whole strip's volume at the closed aperture, exactly
+    assert!((v_open - a * l * w).abs() < 1e-12 * v_open, "{v_open}");
+    assert!(
+        (v_pressed - (a - 5e-5) * l * w).abs() < 1e-12 * v_open,
+        "{v_pressed}"
+    );
+    // conductance: the cubic-law flux of the open aperture in both (steady state)
+    let q = hfdem_analytic::cubic_law_flux(a, params.viscosity, dp, l) * w;
+    for got in [q_open, q_pressed] {
+        assert!((got - q).abs() < 1e-6 * q, "{got} vs {q}");
+    }
+    // a pressing past the floor leaves a_min
+    let (v_floor, _) = run(1.0);
+    assert!(
+        (v_floor - params.aperture_min * l * w).abs() < 1e-12 * v_open,
+        "{v_floor}"
     );
 }

@@ -378,16 +378,20 @@ impl JointSet {
         within
     }
 
-    /// The faces' separation (m) at each of joint `j`'s three points: the opening beyond the
-    /// contact the in-situ compression holds, never negative. A joint given an in-situ
-    /// compression starts with its faces pressed together by o₀ = σ h/p (the penalty's overlap,
-    /// [`JointSet::set_initial_traction`]); while its compression eases the faces stay in contact,
-    /// and only the opening past o₀ separates them. This is what a hydraulic aperture may add to
-    /// its initial value: the penalty's overlap is a numerical compliance, not a gap.
+    /// The faces' separation (m) at each of joint `j`'s three points: the opening the joint's law
+    /// sees, signed — positive once the faces have parted, negative while they are pressed
+    /// together (by the penalty's overlap o₀ = σ h/p under an in-situ compression σ,
+    /// [`JointSet::set_initial_traction`], and by whatever presses them further; an in-situ
+    /// tension's offset is not counted: it is not a gap). A hydraulic
+    /// aperture a₀ + s built on it is a linear closure law: a₀ at zero contact stress, closed by
+    /// σ h/p under a compression σ. It must answer closing as well as opening: a fluid pressure
+    /// pushes on pressed faces too, and where the aperture (so the fluid's volume) ignored their
+    /// motion the pressure's work on them came from nowhere — a sealed, pressurised crack pumped
+    /// an oscillation without end (the stability map's runs at small step factors).
     pub fn separation(&self, j: usize, x: &[[f64; 3]]) -> [f64; 3] {
         let pts = kinematics(&self.joints[j], x).points;
         let pressed = self.offset.get(j).map_or(0.0, |o| o.opening.min(0.0));
-        pts.map(|p| (p.opening + pressed).max(0.0))
+        pts.map(|p| p.opening + pressed)
     }
 
     /// Number of broken joints (pre-existing ones included).
@@ -887,7 +891,7 @@ mod tests {
     }
 
     #[test]
-    fn separation_counts_from_the_in_situ_contact() {
+    fn separation_is_the_laws_opening_signed() {
         let (law, joint) = unit_joint();
         let mut set = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
         // 10 MPa of in-situ compression: the faces start pressed together by o₀ = σ h/p = 1e-5 m
@@ -899,20 +903,23 @@ mod tests {
             x.extend(base.iter().map(|p| [p[0], p[1], o]));
             set.separation(0, &x)
         };
-        assert_eq!(at(0.0), [0.0; 3]);
-        // the compression eased to 4 MPa: still in contact, no separation
-        assert_eq!(at(0.6 * o0), [0.0; 3]);
+        let near = |s: [f64; 3], want: f64| {
+            for v in s {
+                assert!((v - want).abs() < 1e-15, "{v} vs {want}");
+            }
+        };
+        near(at(0.0), -o0);
+        // the compression eased to 4 MPa: still pressed, by 0.4 o₀
+        near(at(0.6 * o0), -0.4 * o0);
+        // pressed further, to 15 MPa
+        near(at(-0.5 * o0), -1.5 * o0);
         // opened 2e-6 m past the contact
-        for s in at(o0 + 2e-6) {
-            assert!((s - 2e-6).abs() < 1e-15, "{s}");
-        }
+        near(at(o0 + 2e-6), 2e-6);
         // no in-situ stress: the opening itself
         let free = JointSet::new(vec![joint], vec![law], vec![0]).unwrap();
         let mut x: Vec<[f64; 3]> = base.to_vec();
         x.extend(base.iter().map(|p| [p[0], p[1], 3e-6]));
-        for s in free.separation(0, &x) {
-            assert!((s - 3e-6).abs() < 1e-15, "{s}");
-        }
+        near(free.separation(0, &x), 3e-6);
     }
 
     #[test]
