@@ -238,15 +238,9 @@ fn a_mirrored_cracks_account_closes_with_its_ghosts() {
     assert!(r.abs() < 1e-4, "{r} ({t:?})");
 }
 
-/// A fully jointed block under (5, 5, 3) MPa with a horizontal flaw filled with water at 8 MPa
-/// and sealed (no injection): the fluid opens the flaw, the damped body comes to rest, and a
-/// sealed fluid can do only the work its compression stores. Its pressure pushes on the flaw's
-/// pressed faces at the rim as on the open ones, so the fluid's volume must answer their motion
-/// too: while the aperture ignored pressed faces (separation clamped at zero) the fluid's work
-/// grew without bound, from 8 J at 2 ms to 41 J at 12.7 ms with the kinetic energy near 1 J. The
-/// step factor 0.25 leaves the fluid most of its stiffness (at 0.5 the fluid softened to fit the
-/// step hid it here; the stability map's pressure-held runs failed the same way there).
-/// The stability map's scene (`xtask/src/stability.rs`) with these settings.
+/// The stability map's scene (`xtask/src/stability.rs`: a fully jointed block under (5, 5, 3) MPa
+/// with a horizontal flaw) at 10 E and the step factor 0.25, its flaw filled with water at 8 MPa
+/// and sealed: no injection.
 fn sealed_flaw() -> String {
     [
         ("PENALTY", "2e11"),
@@ -269,6 +263,13 @@ fn sealed_flaw() -> String {
     )
 }
 
+/// The sealed fluid opens the flaw, the damped body comes to rest, and a sealed fluid can do only
+/// the work its compression stores. Its pressure pushes on the flaw's pressed faces at the rim as
+/// on the open ones, so the fluid's volume must answer their motion too: while the aperture
+/// ignored pressed faces (the separation clamped at zero) the fluid's work grew without bound,
+/// from 8 J at 2 ms to 41 J at 12.7 ms, the kinetic energy near 1 J. The step factor 0.25 leaves
+/// the fluid most of its stiffness; at 0.5 the fluid is softened to fit the step and this sealed
+/// flaw did not show the defect (the stability map's held-pressure runs showed it there).
 #[test]
 fn a_sealed_pressurised_crack_comes_to_rest_having_done_bounded_work() {
     let (built, mut m) =
@@ -283,8 +284,8 @@ fn a_sealed_pressurised_crack_comes_to_rest_having_done_bounded_work() {
     }
     m.check().expect("stable");
     let (a, end) = (third.expect("a third of the run"), m.energy_account());
-    // measured: 7.27e-2 J at a third, 7.29e-2 J at the end, kinetic 1.6e-5 J (the joint
-    // breaking at the rim's last adjustments); 1 % and 1e-3 leave room for the step's error
+    // measured: 6.79e-2 J at a third, 6.81e-2 J at the end, kinetic 1.1e-5 J; the old
+    // separation gave 14 J and 41 J. 1 % and 1e-3 leave room for the step's error
     assert!(a.fluid > 0.0, "{a:?}");
     assert!(
         (end.fluid - a.fluid).abs() < 1e-2 * a.fluid,

@@ -382,12 +382,13 @@ impl JointSet {
     /// sees, signed — positive once the faces have parted, negative while they are pressed
     /// together (by the penalty's overlap o₀ = σ h/p under an in-situ compression σ,
     /// [`JointSet::set_initial_traction`], and by whatever presses them further; an in-situ
-    /// tension's offset is not counted: it is not a gap). A hydraulic
-    /// aperture a₀ + s built on it is a linear closure law: a₀ at zero contact stress, closed by
-    /// σ h/p under a compression σ. It must answer closing as well as opening: a fluid pressure
-    /// pushes on pressed faces too, and where the aperture (so the fluid's volume) ignored their
-    /// motion the pressure's work on them came from nowhere — a sealed, pressurised crack pumped
-    /// an oscillation without end (the stability map's runs at small step factors).
+    /// tension's offset is not counted: it is not a gap). The fracture flow's storage takes the
+    /// aperture a₀ + s, a linear closure law (a₀ at zero contact stress, closed by σ h/p under a
+    /// compression σ), its conductance a₀ + max(s, 0). The storage must answer closing as well as
+    /// opening: a fluid pressure pushes on pressed faces too, and where the fluid's volume
+    /// ignored their motion the pressure's work on them came from nowhere — a sealed,
+    /// pressurised crack pumped an oscillation without end (the stability map's runs at small
+    /// step factors).
     pub fn separation(&self, j: usize, x: &[[f64; 3]]) -> [f64; 3] {
         let pts = kinematics(&self.joints[j], x).points;
         let pressed = self.offset.get(j).map_or(0.0, |o| o.opening.min(0.0));
