@@ -193,10 +193,11 @@ impl EnergyWatch {
 
 /// The energy account of a model (J, all counted from the start): the kinetic energy it started
 /// with and the work done on the solid since — by the external loads, the fracture fluid on the
-/// crack faces, the pore fluid (Biot) and contact — against the strain energy, the in-situ prestress's part of it, the kinetic energy,
-/// what damping took and the joints' work. Each work term is booked with the same trapezoid in
-/// time, so the account closes to the time step's error (first order in Δt: tests/energy.rs);
-/// a residual that grows is energy the scheme creates or a force the account misses.
+/// crack faces, the pore fluid (Biot) and contact — against the strain energy, the in-situ
+/// prestress's part of it, the kinetic energy, what damping took and the joints' work. Each work
+/// term is booked with the same trapezoid in time, so the account closes to the time step's error
+/// (first order in Δt: tests/energy.rs); a residual that grows is energy the scheme creates or a
+/// force the account misses.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EnergyAccount {
     /// The kinetic energy at the start (the scene's initial velocities; the strain energy is 0
