@@ -145,6 +145,10 @@ pub struct Integrator {
     /// (reused every step).
     #[serde(skip)]
     block_power: Vec<[f64; 2]>,
+    /// Per constraint, this step's velocity when it has no gradient (the same at all its nodes,
+    /// so evaluated once a step, not once a node; reused every step).
+    #[serde(skip)]
+    uniform_velocity: Vec<Option<[f64; 3]>>,
     /// Force-controlled rigid platens and their velocity along their axis (m/s).
     pub platens: Vec<Platen>,
     platen_velocity: Vec<f64>,
@@ -294,6 +298,7 @@ impl Integrator {
             external: vec![[0.0; 3]; nodes],
             held: held_list(&prescribed),
             block_power: Vec::new(),
+            uniform_velocity: Vec::new(),
             platens: Vec::new(),
             platen_velocity: Vec::new(),
             platen_displacement: Vec::new(),
@@ -510,7 +515,15 @@ impl Integrator {
             damp_power += p[1];
         }
         let first_mirror = n_constraints + self.platens.len() as u32;
-        for &(i, prescribed) in &self.held {
+        self.uniform_velocity.clear();
+        self.uniform_velocity.extend(
+            self.constraints
+                .iter()
+                .map(|c| c.gradient.is_none().then(|| c.velocity_at([0.0; 3], t_mid))),
+        );
+        let (uniform, constraints) = (&self.uniform_velocity, &self.constraints);
+        let (platen_velocity, reactions) = (&self.platen_velocity, &mut self.reactions);
+        for &(i, prescribed) in held {
             let i = i as usize;
             if prescribed[0] != FREE && prescribed[0] >= first_mirror {
                 // a ghost: its node's image (the node, numbered below, is advanced already)
@@ -532,53 +545,45 @@ impl Integrator {
                 position[i] = mr.image(position[r], true);
                 continue;
             }
-            let m = mass[i];
-            let alpha = self.damping.at(i);
-            let f = force[i];
-            let v_old = velocity[i];
-            let mut v_new = [0.0; 3];
-            // the prescribed velocity, evaluated once per node and constraint
-            let mut given: Option<(u32, [f64; 3])> = None;
+            let (m, alpha, f, v_old) = (mass[i], damping.at(i), force[i], velocity[i]);
+            // a constraint with a gradient: its velocity at this node, evaluated once per node
+            let mut at_node: Option<(u32, [f64; 3])> = None;
+            // each axis written as it is found (not gathered into a vector read back whole)
             for k in 0..3 {
                 let c = prescribed[k];
-                if c == FREE {
-                    v_new[k] = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m)
+                let vk = if c == FREE {
+                    let vk = ((1.0 - 0.5 * alpha * dt) * v_old[k] + dt * f[k] / m)
                         / (1.0 + 0.5 * alpha * dt);
                     if loaded {
-                        ext_power += self.external[i][k] * 0.5 * (v_old[k] + v_new[k]);
+                        ext_power += external[i][k] * 0.5 * (v_old[k] + vk);
                     }
+                    vk
+                } else if c >= n_constraints {
+                    // on a platen: its velocity along the axis (the platen does the work)
+                    platen_velocity[(c - n_constraints) as usize]
                 } else {
-                    if c >= n_constraints {
-                        // on a platen: its velocity along the axis (the platen does the work)
-                        v_new[k] = self.platen_velocity[(c - n_constraints) as usize];
-                        let vm = 0.5 * (v_old[k] + v_new[k]);
-                        damp_power += alpha * m * vm * vm;
-                        continue;
-                    }
-                    let v = match given {
-                        Some((gc, v)) if gc == c => v,
-                        _ => {
-                            let v = self.constraints[c as usize].velocity_at(reference[i], t_mid);
-                            given = Some((c, v));
-                            v
-                        }
+                    let vk = match uniform[c as usize] {
+                        Some(v) => v[k],
+                        None => match at_node {
+                            Some((gc, v)) if gc == c => v[k],
+                            _ => {
+                                let v = constraints[c as usize].velocity_at(reference[i], t_mid);
+                                at_node = Some((c, v));
+                                v[k]
+                            }
+                        },
                     };
-                    v_new[k] = v[k];
                     // reaction R from m a + α m v = F + R
-                    let r = m * (v_new[k] - v_old[k]) / dt
-                        + alpha * m * 0.5 * (v_new[k] + v_old[k])
-                        - f[k];
-                    self.reactions[c as usize][k] += r;
-                    let applied = if loaded { self.external[i][k] } else { 0.0 };
-                    ext_power += (applied + r) * 0.5 * (v_old[k] + v_new[k]);
-                }
-                let vm = 0.5 * (v_old[k] + v_new[k]);
+                    let r = m * (vk - v_old[k]) / dt + alpha * m * 0.5 * (vk + v_old[k]) - f[k];
+                    reactions[c as usize][k] += r;
+                    let applied = if loaded { external[i][k] } else { 0.0 };
+                    ext_power += (applied + r) * 0.5 * (v_old[k] + vk);
+                    vk
+                };
+                let vm = 0.5 * (v_old[k] + vk);
                 damp_power += alpha * m * vm * vm;
-            }
-            velocity[i] = v_new;
-            let x = &mut position[i];
-            for k in 0..3 {
-                x[k] += dt * v_new[k];
+                velocity[i][k] = vk;
+                position[i][k] += dt * vk;
             }
         }
         self.energy.external_work += dt * (ext_power + platen_power);
