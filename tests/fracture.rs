@@ -277,6 +277,75 @@ fn the_network_grows_as_joints_break_and_new_faces_join_dry() {
     assert!(b.relative_error() < 1e-9, "{b:?}");
 }
 
+/// The growth scene under `network: SoftenedPoints`, run `steps` steps: the fluid reaches only
+/// the points that have begun to soften.
+fn softened_points_model(steps: usize) -> Model {
+    let mut m = model(&growth_scene("network: SoftenedPoints,"));
+    for _ in 0..steps {
+        m.step();
+    }
+    m.check().unwrap();
+    m
+}
+
+#[test]
+fn under_softened_points_the_fluid_loads_only_the_points_that_have_softened() {
+    // joints join as under Damaged, at their first point's onset; a face's intact points then
+    // store no fluid beyond the closed aperture: opening one leaves the fluid's volume as it was
+    // (so, by F = Σ p ∂V/∂x, the pressure does no work there: its nodal forces skip those points)
+    let m = softened_points_model(400);
+    let j = m.joints.as_ref().unwrap();
+    let f = m.fracture.as_ref().unwrap();
+    let tags: Vec<usize> = f.flow.face_tags().map(|t| t as usize).collect();
+    let partial: Vec<usize> = tags
+        .iter()
+        .copied()
+        .filter(|&t| j.states()[t].iter().any(|p| p.damage == 0.0))
+        .collect();
+    assert!(
+        !partial.is_empty(),
+        "no face with an intact point joined: the rule was not exercised"
+    );
+    assert!(tags.iter().all(|&t| j.is_softened(t)));
+    // open each point of a partial face by 1 µm (its B node moved along the normal): the
+    // storage's aperture (aperture + pressed, what the flow stores) follows a softened point and
+    // not an intact one
+    let t = partial[0];
+    let jt = &j.joints()[t];
+    let x0 = m.state.position.clone();
+    let n = hfdem::joint::kinematics(jt, &x0).normal;
+    for p in 0..3 {
+        let mut x1 = x0.clone();
+        let b = jt.b[p] as usize;
+        for k in 0..3 {
+            x1[b][k] += 1e-6 * n[k];
+        }
+        let moved = j.separation(t, &x1)[p] - j.separation(t, &x0)[p];
+        assert!(
+            moved > 0.9e-6,
+            "the test's motion did not open the point ({moved:.3e} m)"
+        );
+        let stored = |x: &[[f64; 3]]| {
+            let g = f.face_geometry(j, t, x);
+            g.aperture[p] + g.pressed[p]
+        };
+        let change = stored(&x1) - stored(&x0);
+        if j.states()[t][p].damage > 0.0 {
+            assert!(
+                (change - moved).abs() < 1e-9 * moved,
+                "a softened point's storage moved {change:.3e} m for {moved:.3e}"
+            );
+        } else {
+            assert!(
+                change.abs() < 1e-12 * moved,
+                "an intact point's storage followed its faces: {change:.3e} m"
+            );
+        }
+    }
+    let b = m.fluid_balance().unwrap();
+    assert!(b.relative_error() < 1e-9, "{b:?}");
+}
+
 #[test]
 fn joints_join_the_network_once_they_soften_or_with_the_broken_rule_once_broken() {
     // the growth scene: with the default rule (Damaged) every joint in the network has a

@@ -41,6 +41,20 @@ pub enum NetworkRule {
     Damaged,
     /// Once it is broken (all three points at D = 1): the crack tip and its process zone stay dry.
     Broken,
+    /// As `Damaged`, but the fluid reaches only the points that have begun to soften: a face's
+    /// intact points neither store fluid nor carry its pressure. Under `Damaged` the whole face
+    /// takes the crack's pressure at its first point's onset, so the pressure leads the softening
+    /// by up to a cell; at a borehole's wall that pressure on intact rock beside the fracture's
+    /// mouth breaks the wall into fragments, where this rule keeps it whole. The K- and M-vertex
+    /// cases rely on that lead on their meshes (`docs/notes/network-points.md`).
+    SoftenedPoints,
+}
+
+impl NetworkRule {
+    /// Whether a joint joins at its first point's onset (else once broken).
+    pub fn joins_softened(self) -> bool {
+        matches!(self, NetworkRule::Damaged | NetworkRule::SoftenedPoints)
+    }
 }
 
 /// What drives an injection.
@@ -183,18 +197,45 @@ struct BoundScratch {
 
 /// The geometry of joint `j`'s face at positions `x`: mid-surface corners, and per corner a₀ plus
 /// the faces' opening past contact, and how far pressed faces have closed it (the signed
-/// [`JointSet::separation`]'s two parts: see [`FaceGeometry`]).
-pub(crate) fn face_geometry(joints: &JointSet, j: usize, x: &[[f64; 3]]) -> FaceGeometry {
+/// [`JointSet::separation`]'s two parts: see [`FaceGeometry`]); at a point the fluid does not
+/// reach by `rule` ([`wet_points`]) the storage's aperture stays a₀.
+pub(crate) fn face_geometry(
+    joints: &JointSet,
+    j: usize,
+    x: &[[f64; 3]],
+    rule: NetworkRule,
+) -> FaceGeometry {
     let jt = &joints.joints()[j];
     let a0 = joints.aperture0(j);
     let s = joints.separation(j, x);
+    let wet = wet_points(joints, j, rule);
     FaceGeometry {
         corners: std::array::from_fn(|i| {
             let (a, b) = (x[jt.a[i] as usize], x[jt.b[i] as usize]);
             std::array::from_fn(|k| 0.5 * (a[k] + b[k]))
         }),
         aperture: s.map(|s| a0 + s.max(0.0)),
-        pressed: s.map(|s| s.min(0.0)),
+        // a point still intact stores its initial aperture whatever its faces do (the fluid does
+        // not part rock that has not begun to fail); the conductance takes its opening as before
+        pressed: std::array::from_fn(|i| {
+            if wet[i] {
+                s[i].min(0.0)
+            } else {
+                -s[i].max(0.0)
+            }
+        }),
+    }
+}
+
+/// Which of joint `j`'s three points the fluid of its network face reaches: all of them, or
+/// under [`NetworkRule::SoftenedPoints`] those that have begun to soften (D > 0; every point of
+/// a broken or pre-existing joint). The storage ([`face_geometry`]) and the pressure's nodal
+/// forces ([`solid::push_faces_apart`]) take the same points, so that F = Σ p ∂V/∂x still holds.
+pub(crate) fn wet_points(joints: &JointSet, j: usize, rule: NetworkRule) -> [bool; 3] {
+    if rule == NetworkRule::SoftenedPoints {
+        joints.states()[j].map(|p| p.damage > 0.0)
+    } else {
+        [true; 3]
     }
 }
 
@@ -276,7 +317,7 @@ impl FractureModule {
         if matches!(config.leak_off, LeakOff::Continuity | LeakOff::WallLayer) && !has_matrix {
             return Err(CouplingError::ContinuityWithoutMatrix);
         }
-        let damaged = config.network == NetworkRule::Damaged;
+        let damaged = config.network.joins_softened();
         let network: Vec<usize> = (0..joints.len())
             .filter(|&j| {
                 (joints.is_broken(j) || (damaged && joints.is_softened(j))) && !joints.is_sealed(j)
@@ -321,7 +362,7 @@ impl FractureModule {
             flow.add_face(
                 j as u32,
                 vertices_of(fdem, joints, j),
-                face_geometry(joints, j, x),
+                face_geometry(joints, j, x, config.network),
             );
             in_network[j] = true;
         }
@@ -412,12 +453,11 @@ impl FractureModule {
         let broken = events[self.events_seen.min(events.len())..]
             .iter()
             .map(|ev| ev.joint);
-        let onsets = match self.config.network {
-            NetworkRule::Damaged => {
-                let onsets = joints.onsets();
-                &onsets[self.onsets_seen.min(onsets.len())..]
-            }
-            NetworkRule::Broken => &[],
+        let onsets = if self.config.network.joins_softened() {
+            let onsets = joints.onsets();
+            &onsets[self.onsets_seen.min(onsets.len())..]
+        } else {
+            &[]
         };
         // sealed joints whose faces have parted, taken out of the waiting list
         let a_min = self.config.params.aperture_min;
@@ -435,7 +475,7 @@ impl FractureModule {
                 self.flow.add_face(
                     j as u32,
                     vertices_of(fdem, joints, j),
-                    face_geometry(joints, j, x),
+                    face_geometry(joints, j, x, self.config.network),
                 );
                 self.in_network[j] = true;
                 self.grown += 1;
@@ -458,8 +498,9 @@ impl FractureModule {
     ) {
         // a rigid solid keeps the geometry the faces joined with (apertures a₀): nothing to update
         if !self.config.rigid {
+            let rule = self.config.network;
             self.flow
-                .update_geometry(|j| face_geometry(joints, j as usize, x));
+                .update_geometry(|j| face_geometry(joints, j as usize, x, rule));
             self.bound_stiffness(joints, x, mass);
         }
         self.apply_controls(t, dt);
@@ -479,6 +520,11 @@ impl FractureModule {
             return;
         };
         self.leak_off_after_flow(m, dt);
+    }
+
+    /// Per joint, whether it is in the network, and the rule by which its points take fluid.
+    pub(crate) fn network(&self) -> (&[bool], NetworkRule) {
+        (&self.in_network, self.config.network)
     }
 
     /// Whether the module's own arrays fit the network, the joints and the mesh (a module read
@@ -539,6 +585,12 @@ impl FractureModule {
                 injected: b.injected,
             },
         )
+    }
+
+    /// The geometry joint `j`'s network face has at positions `x`, the points its fluid reaches
+    /// by this module's rule ([`NetworkRule`]).
+    pub fn face_geometry(&self, joints: &JointSet, j: usize, x: &[[f64; 3]]) -> FaceGeometry {
+        face_geometry(joints, j, x, self.config.network)
     }
 
     /// Whether each joint is in the fracture network.

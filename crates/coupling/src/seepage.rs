@@ -8,6 +8,7 @@ use hfdem_mech::{ElasticTets, NodalState};
 use hfdem_mesh::TetMesh;
 use hfdem_mesh::fdem::FdemMesh;
 
+use crate::fracture::NetworkRule;
 use crate::{CouplingError, SeepageConfig, fracture};
 
 /// The matrix-seepage module of a model.
@@ -209,13 +210,13 @@ impl SeepageModule {
 
     /// Biot's forces of the pore pressure on the solid: on the tetrahedra, and with
     /// `pore_pressure_on_joints` on the faces of the joints outside the fracture network
-    /// (`in_network`).
+    /// (`network`: per joint whether in it, and the points its fluid reaches).
     pub(crate) fn add_forces(
         &mut self,
         tets: &ElasticTets,
         mesh: &TetMesh,
         joints: Option<(&JointSet, &FdemMesh)>,
-        in_network: Option<&[bool]>,
+        network: Option<(&[bool], NetworkRule)>,
         state: &mut NodalState,
     ) {
         let NodalState {
@@ -234,7 +235,7 @@ impl SeepageModule {
         self.ledger.clear();
         if let (true, Some((js, fdem))) = (self.config.pore_pressure_on_joints, joints) {
             let mut add = |n: u32, f: [f64; 3]| self.ledger.add(force, v, n, f);
-            add_joint_pore_pressure(js, fdem, &self.tet_pressure, in_network, x, &mut add);
+            add_joint_pore_pressure(js, fdem, &self.tet_pressure, network, x, &mut add);
         }
     }
 }
@@ -288,30 +289,40 @@ fn add_biot_forces(
 
 /// The pore pressure on the joints (effective stress). Biot's −αpI in the tetrahedra presses on
 /// the joints between them by αp, so that without this a joint carries the total traction σ·n and
-/// a rise of the pore pressure closes it. Here each joint outside the fracture network (`skip`)
-/// gets the pore pressure back on its two faces, pushing them apart, and then carries the
-/// effective traction σ'·n = σ·n + αp n: it softens and breaks by the effective stress, as the
-/// Haimson–Fairhurst breakdown of a permeable wall assumes. The pressure is uniform over the
-/// joint, (α_a p̄_a + α_b p̄_b)/2 from its two tetrahedra, p̄ the mean of a tetrahedron's four
-/// vertices — the same P0 value the tetrahedra's Biot forces use (`add_biot_forces`: α p̄ A/3 out
-/// through each face corner), so that a pressure uniform over the two cancels exactly and a
-/// gradient leaves the seepage force α∇p. A consistent P1 face pressure would not match the
-/// tetrahedra's P0 forces vertex by vertex: a pressure raised at one vertex would squeeze the
-/// tetrahedra around it, whose volumetric strain raises it further through the Biot source
-/// (`docs/notes/biot-joint-pressure.md`). Network joints carry the fracture fluid's pressure instead (`FractureModule`).
+/// a rise of the pore pressure closes it. Here each joint outside the fracture network
+/// (`network`) gets the pore pressure back on its two faces, pushing them apart, and then carries
+/// the effective traction σ'·n = σ·n + αp n: it softens and breaks by the effective stress, as
+/// the Haimson–Fairhurst breakdown of a permeable wall assumes; so do the points of a network
+/// joint that the fracture's fluid has not reached ([`fracture::wet_points`]). The pressure is
+/// uniform over the joint, (α_a p̄_a + α_b p̄_b)/2 from its two tetrahedra, p̄ the mean of a
+/// tetrahedron's four vertices — the same P0 value the tetrahedra's Biot forces use
+/// (`add_biot_forces`: α p̄ A/3 out through each face corner), so that a pressure uniform over
+/// the two cancels exactly and a gradient leaves the seepage force α∇p. A consistent P1 face
+/// pressure would not match the tetrahedra's P0 forces vertex by vertex: a pressure raised at
+/// one vertex would squeeze the tetrahedra around it, whose volumetric strain raises it further
+/// through the Biot source (`docs/notes/biot-joint-pressure.md`). Network joints carry the
+/// fracture fluid's pressure instead (`FractureModule`).
 fn add_joint_pore_pressure(
     joints: &JointSet,
     fdem: &FdemMesh,
     tet_pressure: &[f64],
-    skip: Option<&[bool]>,
+    network: Option<(&[bool], NetworkRule)>,
     x: &[[f64; 3]],
     add: &mut impl FnMut(u32, [f64; 3]),
 ) {
     for (j, (jt, face)) in joints.joints().iter().zip(&fdem.joints).enumerate() {
-        if skip.is_some_and(|s| s[j]) {
+        // a network joint's points the fracture fluid has not reached keep the pore pressure
+        let points = if let Some((in_network, rule)) = network
+            && in_network[j]
+        {
+            fracture::wet_points(joints, j, rule).map(|w| !w)
+        } else {
+            [true; 3]
+        };
+        if points == [false; 3] {
             continue;
         }
         let p = 0.5 * (tet_pressure[face.tet_a as usize] + tet_pressure[face.tet_b as usize]);
-        fracture::push_faces_apart(jt, x, [p; 3], add);
+        fracture::push_faces_apart(jt, x, [p; 3], points, add);
     }
 }

@@ -172,8 +172,8 @@ impl Model {
     fn biot_forces(&mut self) {
         let Some(s) = &mut self.seepage else { return };
         let joints = self.joints.as_ref().zip(self.fdem.as_ref());
-        let in_network = self.fracture.as_ref().map(|f| f.in_network());
-        s.add_forces(&self.tets, &self.mesh, joints, in_network, &mut self.state);
+        let network = self.fracture.as_ref().map(|f| f.network());
+        s.add_forces(&self.tets, &self.mesh, joints, network, &mut self.state);
     }
 
     /// Face loads and gravity, then the damped central-difference update.

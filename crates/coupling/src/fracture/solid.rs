@@ -148,7 +148,8 @@ impl FractureModule {
         ledger.clear();
         let mut add = |n: u32, f: [f64; 3]| ledger.add(force, v, n, f);
         for (j, _, p) in self.flow.face_pressures() {
-            push_faces_apart(&joints.joints()[j as usize], x, p, &mut add);
+            let wet = wet_points(joints, j as usize, self.config.network);
+            push_faces_apart(&joints.joints()[j as usize], x, p, wet, &mut add);
         }
         for (d, faces) in &self.walls {
             let p = self.flow.pressure[*d as usize];
@@ -179,11 +180,13 @@ impl FractureModule {
 
 /// Adds to `force` the consistent nodal forces F_a = A(2p_a + p_b + p_c)/12 of a linear pressure
 /// `p` (Pa, at the joint's three corners) on both faces of joint `jt`, along its normal, pushing
-/// the faces apart. Nothing for a zero pressure.
+/// the faces apart, at the corners `wet` (the others' storage does not follow their faces, so
+/// the pressure does no work there). Nothing for a zero pressure.
 pub(crate) fn push_faces_apart(
     jt: &Joint,
     x: &[[f64; 3]],
     p: [f64; 3],
+    wet: [bool; 3],
     add: &mut impl FnMut(u32, [f64; 3]),
 ) {
     if p.iter().all(|&q| q == 0.0) {
@@ -191,7 +194,7 @@ pub(crate) fn push_faces_apart(
     }
     let frame = kinematics(jt, x);
     let (n, area) = (frame.normal, frame.area);
-    for i in 0..3 {
+    for i in (0..3).filter(|&i| wet[i]) {
         let f = area / 12.0 * (2.0 * p[i] + p[(i + 1) % 3] + p[(i + 2) % 3]);
         add(jt.a[i], n.map(|c| -f * c));
         add(jt.b[i], n.map(|c| f * c));

@@ -61,6 +61,7 @@ pub(super) fn config(
         network: match fs.network {
             NetworkSpec::Damaged => NetworkRule::Damaged,
             NetworkSpec::Broken => NetworkRule::Broken,
+            NetworkSpec::SoftenedPoints => NetworkRule::SoftenedPoints,
         },
         implicit: fs.solver == SeepageSolver::Implicit,
         rigid: fs.solid == SolidMode::Rigid,

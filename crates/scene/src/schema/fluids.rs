@@ -229,7 +229,8 @@ pub struct FractureFlowSpec {
     #[serde(default)]
     pub leak_off: LeakOffSpec,
     /// When a joint joins the network: `Damaged` (default: once it begins to soften, so the fluid
-    /// loads the process zone) or `Broken` (once fully broken; the process zone stays dry).
+    /// loads the process zone), `Broken` (once fully broken; the process zone stays dry) or
+    /// `SoftenedPoints` (as `Damaged`, the fluid reaching only the points that have softened).
     #[serde(default)]
     pub network: NetworkSpec,
     /// `Implicit` (default) or `Explicit` (subcycled to its stable step).
@@ -255,6 +256,7 @@ pub enum NetworkSpec {
     #[default]
     Damaged,
     Broken,
+    SoftenedPoints,
 }
 
 /// Leak-off from the fracture into the matrix.
