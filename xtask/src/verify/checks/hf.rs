@@ -7,6 +7,7 @@ use hfdem::coupling::Model;
 use hfdem::joint::{JointFrame, kinematics};
 use hfdem::scene::{InjectionSpec, Scene, SiteSpec, SolidMode};
 
+use super::joints::pieces;
 use super::{fluid_balance_rel, profile};
 use crate::verify::case::{Geometry, Regime};
 use crate::verify::runner::{Measure, Next, Outcome};
@@ -221,6 +222,30 @@ impl Measure for Breakdown {
         if area > 0.0 {
             out.put("normal_angle_deg", angle.to_degrees().abs());
         }
+        // whether the wall stayed whole: the pieces the broken joints cut the body into (one while
+        // the fracture's wings end inside the rock), the tetrahedra outside the largest and
+        // those of them at the wall (a vertex on it), and the broken points whose faces slid or
+        // turned off their pairing (fragments on the move)
+        let piece = pieces(model);
+        let mut size = vec![0usize; piece.len()];
+        for &p in &piece {
+            size[p] += 1;
+        }
+        let body = (0..size.len()).max_by_key(|&p| size[p]).unwrap_or(0);
+        let on_wall = |t: usize| {
+            model.mesh.tets[t].iter().any(|&v| {
+                let r = self.off_axis(model.mesh.vertices[v as usize]);
+                (r - self.radius).abs() < 1e-3 * self.radius
+            })
+        };
+        let detached = (0..piece.len()).filter(|&t| piece[t] != body);
+        out.put("pieces", size.iter().filter(|&&s| s > 0).count() as f64);
+        out.put("detached_tets", detached.clone().count() as f64);
+        out.put(
+            "wall_detached_tets",
+            detached.filter(|&t| on_wall(t)).count() as f64,
+        );
+        out.put("released_points", joints.released_count() as f64);
         out.curves.push(profile(
             if self.haimson_fairhurst.is_some() {
                 "injection pressure against Haimson–Fairhurst's breakdown pressure"

@@ -463,6 +463,13 @@ impl Measure for ShearSlide {
 
 /// Number of fragments: tetrahedra connected through unbroken joints or shared nodes.
 fn fragments(model: &Model) -> usize {
+    let piece = pieces(model);
+    (0..piece.len()).filter(|&t| piece[t] == t).count()
+}
+
+/// The fragment of each tetrahedron (pieces connected through unbroken joints or shared nodes),
+/// named by one of its tetrahedra.
+pub(super) fn pieces(model: &Model) -> Vec<usize> {
     let n = model.tets.len();
     let mut parent: Vec<usize> = (0..n).collect();
     fn find(p: &mut [usize], mut i: usize) -> usize {
@@ -496,5 +503,5 @@ fn fragments(model: &Model) -> usize {
             }
         }
     }
-    (0..n).filter(|&i| find(&mut parent, i) == i).count()
+    (0..n).map(|i| find(&mut parent, i)).collect()
 }
