@@ -45,8 +45,9 @@ pub enum NetworkRule {
     /// intact points neither store fluid nor carry its pressure. Under `Damaged` the whole face
     /// takes the crack's pressure at its first point's onset, so the pressure leads the softening
     /// by up to a cell; at a borehole's wall that pressure on intact rock beside the fracture's
-    /// mouth breaks the wall into fragments, where this rule keeps it whole. The K- and M-vertex
-    /// cases rely on that lead on their meshes (`docs/notes/network-points.md`).
+    /// mouth breaks the wall into fragments (93 tetrahedra detached on `breakdown`'s plate), where
+    /// this rule cuts out one cell where the crack forks. The K- and M-vertex cases rely on that
+    /// lead on their meshes (`docs/notes/network-points.md`).
     SoftenedPoints,
 }
 
