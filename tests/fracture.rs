@@ -277,23 +277,16 @@ fn the_network_grows_as_joints_break_and_new_faces_join_dry() {
     assert!(b.relative_error() < 1e-9, "{b:?}");
 }
 
-/// The growth scene under `network: SoftenedPoints`, run `steps` steps: the fluid reaches only
-/// the points that have begun to soften.
-fn softened_points_model(steps: usize) -> Model {
-    let mut m = model(&growth_scene("network: SoftenedPoints,"));
-    for _ in 0..steps {
-        m.step();
-    }
-    m.check().unwrap();
-    m
-}
-
 #[test]
 fn under_softened_points_the_fluid_loads_only_the_points_that_have_softened() {
     // joints join as under Damaged, at their first point's onset; a face's intact points then
     // store no fluid beyond the closed aperture: opening one leaves the fluid's volume as it was
     // (so, by F = Σ p ∂V/∂x, the pressure does no work there: its nodal forces skip those points)
-    let m = softened_points_model(400);
+    let mut m = model(&growth_scene("network: SoftenedPoints,"));
+    for _ in 0..400 {
+        m.step();
+    }
+    m.check().unwrap();
     let j = m.joints.as_ref().unwrap();
     let f = m.fracture.as_ref().unwrap();
     let tags: Vec<usize> = f.flow.face_tags().map(|t| t as usize).collect();

@@ -44,6 +44,8 @@ pub struct Breakdown {
     /// The borehole's axis (x₀, y₀) and radius, once the model is built.
     axis: [f64; 2],
     radius: f64,
+    /// Per mesh vertex, whether it lies on the wall.
+    on_wall: Vec<bool>,
     every: u64,
     peak: f64,
     peak_t: f64,
@@ -94,6 +96,7 @@ impl Breakdown {
             haimson_fairhurst,
             axis: [0.0; 2],
             radius: 0.0,
+            on_wall: Vec::new(),
             every: 1,
             peak: f64::NEG_INFINITY,
             peak_t: 0.0,
@@ -158,6 +161,10 @@ impl Measure for Breakdown {
             .iter()
             .map(|&v| self.off_axis(model.mesh.vertices[v as usize]) / n)
             .sum::<f64>();
+        self.on_wall = vec![false; model.mesh.vertices.len()];
+        for &v in &wall {
+            self.on_wall[v as usize] = true;
+        }
         Ok(())
     }
 
@@ -232,12 +239,7 @@ impl Measure for Breakdown {
             size[p] += 1;
         }
         let body = (0..size.len()).max_by_key(|&p| size[p]).unwrap_or(0);
-        let on_wall = |t: usize| {
-            model.mesh.tets[t].iter().any(|&v| {
-                let r = self.off_axis(model.mesh.vertices[v as usize]);
-                (r - self.radius).abs() < 1e-3 * self.radius
-            })
-        };
+        let on_wall = |t: usize| model.mesh.tets[t].iter().any(|&v| self.on_wall[v as usize]);
         let detached = (0..piece.len()).filter(|&t| piece[t] != body);
         out.put("pieces", size.iter().filter(|&&s| s > 0).count() as f64);
         out.put("detached_tets", detached.clone().count() as f64);
